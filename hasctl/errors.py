@@ -1,0 +1,16 @@
+"""Errors that hasctl raises for numerical trouble (bad input raises ValueError)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SimulationError"]
+
+
+class SimulationError(RuntimeError):
+    """An integration failed; carries the simulation ``time`` [s] and the last good ``state``."""
+
+    def __init__(self, message: str, *, time: float, state) -> None:
+        super().__init__(f"{message} (t = {time:.6g} s)")
+        self.time = time
+        self.state = np.asarray(state, float)

@@ -1,0 +1,287 @@
+"""Physical parameters of the hydraulic quarter car, in SI units.
+
+Every field of :class:`Parameters` carries metadata: its ``unit``, its ``source`` (Table 10 of the seed
+thesis, a cited reference, or an engineering choice with its reason), an optional ``note`` (what an
+implausible seed value implies) and the ``bounds`` that ``__post_init__`` enforces.  The report's
+parameter table is generated from this metadata.
+
+Pressures are absolute.  The relief setting is a pressure *difference* across the relief valve.
+
+Examples
+--------
+>>> import dataclasses
+>>> from hasctl.parameters import thesis
+>>> p = thesis()
+>>> round(p.pump_speed * 60 / (2 * 3.141592653589793))
+1470
+>>> try:
+...     dataclasses.replace(p, sprung_mass=-1.0)
+... except ValueError as e:
+...     print(str(e).split(":")[0])
+Parameters.sprung_mass
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["Parameters", "thesis", "field_info", "changed_fields"]
+
+_INF = math.inf
+_RPM = 2.0 * math.pi / 60.0
+_TABLE10 = "seed Table 10"
+_REFS = "../shared/REFERENCES.md"
+
+
+def _p(value: float, unit: str, source: str, *, note: str = "", lower: float = 0.0,
+       strict: bool = True, upper: float = _INF) -> Any:
+    """A parameter field: default value plus unit, source, note and allowed range."""
+    return field(default=value, metadata={"unit": unit, "source": source, "note": note,
+                                          "bounds": (lower, upper, strict)})
+
+
+# Derived completions, computed once so that their notes and values agree.
+_PUMP_FLOW = 3.8038e-6 * 1470 * _RPM            # 5.855e-4 m^3/s = 35.1 L/min
+_RELIEF = 10_342_500.0                           # Alleyne & Hedrick supply pressure, 1500 psi
+_RELIEF_OVERRIDE = 0.5e6                         # full pump flow 0.5 MPa above cracking
+_SPOOL_STROKE = 0.5e-3
+_EDGE_DP_RATED = 3.5e6                           # ISO 10770-1: 7 MPa valve drop, 3.5 MPa per edge
+_AREA_GRADIENT = _PUMP_FLOW / (0.61 * _SPOOL_STROKE * math.sqrt(2 * _EDGE_DP_RATED / 850.0))
+_NULL_LEAK = 0.3e-3 / 60.0                       # 0.3 L/min
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Parameters of the hydraulic active suspension (quarter car), SI units.
+
+    The defaults are the ``thesis`` set: Table 10 of the seed thesis verbatim, completed where
+    Table 10 is silent.  Use :func:`field_info` for a field's unit, source and note.
+    Validation runs in ``__post_init__``, so also through :func:`dataclasses.replace`.
+    """
+
+    name: str = field(default="thesis", metadata={"unit": "-", "source": "name of the set",
+                                                  "note": "", "bounds": None})
+
+    # --- quarter car (seed 5.2, 6.2.5; Alleyne & Hedrick's car, REFERENCES.md) ---------------------
+    sprung_mass: float = _p(290.0, "kg", _TABLE10 + ": car body mass")
+    unsprung_mass: float = _p(59.0, "kg", _TABLE10 + ": wheel mass")
+    piston_mass: float = _p(2.5, "kg", _TABLE10 + "; seed 6.2.5 lumps it with the body (I33)",
+                            strict=False)
+    spring_stiffness: float = _p(16812.0, "N/m", _TABLE10 + " (C28)")
+    damping: float = _p(1000.0, "N s/m", _TABLE10 + " (R29)", strict=False)
+    tyre_stiffness: float = _p(190000.0, "N/m", _TABLE10 + " (C38)")
+    gravity: float = _p(9.81, "m/s^2", _TABLE10)
+    vehicle_speed: float = _p(
+        60.0 / 3.6, "m/s", _TABLE10 + ": 'road velocity input 60 km/hr'",
+        note="A vehicle speed. The seed fed it as the vertical road velocity Sf, which would lift the "
+             "car at 16.7 m/s; its figures show no such motion, so they match zero road input.")
+
+    # --- pump, accumulator, relief valve (seed 6.2.1-6.2.2: Sf, C3, R4) ---------------------------
+    pump_speed: float = _p(1470 * _RPM, "rad/s", _TABLE10 + ": 1470 rpm", strict=False)
+    pump_displacement: float = _p(3.8038e-6, "m^3/rad", _TABLE10,
+                                  note=f"Pump flow {_PUMP_FLOW * 6e4:.1f} L/min at 1470 rpm.")
+    accumulator_volume: float = _p(1.13e-4, "m^3", _TABLE10 + " (C3 = V/E)")
+    accumulator_bulk_modulus: float = _p(
+        1.2e9, "Pa", _TABLE10 + ": 'bulk modulus of air inside the accumulator'",
+        note="Implausible: a gas precharged near 10 MPa has a bulk modulus of about 1.4 p = 14 MPa, "
+             "not 1.2 GPa. As given, C3 = 9.4e-14 m^3/Pa, about as stiff as the oil itself: the "
+             "supply pressure moves by 6 MPa per millisecond of unmatched pump flow.")
+    relief_cracking_pressure: float = _p(
+        _RELIEF, "Pa", "Alleyne & Hedrick 1995 supply pressure P_s = 1500 psi (REFERENCES.md)",
+        note="Pressure difference across the relief valve at which it cracks; Table 10 has none and "
+             "the seed's Q4 = R4*P3 opens at any pressure.")
+    relief_flow_gradient: float = _p(
+        _PUMP_FLOW / _RELIEF_OVERRIDE, "m^3/(s Pa)",
+        "engineering choice: passes the full pump flow 0.5 MPa above cracking (a 5 % override, "
+        "the order of a pilot-operated relief valve's p-Q characteristic)")
+    relief_smoothing_pressure: float = _p(
+        2.0e4, "Pa", "numerical: width of the smooth hyperbolic opening ramp at the cracking point")
+
+    # --- four-way spool valve (seed 6.2.3: R7, R8, R20, R21) ----------------------------------------
+    oil_density: float = _p(850.0, "kg/m^3", _TABLE10)
+    discharge_coefficient: float = _p(0.61, "-", _TABLE10 + " (sharp-edged orifice)", upper=1.0)
+    valve_area_gradient: float = _p(
+        _AREA_GRADIENT, "m",
+        "derived: the valve passes the pump flow at full stroke with 3.5 MPa per metering edge "
+        "(rated flow at 7 MPa valve drop, ISO 10770-1)",
+        note="Only the full-stroke orifice area w*x_max = "
+             f"{_AREA_GRADIENT * _SPOOL_STROKE * 1e6:.1f} mm^2 enters the model.")
+    spool_stroke: float = _p(_SPOOL_STROKE, "m",
+                             "engineering choice: +-0.5 mm, the order of a servo-valve spool stroke")
+    spool_time_constant: float = _p(
+        3.0e-3, "s", "REFERENCES.md: later Alleyne-Hedrick papers use 2.5-3 ms (Alleyne's own 1/30 s "
+        "would make the valve slower than the wheel hop)")
+    spool_edge_smoothing: float = _p(
+        1.0e-4, "-", "numerical: the metering edges open as (s + sqrt(s^2 + e^2))/2 of the normalised "
+        "spool s, so the flow is smooth at null; leaks 1e-4 of full area per edge")
+    valve_null_leakage: float = _p(
+        _NULL_LEAK, "m^3/s", "engineering choice: 0.3 L/min P->T at the relief pressure, the order of "
+        "servo-valve null leakage; laminar (conductance per edge = value / relief pressure)",
+        note="Makes the chamber pressure level at rest unique (about half the supply).")
+    orifice_transition_pressure: float = _p(
+        2.0e4, "Pa", "numerical: orifice law Q ~ dp/(dp^2 + dp_t^2)^(1/4), within 0.25 % of the "
+        "square-root law above 10 dp_t = 0.2 MPa")
+    return_pressure: float = _p(101_325.0, "Pa",
+                                "seed 6.6: reservoir at gauge 0 (atmospheric, absolute here)")
+
+    # --- lines between valve ports and cylinder (seed I9, I10) --------------------------------------
+    line_length: float = _p(0.5, "m", "engineering choice: short hoses, valve close to the cylinder")
+    line_diameter: float = _p(
+        0.012, "m", "engineering choice: keeps the pump flow near the usual 5 m/s pressure-line "
+        "velocity (5.2 m/s)")
+    port_volume: float = _p(2.0e-6, "m^3",
+                            "engineering choice: valve gallery volume, 2 cm^3, between metering "
+                            "edges and line")
+
+    # --- cylinder (seed 6.2.4: C13, C14, R17, TF:A) ---------------------------------------------------
+    oil_bulk_modulus: float = _p(1.6e9, "Pa", _TABLE10)
+    chamber_volume_a: float = _p(5.30e-4, "m^3",
+                                 _TABLE10 + " (C13); at the reference extension")
+    chamber_volume_b: float = _p(5.85e-4, "m^3",
+                                 _TABLE10 + " (C14); at the reference extension")
+    piston_diameter: float = _p(0.0517, "m", _TABLE10 + "; equal areas both sides, as the seed's "
+                                "TF elements (through-rod)")
+    piston_length: float = _p(0.050, "m", _TABLE10)
+    piston_clearance: float = _p(
+        8.3e-5, "m", _TABLE10,
+        note="Implausible: piston clearances are 10-25 um. Laminar leakage goes as c^3, so 83 um with "
+             "the seed's viscosity gives a leakage conductance of 1.5e-10 m^3/(s Pa): 96 L/min at "
+             "10.3 MPa, 2.7x the pump flow (Re ~ 1.7e4, not laminar). It caps the holding force.")
+    oil_viscosity: float = _p(
+        1.0e-3, "Pa s", _TABLE10,
+        note="Implausible for oil: that of water. ISO VG 32 oil has about 0.028 Pa s at 40 C, "
+             "28x more, and 28x less leakage.")
+    stroke: float = _p(0.35, "m", _TABLE10 + "; centred at the reference extension")
+    cylinder_reference_extension: float = _p(
+        -(290.0 + 2.5) * 9.81 / 16812.0, "m",
+        "derived: spring extension at the thesis static equilibrium, -(m_s + m_p) g / k_s, where the "
+        "cylinder is mid-stroke with Table 10's chamber volumes",
+        lower=-_INF, strict=False)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            bounds = f.metadata.get("bounds")
+            if bounds is None:
+                continue
+            value = getattr(self, f.name)
+            lo, hi, strict = bounds
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"Parameters.{f.name}: {value!r} is not a number ({f.metadata['unit']})")
+            ok = math.isfinite(value) and (value > lo if strict else value >= lo) and value <= hi
+            if not ok:
+                rng = f"{'(' if strict else '['}{lo:g}, {hi:g}]"
+                raise ValueError(f"Parameters.{f.name}: {value!r} {f.metadata['unit']} is outside the "
+                                 f"allowed range {rng}")
+        half = 0.5 * self.stroke * self.piston_area
+        for name in ("chamber_volume_a", "chamber_volume_b"):
+            if getattr(self, name) <= half:
+                raise ValueError(f"Parameters.{name}: {getattr(self, name)!r} m^3 must exceed the volume "
+                                 f"swept by half the stroke, {half:.4g} m^3")
+        if self.piston_clearance >= 0.5 * self.piston_diameter:
+            raise ValueError(f"Parameters.piston_clearance: {self.piston_clearance!r} m must be below "
+                             f"half the piston diameter, {0.5 * self.piston_diameter:g} m")
+
+    # Derived quantities: one definition each, used by the plant, the tests and the report.
+    @property
+    def piston_area(self) -> float:
+        """Annular-free piston area A = pi D^2 / 4 [m^2] (equal on both sides)."""
+        return math.pi * self.piston_diameter ** 2 / 4.0
+
+    @property
+    def pump_flow(self) -> float:
+        """Pump flow V_p * omega_p [m^3/s]."""
+        return self.pump_displacement * self.pump_speed
+
+    @property
+    def body_mass(self) -> float:
+        """Mass moving with the body in the hydraulic plant, sprung + piston [kg] (seed I33)."""
+        return self.sprung_mass + self.piston_mass
+
+    @property
+    def leakage_conductance(self) -> float:
+        """Laminar annulus conductance pi D c^3 / (12 mu L) [m^3/(s Pa)] (seed R17 inverted)."""
+        return math.pi * self.piston_diameter * self.piston_clearance ** 3 / (
+            12.0 * self.oil_viscosity * self.piston_length)
+
+    @property
+    def null_leakage_conductance(self) -> float:
+        """Laminar conductance of one metering edge at null [m^3/(s Pa)].
+
+        Two paths (P-A-T, P-B-T) of two edges in series: total null flow = G * relief pressure.
+        """
+        return self.valve_null_leakage / self.relief_cracking_pressure
+
+    @property
+    def line_area(self) -> float:
+        """Line bore area [m^2]."""
+        return math.pi * self.line_diameter ** 2 / 4.0
+
+    @property
+    def line_inertance(self) -> float:
+        """Fluid inertance I = rho l / A of one line [kg/m^4] (seed 6.5)."""
+        return self.oil_density * self.line_length / self.line_area
+
+    @property
+    def line_resistance(self) -> float:
+        """Laminar (Hagen-Poiseuille) line resistance 128 mu l / (pi d^4) [Pa s/m^3]."""
+        return 128.0 * self.oil_viscosity * self.line_length / (math.pi * self.line_diameter ** 4)
+
+    @property
+    def line_volume(self) -> float:
+        """Oil volume in one line [m^3]; half is lumped at each end (pi model)."""
+        return self.line_area * self.line_length
+
+    @property
+    def valve_full_area(self) -> float:
+        """Orifice area of one metering edge at full stroke [m^2]."""
+        return self.valve_area_gradient * self.spool_stroke
+
+
+def thesis() -> Parameters:
+    """The seed thesis' parameter set: Table 10 verbatim plus cited completions.
+
+    Examples
+    --------
+    >>> p = thesis()
+    >>> (p.sprung_mass, p.unsprung_mass, p.tyre_stiffness)
+    (290.0, 59.0, 190000.0)
+    >>> abs(p.pump_flow * 60e3 - 35.13) < 0.01    # L/min
+    True
+    """
+    return Parameters()
+
+
+def field_info(name: str) -> dict[str, Any]:
+    """Unit, source, note and bounds of one :class:`Parameters` field.
+
+    Examples
+    --------
+    >>> field_info("tyre_stiffness")["unit"]
+    'N/m'
+    """
+    for f in dataclasses.fields(Parameters):
+        if f.name == name:
+            return dict(f.metadata)
+    raise ValueError(f"unknown parameter {name!r}; known: {', '.join(f.name for f in dataclasses.fields(Parameters))}")
+
+
+def changed_fields(params: Parameters, reference: Parameters | None = None) -> dict[str, tuple[float, float]]:
+    """Fields where ``params`` differs from ``reference`` (default: the thesis set), as (ref, new).
+
+    Examples
+    --------
+    >>> changed_fields(dataclasses.replace(thesis(), sprung_mass=300.0))
+    {'sprung_mass': (290.0, 300.0)}
+    """
+    reference = reference or thesis()
+    out = {}
+    for f in dataclasses.fields(Parameters):
+        if f.name == "name":
+            continue
+        a, b = getattr(reference, f.name), getattr(params, f.name)
+        if a != b:
+            out[f.name] = (a, b)
+    return out
