@@ -69,7 +69,8 @@ def test_relief_closed_below_and_linear_above_cracking():
     assert float(relief_flow(0.0, **kw)) == pytest.approx(1e-9 * 4e8 / 4e7, rel=1e-6)
     # (next term of the expansion: relative w^2 / (4 x^2) = 1 % at 0.1 MPa below cracking)
     assert float(relief_flow(9.9e6, **kw)) == pytest.approx(1e-9 * 4e8 / 4e5, rel=0.011)
-    assert float(relief_flow(1.05e7, **kw)) == pytest.approx(1e-9 * 5e5, rel=1e-6)
+    # above: gradient * (override + width^2 / (4 override))
+    assert float(relief_flow(1.05e7, **kw)) == pytest.approx(1e-9 * (5e5 + 4e8 / 2e6), rel=1e-6)
 
 
 @settings(max_examples=100, deadline=None)

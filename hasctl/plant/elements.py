@@ -34,8 +34,8 @@ def smooth_ramp(x, width):
 
     Examples
     --------
-    >>> float(smooth_ramp(1.0, 1e-6)), float(smooth_ramp(-1.0, 1e-6)) < 1e-12
-    (1.0, True)
+    >>> abs(float(smooth_ramp(1.0, 1e-6)) - 1.0) < 1e-12, float(smooth_ramp(-1.0, 1e-6)) < 1e-12
+    (True, True)
     """
     return 0.5 * (x + ca.sqrt(x * x + width * width))
 
@@ -65,7 +65,8 @@ def relief_flow(dp, *, cracking, gradient, width):
 
     Examples
     --------
-    >>> float(relief_flow(9e6, cracking=1e7, gradient=1e-9, width=2e4)) < 1e-13
+    >>> q = float(relief_flow(9e6, cracking=1e7, gradient=1e-9, width=2e4))   # 1 MPa below cracking
+    >>> abs(q / (1e-9 * 2e4 ** 2 / 4e6) - 1) < 1e-3
     True
     """
     return gradient * smooth_ramp(dp - cracking, width)

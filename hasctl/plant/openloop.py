@@ -55,18 +55,24 @@ class OpenLoopResult:
         return self.y[:, self.output_names.index(name)]
 
 
-def _integrator(plant: Plant, t: np.ndarray, rtol: float, atol: float, audit: bool):
+def _integrator(plant: Plant, n_steps: int, rtol: float, atol: float, audit: bool):
+    """One CVODES interval in normalised time, accumulated over ``n_steps`` intervals.
+
+    Each interval restarts CVODES, so the input jumps of the zero-order hold never enter a BDF
+    history (a single CVODES run over a grid of piecewise-constant inputs fails its error test at
+    tolerances below 1e-9, even on a linear oscillator).
+    """
     n, m = len(plant.state_names), len(plant.input_names)
     scale = ca.DM(plant.state_scale)
-    z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
+    z, u, dt = ca.SX.sym("z", n), ca.SX.sym("u", m), ca.SX.sym("dt")
     x = scale * z
-    dae = {"x": z, "u": u, "ode": plant.rhs(x, u) / scale}
+    dae = {"x": z, "p": ca.vertcat(u, dt), "ode": dt * plant.rhs(x, u) / scale}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
     if audit:
         src, dis, _ = plant.power(x, u)
-        dae["quad"] = ca.vertcat(ca.sum1(src), ca.sum1(dis))
+        dae["quad"] = dt * ca.vertcat(ca.sum1(src), ca.sum1(dis))
         opts["quad_err_con"] = True
-    return ca.integrator("open_loop", "cvodes", dae, float(t[0]), [float(v) for v in t[1:]], opts)
+    return ca.integrator("open_loop", "cvodes", dae, 0.0, 1.0, opts).mapaccum(n_steps)
 
 
 def simulate_open_loop(plant: Plant, *, t, u, x0=None, rtol: float = 1e-8, atol: float = 1e-10,
@@ -104,10 +110,10 @@ def simulate_open_loop(plant: Plant, *, t, u, x0=None, rtol: float = 1e-8, atol:
     x0 = plant.reference.x if x0 is None else np.asarray(x0, float)
     if x0.shape != (n,):
         raise ValueError(f"x0 must have shape ({n},), got {x0.shape}")
-    F = _integrator(plant, t, rtol, atol, audit)
+    F = _integrator(plant, len(t) - 1, rtol, atol, audit)
     scale = np.asarray(plant.state_scale, float)
     try:
-        out = F(x0=x0 / scale, u=u[: len(t) - 1].T)
+        out = F(x0=x0 / scale, p=np.vstack([u[: len(t) - 1].T, np.diff(t)[None, :]]))
     except RuntimeError as exc:
         raise SimulationError(f"CVODES failed on {plant.name}: {str(exc).splitlines()[-1][:200]}",
                               time=float("nan"), state=x0) from None
@@ -119,7 +125,7 @@ def simulate_open_loop(plant: Plant, *, t, u, x0=None, rtol: float = 1e-8, atol:
     y = np.asarray(plant.output.map(len(t))(x.T, u_full.T)).T
     work = {}
     if audit:
-        q = np.hstack([np.zeros((2, 1)), np.asarray(out["qf"])])
+        q = np.hstack([np.zeros((2, 1)), np.cumsum(np.asarray(out["qf"]), axis=1)])
         stores = np.asarray(plant.power.map(len(t))(x.T, u_full.T)[2])
         work = {"sources": q[0], "dissipated": q[1], "stored": stores.sum(axis=0),
                 "stores": dict(zip(plant.store_names, stores))}
