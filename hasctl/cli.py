@@ -120,22 +120,26 @@ def _cmd_linearize(args) -> int:
 def _cmd_params(args) -> int:
     import dataclasses
 
-    from .parameters import field_info, thesis
+    from .parameters import derived, field_info, thesis
 
     p = thesis()
+    implied = {k: {"value": v, "unit": u, "formula": f} for k, (v, u, f) in derived(p).items()}
     rows = []
     for f in dataclasses.fields(p):
         info = field_info(f.name)
         rows.append({"name": f.name, "value": getattr(p, f.name), "unit": info["unit"],
                      "source": info["source"], "note": info["note"]})
     if args.json:
-        _emit_json({"set": p.name, "fields": rows})
+        _emit_json({"set": p.name, "fields": rows, "derived": implied})
         return 0
     for r in rows:
         val = r["value"] if isinstance(r["value"], str) else f"{r['value']:.6g}"
         print(f"{r['name']:30s} {val:>14s} {r['unit']:12s} {r['source']}")
         if r["note"]:
             print(f"{'':58s} note: {r['note']}")
+    print("\nderived:")
+    for k, d in implied.items():
+        print(f"{k:36s} {d['value']:>12.4g} {d['unit']:12s} {d['formula']}")
     return 0
 
 

@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Parameters", "thesis", "field_info", "changed_fields"]
+__all__ = ["Parameters", "thesis", "field_info", "changed_fields", "derived"]
 
 _INF = math.inf
 _RPM = 2.0 * math.pi / 60.0
@@ -238,6 +238,43 @@ class Parameters:
     def valve_full_area(self) -> float:
         """Orifice area of one metering edge at full stroke [m^2]."""
         return self.valve_area_gradient * self.spool_stroke
+
+
+def derived(params: Parameters) -> dict[str, tuple[float, str, str]]:
+    """Quantities that follow from the parameters: name -> (value, unit, formula).
+
+    They show what the seed's values imply (e.g. the piston leakage at the relief pressure).
+
+    Examples
+    --------
+    >>> d = derived(thesis())
+    >>> round(d["pump_flow_lpm"][0], 1)
+    35.1
+    >>> d["piston_leakage_at_relief_lpm"][0] > 90      # the seed's 83 um clearance, water viscosity
+    True
+    """
+    p = params
+    a = p.piston_area
+    k_h = p.oil_bulk_modulus * a * a * (1 / p.chamber_volume_a + 1 / p.chamber_volume_b)
+    leak = p.leakage_conductance * p.relief_cracking_pressure
+    return {
+        "pump_flow_lpm": (p.pump_flow * 6e4, "L/min", "V_p w_p"),
+        "piston_area": (a, "m^2", "pi D^2 / 4"),
+        "max_static_force_at_relief": (a * p.relief_cracking_pressure, "N", "A p_relief"),
+        "leakage_conductance": (p.leakage_conductance, "m^3/(s Pa)", "pi D c^3 / (12 mu L)"),
+        "piston_leakage_at_relief_lpm": (leak * 6e4, "L/min", "G_leak p_relief"),
+        "leakage_limited_pressure_difference": (p.pump_flow / p.leakage_conductance, "Pa",
+                                                "V_p w_p / G_leak: the most the pump can hold"),
+        "hydraulic_stiffness": (k_h, "N/m", "E A^2 (1/V_a + 1/V_b)"),
+        "accumulator_capacitance": (p.accumulator_volume / p.accumulator_bulk_modulus, "m^3/Pa",
+                                    "C3 = V / E"),
+        "valve_full_area": (p.valve_full_area, "m^2", "w x_max"),
+        "line_inertance": (p.line_inertance, "kg/m^4", "rho l / A_line"),
+        "line_drop_at_pump_flow": (p.line_resistance * p.pump_flow, "Pa", "128 mu l Q / (pi d^4)"),
+        "null_leakage_conductance": (p.null_leakage_conductance, "m^3/(s Pa)", "Q_null / p_relief"),
+        "static_spring_extension": (-p.body_mass * p.gravity / p.spring_stiffness, "m",
+                                    "-(m_s + m_p) g / k_s"),
+    }
 
 
 def thesis() -> Parameters:
