@@ -18,9 +18,17 @@ from .parameters import Parameters
 from .errors import SimulationError
 from .plant import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
 from .plant.openloop import simulate_open_loop
+from .family import linear_family
+from .frequency import frequency_responses
+from .metrics import spectral_rms
+from .modes import modal_analysis
+from .reduction import reduce_model
+from .scaling import scale_model
+from . import metrics, roads
 
 __version__ = "0.1.0"
 
 __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "HydraulicSuspension",
            "PassiveSuspension", "IdealForceSuspension", "SimulationError", "simulate_open_loop",
-           "__version__"]
+           "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
+           "scale_model", "metrics", "roads", "__version__"]

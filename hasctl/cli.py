@@ -81,39 +81,64 @@ def _cmd_reproduce_seed(args) -> int:
     return 0
 
 
-def _plant(name: str, tyre: str):
-    from . import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
-    from .parameters import thesis
-
-    cls = {"hydraulic": HydraulicSuspension, "passive": PassiveSuspension,
-           "ideal-force": IdealForceSuspension}[name]
-    return cls(thesis(), tyre_contact=tyre)
-
-
 def _cmd_linearize(args) -> int:
+    import dataclasses
+
     import numpy as np
 
-    plant = _plant(args.plant, "unilateral")
-    op = plant.equilibrium()
+    from .family import PLANTS
+    from .modes import format_modes, modal_analysis
+    from .parameters import thesis
+    from .scaling import scale_model
+
+    params = thesis()
+    if args.sprung_mass is not None:
+        params = dataclasses.replace(params, sprung_mass=args.sprung_mass)
+    plant = PLANTS[args.plant](params)
+    inputs = {}
+    if args.valve_command is not None:
+        if args.plant != "hydraulic":
+            raise UsageError("hasctl linearize: --valve-command needs --plant hydraulic")
+        if not -1.0 <= args.valve_command <= 1.0:
+            raise UsageError(f"hasctl linearize: --valve-command {args.valve_command:g} is outside [-1, 1]")
+        inputs["valve_command"] = args.valve_command
+    op = plant.equilibrium(**inputs)
     G = plant.linearize(op)
-    poles = np.linalg.eigvals(G.A)
+    modes = modal_analysis(G)
+    scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
     obj = {"plant": plant.name, "state_names": list(plant.state_names),
            "input_names": list(plant.input_names), "output_names": list(plant.output_names),
            "A": G.A, "B": G.B, "C": G.C, "D": G.D, "operating_point": op.as_dict(),
-           "poles": [{"real": float(p.real), "imag": float(p.imag), "wn_hz": float(abs(p) / (2 * np.pi)),
-                      "zeta": float(-p.real / abs(p)) if abs(p) > 0 else 1.0} for p in poles]}
+           "modes": [m.as_dict() for m in modes],
+           "condition": {"A_si": scaled["units"]["cond_A_before"],
+                         "A_units": scaled["units"]["cond_A_after"],
+                         "A_balanced": scaled["balance"]["cond_A_after"]}}
+    if args.reduce is not None:
+        from .reduction import reduce_model
+
+        if not 0 < args.reduce <= G.nstates:
+            raise UsageError(f"hasctl linearize: --reduce {args.reduce} must be in 1..{G.nstates}")
+        red = reduce_model(scale_model(G).sys, order=args.reduce)
+        obj["reduction"] = {"order": args.reduce, "hsv": red.hsv, "bound": red.bound, "error": red.error}
     if args.json:
         _emit_json(obj)
         return 0
     np.set_printoptions(linewidth=160, precision=4)
-    print(f"{plant.name}: {G.nstates} states, inputs {plant.input_names}")
+    print(f"{plant.name} at {', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'}: "
+          f"{G.nstates} states, residual {op.residual:.1e}")
     print("states :", ", ".join(plant.state_names))
+    print("inputs :", ", ".join(plant.input_names))
     print("outputs:", ", ".join(plant.output_names))
     for key in ("A", "B", "C", "D"):
         print(f"{key} =\n{np.asarray(obj[key])}")
-    print("poles (Hz, damping):")
-    for p in sorted(obj["poles"], key=lambda p: p["wn_hz"]):
-        print(f"  {p['real']:12.4g} {p['imag']:+12.4g}j   {p['wn_hz']:10.4g} Hz   zeta {p['zeta']:.3f}")
+    print("\nmodes:")
+    print(format_modes(modes))
+    c = obj["condition"]
+    print(f"\ncond(A): SI {c['A_si']:.2e}, engineering units {c['A_units']:.2e}, balanced {c['A_balanced']:.2e}")
+    if "reduction" in obj:
+        r = obj["reduction"]
+        print(f"balanced truncation to {r['order']} states (scaled model): error bound {r['bound']:.3g}, "
+              f"achieved ||G - Gr||_inf {r['error']:.3g}")
     return 0
 
 
@@ -164,6 +189,11 @@ def _build_parser() -> argparse.ArgumentParser:
     p = add("linearize", "exact linear model (A, B, C, D) at the static equilibrium",
             "hasctl linearize --plant hydraulic --json")
     p.add_argument("--plant", choices=("hydraulic", "passive", "ideal-force"), default="hydraulic")
+    p.add_argument("--valve-command", type=_finite_float, metavar="U",
+                   help="held spool command of the operating point (-1..1, hydraulic only)")
+    p.add_argument("--sprung-mass", type=_positive_float, metavar="KG", help="load (default Table 10's 290)")
+    p.add_argument("--reduce", type=int, metavar="N",
+                   help="also reduce to N states by balanced truncation and report the error bound")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_linearize)
 
@@ -171,6 +201,16 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_params)
     return parser
+
+
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return v
 
 
 def _positive_float(text: str) -> float:

@@ -16,6 +16,10 @@ BAD = [
     ["reproduce-seed", "--duration", "nan"],
     ["reproduce-seed", "--unknown"],
     ["linearize", "--plant", "foo"],
+    ["linearize", "--valve-command", "2"],
+    ["linearize", "--plant", "passive", "--valve-command", "0.1"],
+    ["linearize", "--reduce", "40"],
+    ["linearize", "--sprung-mass", "-3"],
     ["params", "extra"],
 ]
 
@@ -57,7 +61,20 @@ def test_linearize_json(capsys):
     obj = json.loads(capsys.readouterr().out)
     assert len(obj["A"]) == len(obj["state_names"]) == 12
     assert obj["input_names"] == ["valve_command", "road_velocity"]
-    assert all(p["real"] < 0 for p in obj["poles"])
+    assert all(m["real"] < 0 for m in obj["modes"])
+    assert {m["name"] for m in obj["modes"]} >= {"body", "wheel", "spool", "lines", "supply", "hydraulic"}
+    assert obj["condition"]["A_units"] < 1e-6 * obj["condition"]["A_si"]
+
+
+def test_linearize_operating_point_and_reduction(capsys):
+    assert main(["linearize", "--json", "--valve-command", "0.05", "--sprung-mass", "350", "--reduce", "8"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["operating_point"]["u"]["valve_command"] == 0.05
+    assert obj["operating_point"]["y"]["susp_travel"] > 0
+    assert obj["reduction"]["error"] <= obj["reduction"]["bound"]
+    assert main(["linearize", "--plant", "passive"]) == 0
+    out = capsys.readouterr().out
+    assert "modes:" in out and "body" in out and "cond(A)" in out
 
 
 def test_params_lists_sources(capsys):
