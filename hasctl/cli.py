@@ -142,6 +142,80 @@ def _cmd_linearize(args) -> int:
     return 0
 
 
+def _cmd_designs(args) -> int:
+    from .registry import DESIGNS
+
+    if args.json:
+        _emit_json({"designs": [{"name": d.name, "plant": d.plant, "summary": d.summary} for d in DESIGNS.values()]})
+        return 0
+    for d in DESIGNS.values():
+        print(f"{d.name:14s} {d.plant:10s} {d.summary}")
+    return 0
+
+
+def _parse_noise(items) -> dict:
+    out = {}
+    for item in items or []:
+        name, sep, val = item.partition("=")
+        if not sep:
+            raise UsageError(f"hasctl simulate: --noise {item!r}: expected NAME=STD, e.g. body_acc=0.05")
+        try:
+            v = float(val)
+        except ValueError:
+            raise UsageError(f"hasctl simulate: --noise {item!r}: {val!r} is not a number") from None
+        if not (math.isfinite(v) and v >= 0):
+            raise UsageError(f"hasctl simulate: --noise {item!r}: the std must be a non-negative number")
+        out[name] = v
+    return out
+
+
+def _cmd_simulate(args) -> int:
+    from . import registry
+    from .parameters import thesis
+    from .roads import parse_road
+    from .simulate import simulate
+
+    out_dir = _out_dir(args.out)
+    registry.get(args.design)                       # validate before any work
+    noise = _parse_noise(args.noise)
+    road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed, dt=args.dt)
+    plant, controller = registry.build(args.design, thesis(), dt=args.dt)
+    res = simulate(plant, controller, road, noise=noise, delay=args.delay, seed=args.seed, engine=args.engine,
+                   progress=None if not args.json else sys.stderr.isatty(), name=args.design)
+    summary = res.summary()
+    summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh})
+    files = res.save(out_dir, stem=f"{args.design}") if out_dir is not None else []
+    if args.json:
+        _emit_json(summary)
+        return 0
+    from .metrics import METRIC_UNITS
+
+    print(f"{args.design} on {road.name} at {args.speed_kmh:g} km/h, {args.duration:g} s, seed {args.seed}")
+    for k, v in res.metrics.items():
+        val = v if isinstance(v, str) else f"{v:.5g}"
+        print(f"  {k:28s} {val:>14s} {METRIC_UNITS.get(k, '')}")
+    for w in res.warnings:
+        print(f"  warning: {w}")
+    i = res.info
+    print(f"  engine {i['engine']}, {i['wall_s']:.3f} s wall = {i['realtime_factor']:.0f}x real time"
+          f" (build {i['build_s']:.2f} s, cached compile: {i['cache_hit']})")
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from .bench import format_bench, run_bench
+
+    b = run_bench(duration=args.duration, repeats=args.repeats, peer_duration=args.peer_duration,
+                  peers=not args.no_peers)
+    if args.json:
+        _emit_json(b)
+    else:
+        print(format_bench(b))
+    return 0
+
+
 def _cmd_params(args) -> int:
     import dataclasses
 
@@ -197,10 +271,59 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_linearize)
 
+    p = add("designs", "list the registered designs, one line each", "hasctl designs")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_cmd_designs)
+
+    p = add("simulate", "closed loop on the full nonlinear plant over a road, with metrics",
+            "hasctl simulate --design passive --road iso8608:C --speed-kmh 60 --duration 20 --seed 1 --json")
+    p.add_argument("--design", required=True, help="a name from 'hasctl designs'")
+    p.add_argument("--road", default="iso8608:C", help=f"road spec: {ROAD_HELP} (default iso8608:C)")
+    p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V", help="vehicle speed (default 60)")
+    p.add_argument("--duration", type=_positive_float, default=20.0, metavar="T", help="simulated time [s] (default 20)")
+    p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="seed of road and noise (default 1)")
+    p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="DT", help="control interval [s] (default 1e-3)")
+    p.add_argument("--noise", action="append", metavar="NAME=STD", help="measurement noise (repeatable)")
+    p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
+    p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = add("bench", "closed-loop speed against scipy solve_ivp and python-control, as ratios",
+            "hasctl bench --duration 10 --repeats 5")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T", help="simulated time per run")
+    p.add_argument("--repeats", type=_nonneg_int, default=5, metavar="R", help="runs per route (median)")
+    p.add_argument("--peer-duration", type=_positive_float, default=0.5, metavar="T",
+                   help="simulated time of the (slow) peer routes")
+    p.add_argument("--no-peers", action="store_true", help="measure hasctl only")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_cmd_bench)
+
     p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_params)
     return parser
+
+
+ROAD_HELP = "iso8608:CLASS, bump:H[:L], step:H, pothole:D[:L], sweep:A[:F0:F1], flat"
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    v = _finite_float(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
 
 
 def _finite_float(text: str) -> float:

@@ -126,6 +126,10 @@ class Parameters:
         "square-root law above 10 dp_t = 0.2 MPa")
     return_pressure: float = _p(101_325.0, "Pa",
                                 "seed 6.6: reservoir at gauge 0 (atmospheric, absolute here)")
+    vapour_pressure: float = _p(
+        2.0e3, "Pa", "engineering choice: the order of a mineral oil's vapour pressure; a chamber below it "
+        "is flagged as cavitating (dissolved air is released at one to two orders of magnitude higher, "
+        "so the flag is a last line, not a margin)")
 
     # --- lines between valve ports and cylinder (seed I9, I10) --------------------------------------
     line_length: float = _p(0.5, "m", "engineering choice: short hoses, valve close to the cylinder")
@@ -155,6 +159,13 @@ class Parameters:
         note="Implausible for oil: that of water. ISO VG 32 oil has about 0.028 Pa s at 40 C, "
              "28x more, and 28x less leakage.")
     stroke: float = _p(0.35, "m", _TABLE10 + "; centred at the reference extension")
+    end_stop_stiffness: float = _p(
+        1.0e7, "N/m", "engineering choice: travel stops at the stroke ends (bump and rebound stops); the "
+        "full supply force, 23 kN, compresses them 2.3 mm")
+    end_stop_damping: float = _p(
+        3.0e6, "N s/m^2", "engineering choice: Hunt-Crossley contact damping lambda = 1.5 alpha k with "
+        "alpha = 0.2 s/m (Hunt & Crossley, ASME J. Appl. Mech. 42, 1975): force continuous at contact",
+        strict=False)
     cylinder_reference_extension: float = _p(
         -(290.0 + 2.5) * 9.81 / 16812.0, "m",
         "derived: spring extension at the thesis static equilibrium, -(m_s + m_p) g / k_s, where the "

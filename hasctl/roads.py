@@ -1,26 +1,92 @@
-"""Road profiles.  ISO 8608 classes and their spectra (generators come with the simulation engine).
+"""Road profiles on a uniform time grid: ISO 8608 random roads, bumps, steps, potholes, sweeps.
+
+A :class:`Road` holds ``t`` [s], ``height`` [m] and ``velocity`` [m/s] with
+``height[k+1] = height[k] + velocity[k] * dt`` exactly: the velocity is what the plant's
+``road_velocity`` input holds over ``[t_k, t_{k+1})``, and the height it produces is the profile
+sampled on the grid (height and velocity are consistent by construction).
 
 ISO 8608: one-sided displacement PSD ``G_d(n) = G_d(n0) (n/n0)^-w``, ``n0 = 0.1`` cycles/m, ``w = 2``,
-geometric-mean ``G_d(n0)`` per class A-H (REFERENCES.md).  At vehicle speed V the road *velocity* of
-a w = 2 road is white: one-sided PSD ``(2 pi n0)^2 G_d(n0) V`` [(m/s)^2/Hz].
+geometric-mean ``G_d(n0)`` per class A-H (REFERENCES.md), band 0.01-10 cycles/m.  At speed V the
+temporal PSD is ``G_d(f/V)/V``.  :func:`iso8608` draws a sum of sinusoids on the FFT grid of the
+record (random phases from ``seed``), ``z(t) = sum sqrt(2 G_d(n_i) dn) cos(2 pi n_i V t + phi_i)``;
+the road *velocity* of a w = 2 road is white with one-sided PSD ``(2 pi n0)^2 G_d(n0) V``.
+
+CLI spellings (:func:`parse_road`): ``iso8608:C``, ``bump:H[:L]`` (1 - cos bump of height H and length
+L in m; without L, Alleyne's 0.25 s at the vehicle speed), ``step:H``, ``pothole:D[:L]``,
+``sweep:A[:F0:F1]`` (height amplitude A, log sweep F0..F1 Hz, default 0.5..20), ``flat``.
 
 Examples
 --------
->>> round(ISO8608_GD0["C"] * 1e6)
-256
->>> abs(velocity_psd("C", speed=20.0) - (2 * 3.141592653589793 * 0.1) ** 2 * 256e-6 * 20.0) < 1e-15
+>>> r = bump(0.05, speed=10.0, duration=1.0)         # Alleyne's 5 cm bump, 0.25 s long
+>>> round(float(r.height.max()), 6), round(r.speed, 1)
+(0.05, 10.0)
+>>> bool(np.allclose(np.cumsum(r.velocity[:-1]) * r.dt, r.height[1:] - r.height[0]))
 True
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
-__all__ = ["ISO8608_GD0", "N0", "velocity_psd"]
+import numpy as np
+
+__all__ = ["Road", "ISO8608_GD0", "N0", "BAND", "velocity_psd", "iso8608", "bump", "step", "pothole",
+           "sweep", "flat", "parse_road", "ROAD_SPELLINGS"]
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
+BAND = (0.01, 10.0)  #: ISO 8608 useful band [cycles/m]
 #: geometric-mean G_d(n0) [m^3] per ISO 8608 class (class limits are x1/2 and x2)
 ISO8608_GD0 = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
+ROAD_SPELLINGS = "iso8608:CLASS (A-H), bump:H[:L], step:H, pothole:D[:L], sweep:A[:F0:F1], flat"
+BUMP_START = 0.25  #: start time of bumps, steps and potholes [s]
+
+
+@dataclass(frozen=True)
+class Road:
+    """A road on a uniform grid: ``t`` [s], ``height`` [m], ``velocity`` [m/s], vehicle ``speed`` [m/s]."""
+
+    t: np.ndarray
+    height: np.ndarray
+    velocity: np.ndarray
+    speed: float
+    name: str = "road"
+    info: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def preview(self, k: int, steps: int) -> np.ndarray:
+        """Road velocities ``velocity[k : k + steps]`` (zero past the end): what a preview sensor sees."""
+        out = np.zeros(steps)
+        seg = self.velocity[k: k + steps]
+        out[: len(seg)] = seg
+        return out
+
+
+def _check(speed: float, duration: float, dt: float) -> int:
+    for name, v in (("speed", speed), ("duration", duration), ("dt", dt)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name}: {v!r} must be a positive finite number")
+    n = int(round(duration / dt))
+    if n < 2:
+        raise ValueError(f"duration {duration!r} s is shorter than two samples of dt = {dt!r} s")
+    return n
+
+
+def _from_height(h: np.ndarray, dt: float, speed: float, name: str, **info) -> Road:
+    t = np.arange(len(h)) * dt
+    v = np.empty_like(h)
+    v[:-1] = np.diff(h) / dt
+    v[-1] = 0.0
+    # rebuild the height from the velocity so that the two agree to round-off
+    h = np.concatenate([[h[0]], h[0] + np.cumsum(v[:-1]) * dt])
+    return Road(t=t, height=h, velocity=v, speed=float(speed), name=name, info=info)
 
 
 def _gd0(road_class: str) -> float:
@@ -31,7 +97,124 @@ def _gd0(road_class: str) -> float:
 
 
 def velocity_psd(road_class: str, *, speed: float) -> float:
-    """One-sided PSD of the vertical road velocity of an ISO 8608 class at ``speed`` [m/s]."""
+    """One-sided PSD of the vertical road velocity of an ISO 8608 class at ``speed`` [(m/s)^2/Hz]."""
     if not (math.isfinite(speed) and speed > 0):
         raise ValueError(f"speed: {speed!r} m/s must be positive and finite")
     return (2 * math.pi * N0) ** 2 * _gd0(road_class) * speed
+
+
+def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: float = 1e-3,
+            waviness: float = 2.0) -> Road:
+    """ISO 8608 random road of class A-H at ``speed`` [m/s] for ``duration`` [s], seeded."""
+    gd0 = _gd0(road_class)
+    n = _check(speed, duration, dt) + 1
+    nfft = n - 1                       # periodic record; the last sample closes the period
+    f = np.fft.rfftfreq(nfft, dt)      # temporal frequencies [Hz]
+    ns = f / speed                     # spatial frequencies [cycles/m]
+    band = (ns >= BAND[0]) & (ns <= BAND[1])
+    dn = 1.0 / (nfft * dt * speed)
+    gd = np.zeros_like(ns)
+    gd[band] = gd0 * (ns[band] / N0) ** (-waviness)
+    amp = np.sqrt(2.0 * gd * dn)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, len(f))
+    spec = 0.5 * nfft * amp * np.exp(1j * phase)
+    h = np.fft.irfft(spec, nfft)
+    h = np.append(h, h[0])
+    return _from_height(h, dt, speed, f"iso8608:{road_class.upper()}", road_class=road_class.upper(),
+                        gd0=gd0, seed=seed, lines=int(band.sum()))
+
+
+def _cosine(t: np.ndarray, start: float, length_s: float) -> np.ndarray:
+    s = (t - start) / length_s
+    inside = (s >= 0.0) & (s < 1.0)
+    return np.where(inside, 0.5 * (1.0 - np.cos(2 * np.pi * np.clip(s, 0, 1))), 0.0)
+
+
+def bump(height: float, *, speed: float, duration: float, length: float | None = None,
+         dt: float = 1e-3, start: float = BUMP_START) -> Road:
+    """1 - cos bump of ``height`` [m] and ``length`` [m] (default: 0.25 s at ``speed``, Alleyne's)."""
+    n = _check(speed, duration, dt)
+    if not (math.isfinite(height) and height != 0.0):
+        raise ValueError(f"bump height {height!r} m must be finite and non-zero")
+    length = 0.25 * speed if length is None else length
+    if not (math.isfinite(length) and length > 0):
+        raise ValueError(f"bump length {length!r} m must be positive")
+    t = np.arange(n + 1) * dt
+    return _from_height(height * _cosine(t, start, length / speed), dt, speed,
+                        f"bump:{height:g}:{length:g}", height=height, length=length)
+
+
+def pothole(depth: float, *, speed: float, duration: float, length: float = 0.5, dt: float = 1e-3,
+            start: float = BUMP_START) -> Road:
+    """A 1 - cos dip of ``depth`` [m] over ``length`` [m]."""
+    if not (math.isfinite(depth) and depth > 0):
+        raise ValueError(f"pothole depth {depth!r} m must be positive")
+    r = bump(-depth, speed=speed, duration=duration, length=length, dt=dt, start=start)
+    return Road(t=r.t, height=r.height, velocity=r.velocity, speed=r.speed, name=f"pothole:{depth:g}:{length:g}",
+                info={"depth": depth, "length": length})
+
+
+def step(height: float, *, speed: float, duration: float, dt: float = 1e-3, start: float = BUMP_START) -> Road:
+    """The seed's step: the road rises by ``height`` [m] over one sample at ``start``."""
+    n = _check(speed, duration, dt)
+    if not math.isfinite(height):
+        raise ValueError(f"step height {height!r} m must be finite")
+    t = np.arange(n + 1) * dt
+    return _from_height(np.where(t > start, height, 0.0), dt, speed, f"step:{height:g}", height=height)
+
+
+def sweep(amplitude: float, *, speed: float, duration: float, f0: float = 0.5, f1: float = 20.0,
+          dt: float = 1e-3) -> Road:
+    """Logarithmic sine sweep of height ``amplitude`` [m] from ``f0`` to ``f1`` Hz."""
+    import scipy.signal
+
+    n = _check(speed, duration, dt)
+    if not (0 < f0 < f1 < 0.5 / dt):
+        raise ValueError(f"sweep frequencies must satisfy 0 < f0 < f1 < {0.5 / dt:g} Hz, got {f0!r}, {f1!r}")
+    t = np.arange(n + 1) * dt
+    h = amplitude * scipy.signal.chirp(t, f0=f0, f1=f1, t1=t[-1], method="logarithmic", phi=-90)
+    return _from_height(h, dt, speed, f"sweep:{amplitude:g}:{f0:g}:{f1:g}", f0=f0, f1=f1)
+
+
+def flat(*, speed: float, duration: float, dt: float = 1e-3) -> Road:
+    """A flat road (the car should stay at its equilibrium)."""
+    n = _check(speed, duration, dt)
+    return _from_height(np.zeros(n + 1), dt, speed, "flat")
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"road spec: {what} {text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"road spec: {what} {text!r} must be finite")
+    return v
+
+
+def parse_road(spec: str, *, speed: float, duration: float, seed: int = 0, dt: float = 1e-3) -> Road:
+    """Build a road from its CLI spelling (see the module docstring)."""
+    if not isinstance(spec, str) or not spec:
+        raise ValueError(f"road spec {spec!r}: expected one of {ROAD_SPELLINGS}")
+    kind, *args = spec.strip().split(":")
+    kind = kind.lower()
+    nargs = {"iso8608": (1, 1), "bump": (1, 2), "step": (1, 1), "pothole": (1, 2), "sweep": (1, 3), "flat": (0, 0)}
+    if kind not in nargs:
+        raise ValueError(f"road spec {spec!r}: unknown kind {kind!r}; expected one of {ROAD_SPELLINGS}")
+    lo, hi = nargs[kind]
+    if not lo <= len(args) <= hi:
+        raise ValueError(f"road spec {spec!r}: {kind} takes {lo}..{hi} values; expected one of {ROAD_SPELLINGS}")
+    common = {"speed": speed, "duration": duration, "dt": dt}
+    if kind == "iso8608":
+        return iso8608(args[0], seed=seed, **common)
+    if kind == "flat":
+        return flat(**common)
+    vals = [_number(a, "value") for a in args]
+    if kind == "bump":
+        return bump(vals[0], length=vals[1] if len(vals) > 1 else None, **common)
+    if kind == "step":
+        return step(vals[0], **common)
+    if kind == "pothole":
+        return pothole(vals[0], **({"length": vals[1]} if len(vals) > 1 else {}), **common)
+    f = dict(zip(("f0", "f1"), vals[1:]))
+    return sweep(vals[0], **f, **common)

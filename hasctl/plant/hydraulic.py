@@ -133,7 +133,7 @@ class HydraulicSuspension(Plant):
         # chambers with volume-dependent compliance; the piston displaces A * susp_vel
         va, vb = self.volumes(s_ext)
         a = p.piston_area
-        car = QuarterCar(p, body_mass=p.body_mass, tyre_contact=self.tyre_contact)
+        car = QuarterCar(p, body_mass=p.body_mass, tyre_contact=self.tyre_contact, stops=True)
         force = a * (pa - pb)
         mech = car.equations(x[0:4], force, v_road)
         v_rel = mech["signals"]["susp_vel"]
@@ -146,7 +146,9 @@ class HydraulicSuspension(Plant):
         signals.update({"actuator_force": force, "p_supply": ps, "p_a": pa, "p_b": pb, "spool": spool,
                         "p_port_a": pva, "p_port_b": pvb, "q_pa": w_pa, "q_at": w_at, "q_pb": w_pb,
                         "q_bt": w_bt, "q_relief": w_relief, "q_leak": w_leak, "q_pump": w_pump + 0 * ps,
-                        "q_line_a": qa, "q_line_b": qb})
+                        "q_line_a": qa, "q_line_b": qb,
+                        "supply_power": (w_pa + w_pb) * g(ps), "pump_power": w_pump * g(ps),
+                        "actuator_power": force * v_rel})
         sources = dict(mech["sources"])
         sources["pump"] = w_pump * g(ps)
         dissipators = dict(mech["dissipators"])
