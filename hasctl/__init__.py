@@ -24,11 +24,15 @@ from .metrics import spectral_rms
 from .modes import modal_analysis
 from .reduction import reduce_model
 from .scaling import scale_model
-from . import metrics, roads
+from .controllers import ConstantController, Controller, LinearController
+from .result import SimulationResult
+from . import metrics, registry, roads
+from .closedloop import simulate
 
 __version__ = "0.1.0"
 
 __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "HydraulicSuspension",
            "PassiveSuspension", "IdealForceSuspension", "SimulationError", "simulate_open_loop",
            "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
-           "scale_model", "metrics", "roads", "__version__"]
+           "scale_model", "metrics", "roads", "registry", "simulate", "SimulationResult", "Controller",
+           "LinearController", "ConstantController", "__version__"]

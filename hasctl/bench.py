@@ -48,7 +48,7 @@ def run_bench(*, duration: float = 10.0, repeats: int = 5, peer_duration: float 
     from .parameters import thesis
     from .plant import HydraulicSuspension
     from .roads import iso8608
-    from .simulate import SUBSTEPS, simulate
+    from .closedloop import SUBSTEPS, simulate
     from .integrators import rosenbrock_step
     from .synthesis import bryson_lqr
 

@@ -173,7 +173,7 @@ def _cmd_simulate(args) -> int:
     from . import registry
     from .parameters import thesis
     from .roads import parse_road
-    from .simulate import simulate
+    from .closedloop import simulate
 
     out_dir = _out_dir(args.out)
     registry.get(args.design)                       # validate before any work

@@ -11,7 +11,7 @@ from hasctl.cli import main
 from hasctl.controllers import ConstantController
 from hasctl.errors import SimulationError
 from hasctl.roads import bump, flat, iso8608
-from hasctl.simulate import simulate
+from hasctl.closedloop import simulate
 from hasctl.synthesis import bryson_lqr
 
 V = 60 / 3.6

@@ -1,6 +1,6 @@
 """Fixed-input simulation of a plant with CasADi CVODES (stiff BDF), and the power audit.
 
-This exercises the plant; the sampled-data closed loop is :mod:`hasctl.simulate`.  The input is
+This exercises the plant; the sampled-data closed loop is :mod:`hasctl.closedloop`.  The input is
 held constant on each interval of the time grid (zero-order hold).  States are integrated in scaled
 form (each divided by the plant's ``state_scale``), so one absolute tolerance fits all of them.
 
