@@ -175,22 +175,28 @@ def _cmd_simulate(args) -> int:
     from .roads import parse_road
     from .closedloop import simulate
 
+    from .parameters import named
+
     out_dir = _out_dir(args.out)
     registry.get(args.design)                       # validate before any work
+    params = named(args.params)
     noise = _parse_noise(args.noise)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed, dt=args.dt)
-    plant, controller = registry.build(args.design, thesis(), dt=args.dt)
+    plant, controller = registry.build(args.design, params, dt=args.dt)
+    if args.noise is None and controller is not None:
+        noise = dict(getattr(controller, "info", {}).get("sensor_noise", {}))    # the design's stated sensors
     res = simulate(plant, controller, road, noise=noise, delay=args.delay, seed=args.seed, engine=args.engine,
                    progress=None if not args.json else sys.stderr.isatty(), name=args.design)
     summary = res.summary()
-    summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh})
+    summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh, "params": params.name})
     files = res.save(out_dir, stem=f"{args.design}") if out_dir is not None else []
     if args.json:
         _emit_json(summary)
         return 0
     from .metrics import METRIC_UNITS
 
-    print(f"{args.design} on {road.name} at {args.speed_kmh:g} km/h, {args.duration:g} s, seed {args.seed}")
+    print(f"{args.design} ({params.name} parameters) on {road.name} at {args.speed_kmh:g} km/h, "
+          f"{args.duration:g} s, seed {args.seed}" + (f", sensor noise {noise}" if noise else ""))
     for k, v in res.metrics.items():
         val = v if isinstance(v, str) else f"{v:.5g}"
         print(f"  {k:28s} {val:>14s} {METRIC_UNITS.get(k, '')}")
@@ -283,9 +289,11 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive_float, default=20.0, metavar="T", help="simulated time [s] (default 20)")
     p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="seed of road and noise (default 1)")
     p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="DT", help="control interval [s] (default 1e-3)")
-    p.add_argument("--noise", action="append", metavar="NAME=STD", help="measurement noise (repeatable)")
+    p.add_argument("--noise", action="append", metavar="NAME=STD",
+                   help="measurement noise (repeatable; default: the design's stated sensor noise)")
     p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
     p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
+    p.add_argument("--params", choices=("thesis", "upgraded"), default="thesis", help="parameter set (default thesis)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
     p.set_defaults(func=_cmd_simulate)

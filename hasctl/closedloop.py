@@ -107,7 +107,7 @@ def _check_inputs(plant: Plant, controller, road: Road, delay: float):
 
 
 def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None, noise: dict | None = None,
-             delay: float = 0.0, seed: int = 0, engine: str = "auto", substeps: int = SUBSTEPS,
+             delay: float = 0.0, seed: int = 0, engine: str = "auto", substeps: int | None = None,
              jacobian_every: int | None = None, progress: bool | None = None,
              travel_limit: float | None = None, name: str = "") -> SimulationResult:
     """Close ``controller`` around ``plant`` on ``road``; return a :class:`~hasctl.result.SimulationResult`.
@@ -129,8 +129,9 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     seed : int
         Seed of the noise.
     engine : {"auto", "fused", "python", "reference"}
-    substeps : int
-        ROS2 steps per control interval (fused and python engines).
+    substeps : int, optional
+        ROS2 steps per control interval (fused and python engines); default the controller's
+        ``info["substeps"]`` if it states one (the LQG does), else :data:`SUBSTEPS`.
     jacobian_every : int, optional
         Substeps sharing one Jacobian (default: all of an interval's).
     progress : bool, optional
@@ -140,6 +141,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     """
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
+    if substeps is None:
+        substeps = int(getattr(controller, "info", {}).get("substeps", SUBSTEPS))
     commands, d = _check_inputs(plant, controller, road, delay)
     lin = controller.as_linear() if isinstance(controller, ConstantController) else controller
     if engine == "auto":
@@ -197,16 +200,17 @@ def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d):
     scale = ca.DM(plant.state_scale)
     z, xi, up, buf = ca.MX.sym("z", n), ca.MX.sym("xi", nk), ca.MX.sym("u_prev", nu), ca.MX.sym("buf", nm * d)
     v, e = ca.MX.sym("v"), ca.MX.sym("e", nm)
-    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nm, nu, 2]
+    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2]
     P = ca.MX.sym("P", sum(sizes))
-    A, B, C, D, m0, u0, lim = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
-    A, B, C, D = (ca.reshape(M, r, c) for M, r, c in ((A, nk, nk), (B, nk, nm), (C, nu, nk), (D, nu, nm)))
+    A, B, C, D, E, m0, u0, lim = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
+    A, B, C, D, E = (ca.reshape(M, r, c) for M, r, c in ((A, nk, nk), (B, nk, nm), (C, nu, nk), (D, nu, nm),
+                                                         (E, nk, nu)))
     if nu:
         m_now = meas(scale * z, ca.vertcat(up, v)) + e
         m_used, buf_next = (buf[:nm], ca.vertcat(buf[nm:], m_now)) if d else (m_now, buf)
         dm = m_used - m0
         u = ca.fmin(ca.fmax(u0 + ca.mtimes(C, xi) + ca.mtimes(D, dm), lim[0]), lim[1])
-        xi_next = ca.mtimes(A, xi) + ca.mtimes(B, dm)
+        xi_next = ca.mtimes(A, xi) + ca.mtimes(B, dm) + ca.mtimes(E, u - u0)
     else:
         u, xi_next, buf_next = ca.MX(0, 1), xi, buf
     z_next = step_fun(z, ca.vertcat(u, v))
@@ -220,7 +224,7 @@ def _pack(lin) -> np.ndarray:
     if lin is None:
         return np.zeros(2)
     return np.concatenate([lin.A.ravel(order="F"), lin.B.ravel(order="F"), lin.C.ravel(order="F"),
-                           lin.D.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper]])
+                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper]])
 
 
 def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress):

@@ -47,11 +47,12 @@ class Controller(Protocol):
 
 @dataclass
 class LinearController:
-    """``xi+ = A xi + B (m - m0)``, ``u = clip(u0 + C xi + D (m - m0), lower, upper)``.
+    """``u = clip(u0 + C xi + D (m - m0), lower, upper)``, ``xi+ = A xi + B (m - m0) + E (u - u0)``.
 
-    ``A (nk, nk)``, ``B (nk, nm)``, ``C (nu, nk)``, ``D (nu, nm)``; ``m0`` the measurements and ``u0``
-    the commands at the operating point.  The state update uses the measurement, not the clipped
-    command (no anti-windup; add it in ``A``, ``B`` if a design needs it).
+    ``A (nk, nk)``, ``B (nk, nm)``, ``C (nu, nk)``, ``D (nu, nm)``, ``E (nk, nu)`` (default zero);
+    ``m0`` the measurements and ``u0`` the commands at the operating point.  ``E`` feeds the command
+    actually applied (after clipping) back into the controller state: an observer-based controller
+    puts its model's input matrix there, so its estimate stays right while the valve saturates.
     """
 
     A: np.ndarray
@@ -66,6 +67,7 @@ class LinearController:
     name: str = "linear"
     lower: float = -1.0
     upper: float = 1.0
+    E: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False, compare=False)
     _xi: np.ndarray = field(default=None, init=False, repr=False)
 
@@ -74,7 +76,8 @@ class LinearController:
         nk, nm, nu = self.A.shape[0] if self.A.size else 0, len(self.measurements), len(self.commands)
         if self.A.size == 0:
             self.A, self.B, self.C = np.zeros((0, 0)), np.zeros((0, nm)), np.zeros((nu, 0))
-        shapes = {"A": (nk, nk), "B": (nk, nm), "C": (nu, nk), "D": (nu, nm)}
+        self.E = np.zeros((nk, nu)) if self.E is None else np.atleast_2d(np.asarray(self.E, float)).reshape(nk, nu)
+        shapes = {"A": (nk, nk), "B": (nk, nm), "C": (nu, nk), "D": (nu, nm), "E": (nk, nu)}
         for key, shape in shapes.items():
             if getattr(self, key).shape != shape:
                 raise ValueError(f"LinearController.{key}: shape {getattr(self, key).shape}, expected {shape}")
@@ -82,7 +85,7 @@ class LinearController:
         self.u0 = np.asarray(self.u0, float).reshape(nu)
         if not (self.dt > 0 and np.isfinite(self.dt)):
             raise ValueError(f"LinearController.dt: {self.dt!r} s must be positive")
-        for key in "ABCD":
+        for key in "ABCDE":
             if not np.all(np.isfinite(getattr(self, key))):
                 raise ValueError(f"LinearController.{key} has non-finite entries")
         self.reset()
@@ -102,9 +105,9 @@ class LinearController:
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         dm = np.asarray(m, float) - self.m0
-        u = self.u0 + self.C @ self._xi + self.D @ dm
-        self._xi = self.A @ self._xi + self.B @ dm
-        return np.clip(u, self.lower, self.upper)
+        u = np.clip(self.u0 + self.C @ self._xi + self.D @ dm, self.lower, self.upper)
+        self._xi = self.A @ self._xi + self.B @ dm + self.E @ (u - self.u0)
+        return u
 
 
 @dataclass

@@ -21,7 +21,8 @@ Time domain, :func:`time_metrics`, over every sample of a run (simulations start
 ``actuator_power_mean``     mean mechanical power of the actuator into the car [W]
 =========================== ===============================================================
 
-Spectral, :func:`spectral_rms`: for a stable linear model with input ``road_velocity`` driven by
+Spectral, :func:`spectral_rms`: for a stable linear model (continuous, or discrete with the road
+velocity held over each sample as in the simulation, ``P = A P A' + B (S / 2dt) B'``) with input ``road_velocity`` driven by
 white noise of one-sided PSD S (an ISO 8608 w = 2 road, :func:`hasctl.roads.velocity_psd`), the state
 covariance P solves ``A P + P A' + B (S/2) B' = 0`` and the output variances are ``diag(C P C')``, on
 the scaled model so that the Lyapunov solve is well conditioned.  The ISO band's upper limit
@@ -165,8 +166,11 @@ def spectral_rms(G: control.StateSpace, *, road_class: str, speed: float, output
     unknown = [n for n in names if n not in G.output_labels]
     if unknown:
         raise ValueError(f"unknown output {unknown[0]!r}; outputs are {', '.join(G.output_labels)}")
-    if G.nstates and np.max(np.linalg.eigvals(G.A).real) >= 0:
-        raise ValueError("spectral_rms needs a stable model")
+    if G.nstates:
+        eig = np.linalg.eigvals(G.A)
+        unstable = np.max(np.abs(eig)) >= 1.0 if G.isdtime(strict=True) else np.max(eig.real) >= 0.0
+        if unstable:
+            raise ValueError("spectral_rms needs a stable model")
     sm = scale_model(G)
     Gs = sm.sys
     j = list(Gs.input_labels).index("road_velocity")
@@ -177,7 +181,11 @@ def spectral_rms(G: control.StateSpace, *, road_class: str, speed: float, output
         raise ValueError(f"output {bad!r} has direct feedthrough from the road velocity: infinite RMS")
     S = velocity_psd(road_class, speed=speed) / sm.su[j] ** 2
     b = Gs.B[:, [j]]
-    P = control.lyap(Gs.A, 0.5 * S * (b @ b.T))
+    if G.isdtime(strict=True):
+        # held white noise: each sample has variance S / (2 dt), as the simulation draws it
+        P = control.dlyap(Gs.A, (S / (2.0 * G.dt)) * (b @ b.T))
+    else:
+        P = control.lyap(Gs.A, 0.5 * S * (b @ b.T))
     C = Gs.C[rows, :]
     var = np.einsum("ij,jk,ik->i", C, P, C)
     return {n: float(np.sqrt(max(v, 0.0)) * sm.sy[r]) for n, v, r in zip(names, var, rows)}

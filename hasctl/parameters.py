@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Parameters", "thesis", "field_info", "changed_fields", "derived"]
+__all__ = ["Parameters", "thesis", "upgraded", "named", "UPGRADE", "field_info", "changed_fields", "derived"]
 
 _INF = math.inf
 _RPM = 2.0 * math.pi / 60.0
@@ -286,6 +286,47 @@ def derived(params: Parameters) -> dict[str, tuple[float, str, str]]:
         "static_spring_extension": (-p.body_mass * p.gravity / p.spring_stiffness, "m",
                                     "-(m_s + m_p) g / k_s"),
     }
+
+
+#: the hardware change of :func:`upgraded`, field -> (factor or value, reason)
+UPGRADE = {
+    "valve_area_gradient": (3.0, "valve x3: the piston's flow A*v at the 0.3 m/s RMS suspension velocity of "
+                                 "an active design on class C at 60 km/h needs about 0.25 of full stroke"),
+    "pump_displacement": (2.0, "pump x2 (70 L/min): the mean piston flow A*|v| of such a design is about 0.8 "
+                               "of the thesis pump's 35 L/min, which leaves nothing for leakage and peaks"),
+    "accumulator_bulk_modulus": (1.5e7, "a gas accumulator, polytropic n = 1.4 at the 10.9 MPa supply: "
+                                        "1.4 p, replacing Table 10's implausible 1.2 GPa"),
+    "accumulator_volume": (1.0e-3, "1 L of gas, so that a 0.1 s flow peak above the pump moves the supply "
+                                   "by about 1 MPa instead of collapsing it"),
+}
+
+
+def upgraded() -> Parameters:
+    """The thesis car with the hydraulic hardware an active design needs (see :data:`UPGRADE`).
+
+    Found by ``designs/hardware_study.py``: with the thesis valve, pump and accumulator every LQR
+    either saturates the valve and collapses the supply or is weak enough to lock the cylinder.
+
+    Examples
+    --------
+    >>> p = upgraded()
+    >>> p.name, round(p.valve_area_gradient / thesis().valve_area_gradient, 6)
+    ('upgraded', 3.0)
+    """
+    base = thesis()
+    changes = {}
+    for name, (value, _) in UPGRADE.items():
+        changes[name] = getattr(base, name) * value if name in ("valve_area_gradient", "pump_displacement") else value
+    return dataclasses.replace(base, name="upgraded", **changes)
+
+
+def named(name: str) -> Parameters:
+    """A named parameter set: ``thesis`` or ``upgraded``."""
+    builders = {"thesis": thesis, "upgraded": upgraded}
+    try:
+        return builders[name]()
+    except KeyError:
+        raise ValueError(f"unknown parameter set {name!r}; sets: {', '.join(builders)}") from None
 
 
 def thesis() -> Parameters:

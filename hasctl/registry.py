@@ -17,9 +17,13 @@ from typing import Callable
 
 import numpy as np
 
+import functools
+import json
+from pathlib import Path
+
 from .controllers import ConstantController
 from .parameters import Parameters
-from .plant import HydraulicSuspension, PassiveSuspension
+from .plant import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
 
 __all__ = ["Design", "register", "names", "get", "build", "DESIGNS"]
 
@@ -35,7 +39,20 @@ class Design:
 
 
 DESIGNS: dict[str, Design] = {}
-_PLANTS = {"hydraulic": HydraulicSuspension, "passive": PassiveSuspension}
+_PLANTS = {"hydraulic": HydraulicSuspension, "passive": PassiveSuspension, "ideal-force": IdealForceSuspension}
+DATA = Path(__file__).with_name("data") / "designs.json"
+
+
+@functools.lru_cache(maxsize=1)
+def choices() -> dict:
+    """The weights chosen by ``designs/lqr_pareto.py`` (``hasctl/data/designs.json``)."""
+    return json.loads(DATA.read_text())
+
+
+def _choice(params: Parameters, design: str) -> tuple[dict, str]:
+    sets = choices()["sets"]
+    name = params.name if params.name in sets else "thesis"
+    return sets[name][design], name
 
 
 def register(name: str, *, summary: str, plant: str = "hydraulic"):
@@ -74,3 +91,44 @@ def _passive(plant, *, dt):
 @register("valve-closed", summary="hydraulic plant with the valve held centred: a hydraulic lock, open loop")
 def _valve_closed(plant, *, dt):
     return ConstantController(u0=np.zeros(1), dt=dt, commands=("valve_command",), name="valve-closed")
+
+
+@register("skyhook", summary="skyhook damping to the sky through the valve: force loop and flow feed-forward "
+                             "(Karnopp 1974), gains from a Pareto sweep")
+def _skyhook(plant, *, dt):
+    from .synthesis.skyhook import skyhook
+
+    c, used = _choice(plant.params, "skyhook")
+    ctrl = skyhook(plant, dt=dt, c_sky=c["c_sky"], force_gain=c["force_gain"], name="skyhook")
+    ctrl.info["weights_from"] = used
+    return ctrl
+
+
+@register("lqr", summary="full-state discrete LQR on the residualised hydraulic model, Bryson weights chosen "
+                         "by a Pareto sweep checked on the nonlinear plant")
+def _lqr(plant, *, dt):
+    from .synthesis import bryson_lqr
+
+    c, used = _choice(plant.params, "lqr")
+    ctrl = bryson_lqr(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="lqr")
+    ctrl.info["weights_from"] = used
+    return ctrl
+
+
+@register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position")
+def _lqg(plant, *, dt):
+    from .synthesis.lqg import lqg
+
+    c, used = _choice(plant.params, "lqr")
+    ctrl = lqg(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="lqg")
+    ctrl.info["weights_from"] = used
+    return ctrl
+
+
+@register("ideal-lqr", summary="ideal-force LQ bound: full-state LQR on the seed 5.3 car with an ideal actuator",
+          plant="ideal-force")
+def _ideal_lqr(plant, *, dt):
+    from .synthesis import bryson_lqr
+
+    b = choices()["ideal"]["bound"]
+    return bryson_lqr(plant, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr")

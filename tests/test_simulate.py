@@ -66,10 +66,14 @@ def test_python_engine_equals_fused_with_noise_and_delay(hydraulic, lqr):
     assert not np.allclose(a.u, c.u)                       # the noise reached the controller
 
 
-def test_delay_shifts_the_measurement(hydraulic, lqr):
+def test_delay_shifts_the_measurement(hydraulic):
+    from hasctl.controllers import LinearController
+
+    soft = LinearController.static_gain([[-20.0]], dt=1e-3, measurements=("susp_travel",),
+                                        commands=("valve_command",), m0=[0.0], u0=[0.0])
     road = bump(0.05, speed=V, duration=1.0)
-    a = simulate(hydraulic, lqr, road)
-    b = simulate(hydraulic, lqr, road, delay=5e-3)
+    a = simulate(hydraulic, soft, road)
+    b = simulate(hydraulic, soft, road, delay=5e-3)
     first = lambda r: int(np.argmax(np.abs(r.u[:, 0]) > 1e-4))   # the first command the bump causes
     assert first(a) > 0 and first(b) == first(a) + 5
 

@@ -1,0 +1,145 @@
+"""Designs: registry, skyhook, LQR, LQG, the ideal-force bound, the parameter sets, the choices."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from hasctl import registry
+from hasctl.cli import main
+from hasctl.metrics import spectral_rms
+from hasctl.parameters import UPGRADE, changed_fields, named, thesis, upgraded
+from hasctl.synthesis import bryson_lqr, closed_loop
+from hasctl.synthesis.lqg import FILTER_NOISE, SENSORS, lqg
+from hasctl.synthesis.skyhook import flow_gain, skyhook
+from hasctl.synthesis.tuning import choose
+
+LIMITS = {"body_acc": 1.0, "susp_travel": 0.04, "tyre_force_dyn": 1000.0}
+NAMES = ["body_acc", "susp_travel", "tyre_force_dyn"]
+V = 60 / 3.6
+
+
+def test_registry_has_the_issue_names():
+    assert {"passive", "skyhook", "lqr", "lqg", "ideal-lqr", "valve-closed"} <= set(registry.names())
+    with pytest.raises(ValueError, match="unknown design"):
+        registry.get("fuzzy")
+
+
+@pytest.mark.parametrize("name", ["skyhook", "lqr", "lqg", "ideal-lqr"])
+@pytest.mark.parametrize("set_name", ["thesis", "upgraded"])
+def test_every_design_is_stable_on_its_linear_model(name, set_name):
+    plant, ctrl = registry.build(name, named(set_name))
+    CL = closed_loop(plant, ctrl)
+    assert np.max(np.abs(CL.poles())) < 1.0
+
+
+def test_upgraded_set_changes_only_the_hydraulic_hardware():
+    assert set(changed_fields(upgraded())) == set(UPGRADE)
+    p = upgraded()
+    assert p.pump_flow == pytest.approx(2 * thesis().pump_flow)
+    with pytest.raises(ValueError, match="unknown parameter set"):
+        named("racing")
+
+
+def test_skyhook_feedforward_matches_the_piston_flow(hydraulic, params):
+    """k_v = A / K_q: with the force loop off the valve passes exactly the piston's flow (linear)."""
+    K = skyhook(hydraulic, dt=1e-3, c_sky=0.0, force_gain=0.0)
+    kq = params.discharge_coefficient * params.valve_full_area * np.sqrt(
+        (hydraulic.reference.state("p_supply") - params.return_pressure) / params.oil_density)
+    assert flow_gain(hydraulic) == pytest.approx(kq, rel=1e-12)
+    assert K.D[0, 1] * kq == pytest.approx(params.piston_area, rel=1e-12)
+
+
+def test_lqg_approaches_lqr_with_precise_sensors(hydraulic):
+    """With sensors 1e6 x better (and the filter on the full model) the estimate is nearly the state:
+    the LQG becomes the LQR (the separation principle, on the full linear plant)."""
+    lq = spectral_rms(closed_loop(hydraulic, bryson_lqr(hydraulic, dt=1e-3, limits=LIMITS)),
+                      road_class="C", speed=V, outputs=NAMES)
+    fine = {k: v * 1e-6 for k, v in FILTER_NOISE.items()}
+    lg = spectral_rms(closed_loop(hydraulic, lqg(hydraulic, dt=1e-3, limits=LIMITS, sensors=fine, filter_model="full")),
+                      road_class="C", speed=V, outputs=NAMES)
+    coarse = spectral_rms(closed_loop(hydraulic, lqg(hydraulic, dt=1e-3, limits=LIMITS)),
+                          road_class="C", speed=V, outputs=NAMES)
+    for n in NAMES:
+        assert lg[n] == pytest.approx(lq[n], rel=1e-3), n
+    assert coarse["body_acc"] >= lq["body_acc"] * (1 - 1e-6)      # estimation costs performance
+
+
+def test_lqg_measures_realistic_sensors(hydraulic):
+    K = lqg(hydraulic, dt=1e-3, limits=LIMITS)
+    assert K.measurements == ("body_acc", "susp_travel", "p_a", "p_b", "spool_pos")
+    assert K.info["sensor_noise"]["p_a"] == 2e4 and K.info["filter_noise"]["p_a"] == 2e5
+    assert np.max(np.abs(K.info["estimator_poles"])) < 1.0
+    with pytest.raises(ValueError, match="sensor"):
+        lqg(hydraulic, dt=1e-3, limits=LIMITS, sensors={"wheel_acc": 1.0})
+
+
+def test_ideal_force_bound_beats_the_hydraulic_linear_design():
+    """The same limits on the ideal actuator: the hydraulic design cannot do better (linear)."""
+    data = registry.choices()
+    bound = data["ideal"]["bound"]
+    assert bound == choose(data["ideal"]["sweep"], travel_max=1.0, tyre_max=1.2)
+    for set_name in ("thesis", "upgraded"):
+        hyd = [c for c in data["sets"][set_name]["lqr_sweep"]
+               if c["ratios"]["susp_travel"] <= 1.0 and c["ratios"]["tyre_force_dyn"] <= 1.2]
+        assert min(c["ratios"]["body_acc"] for c in hyd) >= bound["ratios"]["body_acc"] - 0.01
+
+
+def test_choices_are_consistent_with_their_sweeps():
+    data = registry.choices()
+    assert data["generated_by"] == "designs/lqr_pareto.py"
+    for set_name, d in data["sets"].items():
+        for key, sweep_key in (("lqr", "lqr_sweep"), ("skyhook", "skyhook_sweep")):
+            c = d[key]
+            strip = {k: v for k, v in c.items() if k not in ("nonlinear", "feasible", "screened")}
+            assert strip in d[sweep_key]
+            assert c["screened"] > 1
+
+
+def test_upgraded_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
+    """Issue 5, ISO 8608 class C at 60 km/h (60 s, seed 2, not the selection's seed 1)."""
+    from hasctl.evaluation import evaluate
+
+    r = evaluate("lqr", upgraded(), "iso-c-60")["ratios"]
+    assert r["body_acc_rms"] <= 0.80 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2
+
+
+def test_thesis_hardware_cannot(capsys):
+    """The thesis pump, valve and accumulator: the LQR is worse than passive (the valve saturates,
+    the supply collapses); see designs/acceptance.py."""
+    from hasctl.evaluation import evaluate
+
+    r = evaluate("lqr", thesis(), "iso-c-60")
+    assert r["ratios"]["body_acc_rms"] > 1.0
+    assert r["metrics"]["spool_saturation_fraction"] > 0.02
+    assert np.min(r["result"].output("p_supply")) < 8e6
+
+
+def test_cli_simulate_lqr_json(capsys):
+    assert main(["simulate", "--design", "lqr", "--road", "iso8608:C", "--speed-kmh", "60", "--duration", "2",
+                 "--seed", "1", "--json", "--params", "upgraded"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["params"] == "upgraded" and obj["metrics"]["actuator_force_rms"] > 0
+
+
+def test_cli_lqg_uses_its_stated_sensor_noise(capsys):
+    assert main(["simulate", "--design", "lqg", "--duration", "1", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["info"]["noise"] == SENSORS
+
+
+def test_lqg_small_amplitude_matches_linear_and_cvodes():
+    """Regression: a filter trusting the accelerometer to its sensor noise limit-cycled at ~5 m/s^2
+    on the nonlinear plant whatever the road; designed for FILTER_NOISE it is stable and linear."""
+    from hasctl.closedloop import simulate
+    from hasctl.roads import Road, iso8608
+
+    plant, K = registry.build("lqg", upgraded())
+    road = iso8608("C", speed=V, duration=5.0, seed=2)
+    small = Road(t=road.t, height=0.01 * road.height, velocity=0.01 * road.velocity, speed=road.speed)
+    lin = spectral_rms(closed_loop(plant, K), road_class="C", speed=V, outputs=["body_acc"])["body_acc"]
+    fast = simulate(plant, K, small).metrics["body_acc_rms"]
+    assert fast == pytest.approx(0.01 * lin, rel=0.15)            # 5 s of road: statistical spread
+    ref = simulate(plant, K, small, engine="reference").metrics["body_acc_rms"]
+    assert fast == pytest.approx(ref, rel=5e-3)
