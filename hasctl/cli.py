@@ -88,10 +88,10 @@ def _cmd_linearize(args) -> int:
 
     from .family import PLANTS
     from .modes import format_modes, modal_analysis
-    from .parameters import thesis
+    from .parameters import named
     from .scaling import scale_model
 
-    params = thesis()
+    params = named(args.params)
     if args.sprung_mass is not None:
         params = dataclasses.replace(params, sprung_mass=args.sprung_mass)
     plant = PLANTS[args.plant](params)
@@ -171,11 +171,9 @@ def _parse_noise(items) -> dict:
 
 def _cmd_simulate(args) -> int:
     from . import registry
-    from .parameters import thesis
-    from .roads import parse_road
     from .closedloop import simulate
-
     from .parameters import named
+    from .roads import parse_road
 
     out_dir = _out_dir(args.out)
     registry.get(args.design)                       # validate before any work
@@ -272,6 +270,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--valve-command", type=_finite_float, metavar="U",
                    help="held spool command of the operating point (-1..1, hydraulic only)")
     p.add_argument("--sprung-mass", type=_positive_float, metavar="KG", help="load (default Table 10's 290)")
+    p.add_argument("--params", choices=("thesis", "upgraded"), default="thesis", help="parameter set (default thesis)")
     p.add_argument("--reduce", type=int, metavar="N",
                    help="also reduce to N states by balanced truncation and report the error bound")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np

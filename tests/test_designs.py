@@ -1,6 +1,5 @@
 """Designs: registry, skyhook, LQR, LQG, the ideal-force bound, the parameter sets, the choices."""
 
-import dataclasses
 import json
 
 import numpy as np

@@ -16,7 +16,6 @@ True
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 from .base import Plant

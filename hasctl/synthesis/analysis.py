@@ -75,7 +75,6 @@ def closed_loop(plant: Plant, controller: LinearController | None, *, op: Operat
     Gu = Gd.B[:, cmd_idx]
     C, Dr = Gd.C, Gd.D[:, [j_road]]
     Du = Gd.D[:, cmd_idx]
-    n = Gd.nstates
     if controller is None or not len(cmd_idx):
         return control.ss(Phi, Gr, C, Dr, dt, states=list(Gd.state_labels), inputs=["road_velocity"],
                           outputs=list(Gd.output_labels))
