@@ -14,6 +14,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .result import _plain
+
 __all__ = ["main"]
 
 
@@ -26,20 +28,8 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def _emit_json(obj) -> None:
-    sys.stdout.write(json.dumps(_jsonable(obj), indent=None, sort_keys=False) + "\n")
+    sys.stdout.write(json.dumps(_plain(obj), indent=None, sort_keys=False) + "\n")
 
 
 def _out_dir(path: str | None) -> Path | None:
@@ -69,7 +59,7 @@ def _cmd_reproduce_seed(args) -> int:
     if out_dir is not None:
         files = plot_runs(out, out_dir)
         out.pop("runs")
-        _write_atomic(out_dir / "seed.json", json.dumps(_jsonable(out), indent=1))
+        _write_atomic(out_dir / "seed.json", json.dumps(_plain(out), indent=1))
         _write_atomic(out_dir / "seed.txt", format_report(out) + "\n")
         files += [str(out_dir / "seed.json"), str(out_dir / "seed.txt")]
     if args.json:

@@ -15,6 +15,7 @@ __all__ = ["SimulationResult"]
 
 
 def _plain(obj):
+    """A JSON-ready copy: numpy arrays and scalars to lists and floats, non-finite floats to None."""
     if isinstance(obj, dict):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
