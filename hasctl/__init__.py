@@ -28,6 +28,7 @@ from .controllers import ConstantController, Controller, LinearController
 from .result import SimulationResult
 from . import metrics, registry, roads
 from .closedloop import simulate
+from .synthesis.loopshaping import ncfmargin, ncfsyn
 
 __version__ = "0.1.0"
 
@@ -35,4 +36,4 @@ __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "Hy
            "PassiveSuspension", "IdealForceSuspension", "SimulationError", "simulate_open_loop",
            "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
            "scale_model", "metrics", "roads", "registry", "simulate", "SimulationResult", "Controller",
-           "LinearController", "ConstantController", "__version__"]
+           "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "__version__"]
