@@ -210,6 +210,23 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from . import registry
+    from .parameters import named
+    from .report import DEFAULT_DESIGNS, build_report
+
+    designs = tuple(d.strip() for d in args.designs.split(",") if d.strip()) if args.designs else DEFAULT_DESIGNS
+    for d in designs:
+        registry.get(d)
+    if args.designs and "passive" not in designs:
+        designs = ("passive",) + designs
+    out = _out_dir(args.out)
+    files = build_report(designs=designs, params=named(args.params), out=out,
+                         progress=sys.stderr.isatty())
+    print(f"wrote {len(files)} pages; open {files[0]}")
+    return 0
+
+
 def _cmd_params(args) -> int:
     import dataclasses
 
@@ -296,6 +313,14 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-peers", action="store_true", help="measure hasctl only")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_bench)
+
+    p = add("report", "HTML report: a page per design against passive, and an index comparing them",
+            "hasctl report --params upgraded --out reports/")
+    p.add_argument("--designs", metavar="A,B", help="comma-separated designs (default: all registered)")
+    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded",
+                   help="parameter set (default upgraded: the thesis hardware cannot run an active design)")
+    p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
+    p.set_defaults(func=_cmd_report)
 
     p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

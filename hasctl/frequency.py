@@ -37,7 +37,8 @@ def _channel(G: control.StateSpace, out: str, inp: str, omega) -> np.ndarray:
     sm = scale_model(G)
     i, j = list(G.output_labels).index(out), list(G.input_labels).index(inp)
     sub = sm.sys[i, j]
-    return np.asarray(sub(1j * omega)).reshape(-1) * (sm.sy[i] / sm.su[j])
+    s = np.exp(1j * omega * G.dt) if G.isdtime(strict=True) else 1j * omega    # discrete: z = e^(jw dt)
+    return np.asarray(sub(s)).reshape(-1) * (sm.sy[i] / sm.su[j])
 
 
 def frequency_responses(G: control.StateSpace, *, omega=None) -> dict[str, control.FrequencyResponseData]:

@@ -1,0 +1,153 @@
+"""``hasctl report``: an HTML page per design and an index comparing them, all self-contained.
+
+Each page: the parameter table (from the Parameters metadata), the plant's operating point and modes,
+Bode plots of the road responses (design against passive, the invariant point marked), time
+responses on Alleyne's bump and an ISO 8608 road against passive, the metrics with their ratios to
+passive and the ISO 2631 comfort class, the hydraulic power, warnings, and the design's own figure
+(the LQR's Pareto sweep).  Figures are inline SVG; templates are jinja2; there are no external URLs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from jinja2 import Environment, FileSystemLoader, select_autoescape
+
+from .. import registry
+from ..closedloop import simulate
+from ..controllers import LinearController
+from ..evaluation import SCENARIOS, scenario_road
+from ..frequency import frequency_responses, invariant_point
+from ..metrics import METRIC_UNITS
+from ..modes import modal_analysis
+from ..parameters import Parameters, changed_fields, derived, field_info
+from ..synthesis import closed_loop
+from . import plots
+
+__all__ = ["build_report", "DEFAULT_DESIGNS"]
+
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "ideal-lqr")
+_ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
+                   autoescape=select_autoescape(["html", "j2"]))
+_SCEN = ("iso-c-60", "bump5")
+_OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
+
+
+def _param_rows(params: Parameters):
+    changed = changed_fields(params)
+    rows = []
+    for f in dataclasses.fields(params):
+        if f.name == "name":
+            continue
+        info = field_info(f.name)
+        rows.append({"name": f.name, "value": f"{getattr(params, f.name):.6g}", "unit": info["unit"],
+                     "source": info["source"], "note": info["note"], "changed": f.name in changed})
+    return rows
+
+
+def _linear(plant, ctrl):
+    if ctrl is None:
+        return plant.linearize()
+    if isinstance(ctrl, LinearController):
+        return closed_loop(plant, ctrl)
+    return closed_loop(plant, ctrl.as_linear())
+
+
+def _write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".html")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: bool = True) -> list[str]:
+    """Write ``index.html`` and ``<design>.html`` under ``out``; returns the written paths."""
+    for d in designs:
+        registry.get(d)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"report output {str(out)!r} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    roads = {sc: scenario_road(sc) for sc in _SCEN}
+    passive_plant, _ = registry.build("passive", params)
+    passive_runs = {sc: simulate(passive_plant, None, r, name="passive") for sc, r in roads.items()}
+    fr_passive = frequency_responses(passive_plant.linearize(), omega=_OMEGA)
+    pages, rows = [], []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(designs, desc="report", unit="design", file=sys.stderr, leave=False)
+    for name in designs:
+        plant, ctrl = registry.build(name, params)
+        noise = dict(getattr(ctrl, "info", {}).get("sensor_noise", {})) if ctrl is not None else {}
+        runs = {sc: simulate(plant, ctrl, r, noise=noise, name=name) for sc, r in roads.items()}
+        G = _linear(plant, ctrl)
+        fr = frequency_responses(G, omega=_OMEGA)
+        body_mass = plant.params.body_mass if plant.name == "hydraulic" else plant.params.sprung_mass
+        inv = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
+                              body_mass=body_mass)
+        metrics = []
+        for key in runs["iso-c-60"].metrics:
+            if key == "comfort":
+                continue
+            cells = []
+            for sc in _SCEN:
+                v, p0 = runs[sc].metrics[key], passive_runs[sc].metrics[key]
+                ratio = v / p0 if isinstance(v, float) and isinstance(p0, float) and p0 and np.isfinite(p0) else None
+                cells.append({"value": v, "ratio": ratio})
+            metrics.append({"name": key, "unit": METRIC_UNITS.get(key, ""), "cells": cells})
+        iso = runs["iso-c-60"].metrics
+        piso = passive_runs["iso-c-60"].metrics
+        row = {"name": name, "summary": registry.get(name).summary, "acc": iso["body_acc_rms"] / piso["body_acc_rms"],
+               "travel": iso["susp_travel_rms"] / piso["susp_travel_rms"],
+               "tyre": iso["tyre_load_rms_rel"] / piso["tyre_load_rms_rel"],
+               "bump": runs["bump5"].metrics["body_acc_peak"] / passive_runs["bump5"].metrics["body_acc_peak"],
+               "comfort": iso["comfort"], "power": iso["hydraulic_power_mean"], "warnings": sum(
+                   len(r.warnings) for r in runs.values())}
+        rows.append(row)
+        figures = [
+            ("Road responses, linear closed loop against passive",
+             plots.bode_road({name: fr, "passive": fr_passive}, invariant=inv)),
+            ("Alleyne's 5 cm bump, nonlinear plant",
+             plots.time_compare({name: runs["bump5"], "passive": passive_runs["bump5"]},
+                                [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3),
+                                 ("tyre_force_dyn", "dyn. tyre load [kN]", 1e-3)], title=SCENARIOS["bump5"][0],
+                                t_max=1.5)),
+            ("ISO 8608 class C road, first 5 s, nonlinear plant",
+             plots.time_compare({name: runs["iso-c-60"], "passive": passive_runs["iso-c-60"]},
+                                [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3)],
+                                title=SCENARIOS["iso-c-60"][0], t_max=5.0)),
+        ]
+        if name == "lqr":
+            c = registry.choices()["sets"].get(params.name, registry.choices()["sets"]["thesis"])
+            figures.append(("Weight selection: the LQR Pareto sweep",
+                            plots.pareto(c["lqr_sweep"], c["lqr"], title="210 Bryson designs, ISO 8608 C, 60 km/h")))
+        modes = [m for m in modal_analysis(plant.linearize()) if m.imag >= 0]
+        html = _ENV.get_template("design.html.j2").render(
+            name=name, row=row, params=params, param_rows=_param_rows(params), figures=figures, metrics=metrics,
+            scenarios=[SCENARIOS[s][0] for s in _SCEN], modes=modes, op=plant.reference.as_dict(),
+            warnings={SCENARIOS[sc][0]: r.warnings for sc, r in runs.items()},
+            info=getattr(ctrl, "info", {}) if ctrl is not None else {}, designs=designs, generated=_stamp())
+        path = out / f"{name}.html"
+        _write(path, html)
+        pages.append(str(path))
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    implied = derived(params)
+    index = _ENV.get_template("index.html.j2").render(
+        rows=rows, params=params, tradeoff=plots.tradeoff([r for r in rows if r["name"] != "passive"]),
+        derived=implied, designs=designs, generated=_stamp(), changed=changed_fields(params))
+    _write(out / "index.html", index)
+    return [str(out / "index.html")] + pages
+
+
+def _stamp() -> str:
+    return datetime.datetime.now().strftime("%Y-%m-%d %H:%M")

@@ -1,0 +1,40 @@
+"""The HTML report: pages, self-contained, figures with labels; bad input."""
+
+import re
+
+import pytest
+
+from hasctl.cli import main
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", "--designs", "lqr", "--params", "upgraded", "--out", str(out)]) == 0
+    return out
+
+
+def test_pages_written(report_dir):
+    names = {p.name for p in report_dir.iterdir()}
+    assert {"index.html", "lqr.html", "passive.html"} <= names
+
+
+def test_pages_are_self_contained_with_figures(report_dir):
+    for page in ("index.html", "lqr.html"):
+        html = (report_dir / page).read_text()
+        assert not re.search(r"(src|href)=\"https?://", html), page        # no external URLs
+        assert "<svg" in html
+    lqr = (report_dir / "lqr.html").read_text()
+    assert lqr.count("<svg") >= 4                                           # Bode, bump, ISO, Pareto
+    for label in ("frequency [Hz]", "time [s]", "invariant point", "Pareto"):
+        assert label in lqr, label
+    assert "tyre_load_rms_rel" in lqr and "Parameters" in lqr
+
+
+def test_report_bad_input(tmp_path, capsys):
+    assert main(["report", "--designs", "nonsense"]) == 2
+    f = tmp_path / "f"
+    f.write_text("x")
+    assert main(["report", "--designs", "lqr", "--out", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
