@@ -46,7 +46,7 @@ from .plant.base import Plant
 from .result import SimulationResult
 from .roads import Road
 
-__all__ = ["simulate", "plant_step", "ENGINES"]
+__all__ = ["simulate", "plant_step", "PlantStepper", "ENGINES"]
 
 ENGINES = ("auto", "fused", "python", "reference")
 CHUNK = 1000
@@ -68,6 +68,42 @@ def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_ev
             fun = compiled(rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every))
             cache[key] = (fun, dict(LAST))
     return cache[key]
+
+
+class PlantStepper:
+    """The plant in the loop's protocol: ``reset(x0)``, then ``step(u) -> x`` over one interval ``dt``.
+
+    ``u`` holds the plant's inputs in the order of ``plant.input_names`` (commands, then the road
+    velocity); the step is the compiled :func:`plant_step` (or CVODES with ``reference=True``).
+
+    Examples
+    --------
+    >>> import hasctl
+    >>> plant = hasctl.PassiveSuspension(hasctl.parameters.thesis())
+    >>> s = PlantStepper(plant, dt=1e-3)
+    >>> s.reset()
+    >>> bool(abs(s.step([0.0])[0] - plant.reference.x[0]) < 1e-12)      # at rest on a flat road
+    True
+    """
+
+    def __init__(self, plant: Plant, *, dt: float, substeps: int = SUBSTEPS, reference: bool = False) -> None:
+        self.plant, self.dt = plant, dt
+        self._step, self.info = plant_step(plant, dt=dt, substeps=substeps, reference=reference)
+        self._scale = np.asarray(plant.state_scale, float)
+        self.reset()
+
+    def reset(self, x0=None) -> None:
+        x0 = self.plant.reference.x if x0 is None else np.asarray(x0, float)
+        self._z = x0 / self._scale
+
+    def step(self, u) -> np.ndarray:
+        try:
+            self._z = np.asarray(self._step(self._z, np.asarray(u, float))).ravel()
+        except RuntimeError as exc:
+            raise SimulationError(f"integrator failed on the {self.plant.name} plant: "
+                                  f"{str(exc).splitlines()[-1][:160]}", time=float("nan"),
+                                  state=self._z * self._scale) from None
+        return self._z * self._scale
 
 
 def _measurement_function(plant: Plant, names: tuple[str, ...]) -> ca.Function:
@@ -173,7 +209,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress)
     else:
         meas = _measurement_function(plant, measurements)
-        x, cmd = _run_python(plant, controller, road, x0, eta, d, step_fun, meas, commands, progress)
+        stepper = PlantStepper(plant, dt=road.dt, substeps=substeps, reference=engine == "reference")
+        x, cmd = _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, progress)
     wall = time.perf_counter() - t0 - t_build
     info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
             "jacobian_every": (jacobian_every or substeps) if engine != "reference" else None,
@@ -262,10 +299,9 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
     return X, U
 
 
-def _run_python(plant, controller, road, x0, eta, d, step_fun, meas, commands, progress):
+def _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, progress):
     n, N = len(plant.state_names), len(road.t) - 1
     nu = len(commands)
-    scale = np.asarray(plant.state_scale)
     X = np.empty((N + 1, n))
     X[0] = x0
     U = np.empty((N, nu))
@@ -276,7 +312,7 @@ def _run_python(plant, controller, road, x0, eta, d, step_fun, meas, commands, p
     if d:
         m0 = np.asarray(meas(x0, np.r_[u_prev, 0.0])).ravel()
         line = [m0.copy() for _ in range(d)]
-    z = x0 / scale
+    stepper.reset(x0)
     bar = _bar(progress, N)
     for k in range(N):
         xk = X[k]
@@ -294,14 +330,13 @@ def _run_python(plant, controller, road, x0, eta, d, step_fun, meas, commands, p
         else:
             u = np.zeros(0)
         try:
-            z = np.asarray(step_fun(z, np.r_[u, road.velocity[k]])).ravel()
-        except RuntimeError as exc:
-            raise SimulationError(f"integrator failed on the {plant.name} plant: {str(exc).splitlines()[-1][:160]}",
-                                  time=float(road.t[k]), state=xk) from None
-        if not np.all(np.isfinite(z)):
+            x_next = stepper.step(np.r_[u, road.velocity[k]])
+        except SimulationError as exc:
+            raise SimulationError(str(exc).split(" (t = ")[0], time=float(road.t[k]), state=xk) from None
+        if not np.all(np.isfinite(x_next)):
             raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]),
                                   state=xk)
-        X[k + 1] = z * scale
+        X[k + 1] = x_next
         U[k] = u
         u_prev = u
         if k % CHUNK == CHUNK - 1:
