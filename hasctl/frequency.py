@@ -44,8 +44,9 @@ def _channel(G: control.StateSpace, out: str, inp: str, omega) -> np.ndarray:
 def frequency_responses(G: control.StateSpace, *, omega=None) -> dict[str, control.FrequencyResponseData]:
     """Named responses of a (plant or closed-loop) model with input ``road_velocity``.
 
-    Returns ``road->body_acc`` [(m/s^2)/m], ``road->susp_travel`` [m/m], ``road->tyre_force_dyn`` [N/m]
-    per road height and, when the model has a ``valve_command`` input, ``valve->actuator_force`` [N/-].
+    Returns ``road->body_acc`` [(m/s^2)/m], ``road->body_acc_wk`` (the same, ISO 2631-1 Wk-weighted),
+    ``road->susp_travel`` [m/m], ``road->tyre_force_dyn`` [N/m] per road height and, when the model has
+    a ``valve_command`` input, ``valve->actuator_force`` [N/-].
     ``omega`` in rad/s (default 0.1 ... 1e4, 600 points).
     """
     omega = np.logspace(-1, 4, 600) if omega is None else np.asarray(omega, float)
@@ -56,6 +57,12 @@ def frequency_responses(G: control.StateSpace, *, omega=None) -> dict[str, contr
         if name in G.output_labels:
             h = _channel(G, name, "road_velocity", omega) * (1j * omega)
             out[f"road->{name}"] = control.FrequencyResponseData(h, omega, name=f"road->{name}")
+    if "road->body_acc" in out:     # ISO 2631-1 Wk-weighted body acceleration
+        from .metrics import wk_weighting
+
+        wk = np.asarray(wk_weighting()(1j * omega)).reshape(-1)
+        out["road->body_acc_wk"] = control.FrequencyResponseData(out["road->body_acc"].complex * wk, omega,
+                                                                 name="road->body_acc_wk")
     if "valve_command" in G.input_labels and "actuator_force" in G.output_labels:
         h = _channel(G, "actuator_force", "valve_command", omega)
         out["valve->actuator_force"] = control.FrequencyResponseData(h, omega, name="valve->actuator_force")

@@ -26,7 +26,7 @@ def test_pages_are_self_contained_with_figures(report_dir):
         assert "<svg" in html
     lqr = (report_dir / "lqr.html").read_text()
     assert lqr.count("<svg") >= 4                                           # Bode, bump, ISO, Pareto
-    for label in ("frequency [Hz]", "time [s]", "invariant point", "Pareto"):
+    for label in ("frequency [Hz]", "time [s]", "invariant point", "Pareto", "Wk-weighted"):
         assert label in lqr, label
     assert "tyre_load_rms_rel" in lqr and "Parameters" in lqr
 

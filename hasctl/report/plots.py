@@ -25,6 +25,7 @@ def svg(fig) -> str:
 
 
 _LABELS = {"road->body_acc": "|body acc / road| [1/s²]",
+           "road->body_acc_wk": "|Wk · body acc / road| [1/s²]",
            "road->susp_travel": "|travel / road| [-]",
            "road->tyre_force_dyn": "|tyre load / road| [N/m]"}
 
@@ -39,7 +40,9 @@ def bode_road(curves: dict[str, dict], *, invariant: tuple[float, float] | None 
             f = fr[key].omega / (2 * np.pi)
             ax.loglog(f, np.abs(fr[key].complex), label=label)
         ax.set_ylabel(_LABELS[key], fontsize=8)
-        ax.set_title({"road->body_acc": "road height -> body acceleration", "road->susp_travel":
+        ax.set_title({"road->body_acc": "road height -> body acceleration",
+                      "road->body_acc_wk": "road height -> ISO 2631-1 Wk-weighted body acceleration",
+                      "road->susp_travel":
                       "road height -> suspension travel", "road->tyre_force_dyn": "road height -> dynamic tyre load"}[key],
                      fontsize=8)
         if key == "road->body_acc" and invariant is not None:

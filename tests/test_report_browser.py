@@ -1,0 +1,48 @@
+"""The report in a real browser: headless Chromium (Debian's package) via Playwright.
+
+Each page loads without console errors and every figure renders with a non-zero size; a screenshot
+of each is saved next to the pages.  Skips with a message where Chromium or Playwright is absent
+(.ci/run installs Chromium).
+"""
+
+import shutil
+
+import pytest
+
+from hasctl.cli import main
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync"]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if CHROMIUM is None:
+        pytest.skip("headless Chromium not found (Debian package 'chromium'); the browser test needs it")
+    playwright = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (test extra)")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+def test_every_page_renders_its_figures(browser, tmp_path):
+    out = tmp_path / "report"
+    assert main(["report", "--designs", "lqr,skyhook", "--out", str(out)]) == 0
+    pages = sorted(out.glob("*.html"))
+    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html"}
+    for page_file in pages:
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        errors = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(page_file.as_uri())
+        sizes = page.eval_on_selector_all(
+            "figure svg", "els => els.map(e => [e.getBoundingClientRect().width, e.getBoundingClientRect().height])")
+        shot = out / f"{page_file.stem}.png"
+        page.screenshot(path=str(shot), full_page=True)
+        page.close()
+        assert not errors, (page_file.name, errors)
+        assert sizes and all(w > 50 and h > 50 for w, h in sizes), (page_file.name, sizes)
+        assert shot.stat().st_size > 10_000
