@@ -17,7 +17,7 @@ from __future__ import annotations
 from . import registry
 from .closedloop import simulate
 from .parameters import Parameters
-from .roads import bump, iso8608
+from .roads import bump, iso8608, step
 
 __all__ = ["SCENARIOS", "scenario_road", "evaluate", "ACCEPTANCE"]
 
@@ -28,6 +28,7 @@ SCENARIOS = {
     "iso-c-60-short": ("ISO 8608 class C at 60 km/h, 10 s, seed 7", lambda: iso8608("C", speed=V60, duration=10.0, seed=7)),
     "bump5": ("Alleyne's 5 cm 1 - cos bump (0.25 s) at 60 km/h", lambda: bump(0.05, speed=V60, duration=2.0)),
     "bump8-30": ("8 cm bump over 2 m at 30 km/h", lambda: bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)),
+    "step5": ("the seed's road step, 5 cm at 60 km/h", lambda: step(0.05, speed=V60, duration=2.0)),
 }
 
 #: issue 5's acceptance: (scenario, metric, bound on the ratio to passive)

@@ -35,7 +35,7 @@ __all__ = ["build_report", "DEFAULT_DESIGNS"]
 DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "ideal-lqr")
 _ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                    autoescape=select_autoescape(["html", "j2"]))
-_SCEN = ("iso-c-60", "bump5")
+_SCEN = ("iso-c-60", "bump5", "step5")
 _OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
 
 
@@ -119,11 +119,21 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
                                 [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3),
                                  ("tyre_force_dyn", "dyn. tyre load [kN]", 1e-3)], title=SCENARIOS["bump5"][0],
                                 t_max=1.5)),
+            ("The seed's scenario, a 5 cm road step, nonlinear plant",
+             plots.time_compare({name: runs["step5"], "passive": passive_runs["step5"]},
+                                [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3)],
+                                title=SCENARIOS["step5"][0], t_max=2.0)),
             ("ISO 8608 class C road, first 5 s, nonlinear plant",
              plots.time_compare({name: runs["iso-c-60"], "passive": passive_runs["iso-c-60"]},
                                 [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3)],
                                 title=SCENARIOS["iso-c-60"][0], t_max=5.0)),
         ]
+        if plant.name == "hydraulic":
+            figures.append(("Hydraulics on the ISO road: supply and chamber pressures, spool (first 5 s)",
+                            plots.time_compare({name: runs["iso-c-60"]},
+                                               [("p_supply", "supply [MPa]", 1e-6), ("p_a", "p_a [MPa]", 1e-6),
+                                                ("p_b", "p_b [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
+                                               title="valve saturation and supply droop show here", t_max=5.0)))
         if name == "lqr":
             c = registry.choices()["sets"].get(params.name, registry.choices()["sets"]["thesis"])
             figures.append(("Weight selection: the LQR Pareto sweep",
