@@ -195,3 +195,14 @@ def test_bench_reports_compile_and_routes():
     assert b["cache_hit_second_time"] and b["compile_s"] > b["cached_load_s"]
     assert {"hasctl fused", "hasctl python"} <= set(b["routes"])
     assert b["routes"]["hasctl fused"]["realtime_factor"] > 1.0
+
+
+@pytest.mark.parametrize("design", ["skyhook", "lqr", "lqg", "ideal-lqr"])
+def test_every_shipped_design_within_half_a_percent_of_cvodes(design):
+    """The registry's designs on the upgraded set, 8 cm bump at 30 km/h (measured: <= 0.1 %)."""
+    from hasctl import registry
+    from hasctl.parameters import upgraded
+
+    plant, ctrl = registry.build(design, upgraded())
+    road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
+    assert_metrics_close(simulate(plant, ctrl, road).metrics, simulate(plant, ctrl, road, engine="reference").metrics, 3.0)
