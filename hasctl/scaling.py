@@ -77,9 +77,9 @@ class ScaledModel:
 
     def controller_to_physical(self, K: control.StateSpace, *, inputs: list[str], outputs: list[str]
                                ) -> control.StateSpace:
-        """A controller from scaled measurements (``inputs``) to scaled commands (``outputs``),
-        rewritten to act on physical measurements and give physical commands."""
-        y_scale = dict(zip(self.physical.output_labels, self.sy))
+        """A controller from scaled measurements (``inputs``: output or state names) to scaled commands
+        (``outputs``), rewritten to act on physical measurements and give physical commands."""
+        y_scale = {**dict(zip(self.physical.state_labels, self.sx)), **dict(zip(self.physical.output_labels, self.sy))}
         u_scale = dict(zip(self.physical.input_labels, self.su))
         try:
             sy_in = np.array([y_scale[n] for n in inputs])
