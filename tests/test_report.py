@@ -28,7 +28,7 @@ def test_pages_are_self_contained_with_figures(report_dir):
     assert lqr.count("<svg") >= 4                                           # Bode, bump, ISO, Pareto
     for label in ("frequency [Hz]", "time [s]", "invariant point", "Pareto", "Wk-weighted"):
         assert label in lqr, label
-    assert "tyre_load_rms_rel" in lqr and "Parameters" in lqr
+    assert "tyre_load_rms_rel" in lqr and "Parameters" in lqr and "Operating point" in lqr
 
 
 def test_report_bad_input(tmp_path, capsys):
