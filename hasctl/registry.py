@@ -132,3 +132,14 @@ def _ideal_lqr(plant, *, dt):
 
     b = choices()["ideal"]["bound"]
     return bryson_lqr(plant, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr")
+
+
+@register("mpc", summary="linear MPC (5 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
+                         "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
+def _mpc(plant, *, dt):
+    from .synthesis.mpc import LinearMPC
+
+    c, used = _choice(plant.params, "lqr")
+    ctrl = LinearMPC(plant=plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="mpc")
+    ctrl.info["weights_from"] = used
+    return ctrl

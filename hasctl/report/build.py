@@ -32,7 +32,7 @@ from . import plots
 
 __all__ = ["build_report", "DEFAULT_DESIGNS"]
 
-DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "ideal-lqr")
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "mpc", "ideal-lqr")
 _ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                    autoescape=select_autoescape(["html", "j2"]))
 _SCEN = ("iso-c-60", "bump5", "step5")
@@ -56,6 +56,8 @@ def _linear(plant, ctrl):
         return plant.linearize()
     if isinstance(ctrl, LinearController):
         return closed_loop(plant, ctrl)
+    if hasattr(ctrl, "linear_equivalent"):         # MPC: the unconstrained law
+        return closed_loop(plant, ctrl.linear_equivalent())
     return closed_loop(plant, ctrl.as_linear())
 
 

@@ -1,0 +1,255 @@
+"""Linear MPC on the residualised, scaled model: a condensed QP solved by qpOASES through CasADi.
+
+Model: the LQR's design model (:func:`hasctl.synthesis.lqr.lq_design`: scaled, residualised) discretised
+at the MPC sample time ``ts`` (default 5 ms, a multiple of the loop's ``dt``); the command is held for
+``ts``.  Cost over the horizon ``N``: the LQR's Bryson stage cost (outputs and command, with the
+cross term) plus the terminal cost ``x_N' P x_N`` with P from the DARE, so that without active
+constraints the first move *is* the discrete LQR move (``tests/test_mpc.py`` holds it to 1e-6).
+
+Constraints: ``|u| <= 1`` (hard, the spool stroke); suspension travel within ``+-travel_budget``
+(default 40 mm), dynamic tyre load above ``-(1 - margin)`` of the static load (no lift-off) and the
+chamber pressures between the vapour pressure and the relief setting — all soft, with slacks priced
+by an exact (L1) penalty plus a small quadratic term, so the QP is always feasible.
+
+Every solution is checked by its KKT residual (stationarity, primal feasibility, complementarity);
+a solver failure, a residual above ``kkt_tol`` or an exceeded time budget falls back to the LQR move,
+and ``info["fallbacks"]`` counts such steps.  The road is not previewed (``mpc``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import control
+import numpy as np
+import scipy.linalg
+
+from ..plant.base import Plant
+from .lqr import dlqr, lq_design
+
+__all__ = ["MPCSettings", "LinearMPC", "kkt_residual"]
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Settings of :class:`LinearMPC` (SI)."""
+
+    ts: float = 5e-3
+    horizon: int = 20
+    travel_budget: float = 0.04
+    tyre_margin: float = 0.1
+    penalty: float = 1e3            # exact-penalty price of a unit slack (scaled units)
+    slack_quadratic: float = 1.0
+    kkt_tol: float = 1e-6
+    time_budget: float = 5e-3       # s per solve before falling back
+    solver: str = "qpoases"
+
+    def __post_init__(self):
+        for name in ("ts", "travel_budget", "penalty", "kkt_tol", "time_budget"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"MPCSettings.{name}: {v!r} must be positive")
+        if not (isinstance(self.horizon, int) and self.horizon >= 1):
+            raise ValueError(f"MPCSettings.horizon: {self.horizon!r} must be a positive integer")
+        if not 0 <= self.tyre_margin < 1:
+            raise ValueError(f"MPCSettings.tyre_margin: {self.tyre_margin!r} must be in [0, 1)")
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level writes to stdout (file descriptor 1) for the block."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def kkt_residual(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x) -> float:
+    """Largest violation of the KKT conditions of ``min x'Hx/2 + g'x, lba <= Ax <= uba, lbx <= x <= ubx``
+    (CasADi's sign convention: ``H x + g + A' lam_a + lam_x = 0``, positive multipliers at upper bounds)."""
+    stat = np.abs(H @ x + g + A.T @ lam_a + lam_x).max(initial=0.0)
+    ax = A @ x
+    prim = max(np.maximum(lba - ax, 0).max(initial=0.0), np.maximum(ax - uba, 0).max(initial=0.0),
+               np.maximum(lbx - x, 0).max(initial=0.0), np.maximum(x - ubx, 0).max(initial=0.0))
+    # complementarity: a positive multiplier needs the upper bound active, a negative one the lower
+    def comp(lam, lo, hi, v):
+        gap_hi = np.where(np.isfinite(hi), hi - v, 0.0)      # an infinite bound cannot be active
+        gap_lo = np.where(np.isfinite(lo), v - lo, 0.0)
+        return np.abs(np.where(lam > 0, lam * gap_hi, -lam * gap_lo))
+
+    comp_a, comp_x = comp(lam_a, lba, uba, ax), comp(lam_x, lbx, ubx, x)
+    return float(max(stat, prim, comp_a.max(initial=0.0), comp_x.max(initial=0.0)))
+
+
+@dataclass
+class LinearMPC:
+    """Linear MPC in the loop's protocol: ``reset()``, ``step(t, m) -> u`` (measures the full state)."""
+
+    plant: Plant
+    dt: float
+    limits: dict
+    command_limit: float = 1.0
+    settings: MPCSettings = field(default_factory=MPCSettings)
+    name: str = "mpc"
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        s = self.settings
+        every = s.ts / self.dt
+        if abs(every - round(every)) > 1e-9 or round(every) < 1:
+            raise ValueError(f"MPC sample time {s.ts:g} s must be a multiple of the loop's dt {self.dt:g} s")
+        self.every = int(round(every))
+        plant = self.plant
+        op = plant.reference
+        d = lq_design(plant, dt=s.ts, limits=self.limits, command_limit=self.command_limit, op=op)
+        sm, G = d.scaled, d.model
+        self.measurements = plant.state_names
+        self.commands = (d.command,)
+        self._op = op
+        self._slow = [plant.state_names.index(n) for n in d.states]
+        self._sx = sm.sx[self._slow]
+        j = plant.input_index(d.command)
+        self._su = sm.su[j]
+        Phi, Gam = G.A, G.B[:, [0]]
+        n, N = Phi.shape[0], s.horizon
+        # stage cost from the LQR design (y = Cz x + Dz u, Bryson weights) and the DARE terminal cost
+        rows = [list(G.output_labels).index(k) for k in self.limits]
+        w = np.array([(sm.sy[list(sm.physical.output_labels).index(k)] / self.limits[k]) ** 2 for k in self.limits])
+        Cz, Dz = G.C[rows], G.D[rows][:, [0]]
+        Q = Cz.T @ np.diag(w) @ Cz
+        Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(n)
+        R = np.array([[(self._su / self.command_limit) ** 2]]) + Dz.T @ np.diag(w) @ Dz
+        Nx = Cz.T @ np.diag(w) @ Dz
+        K, P, _ = dlqr(Phi, Gam, Q, R, Nx)
+        self._K = np.asarray(K)
+        # condensed prediction x_k = Phi^k x0 + sum Phi^(k-1-i) Gam u_i, k = 1..N
+        Phik = [np.linalg.matrix_power(Phi, k) for k in range(N + 1)]
+        Sx = np.vstack([Phik[k] for k in range(1, N + 1)])
+        Su = np.zeros((N * n, N))
+        for k in range(1, N + 1):
+            for i in range(k):
+                Su[(k - 1) * n:k * n, [i]] = Phik[k - 1 - i] @ Gam
+        # state sequence x_0..x_{N-1} for the stage costs
+        Sx0 = np.vstack([Phik[k] for k in range(0, N)])
+        Su0 = np.vstack([np.zeros((n, N)), Su[:-n]])
+        Qb = scipy.linalg.block_diag(*([Q] * N))
+        Nb = scipy.linalg.block_diag(*([Nx] * N))
+        Rb = np.kron(np.eye(N), R)
+        Hu = Su0.T @ Qb @ Su0 + Rb + Su0.T @ Nb + Nb.T @ Su0
+        SxN, SuN = Sx[-n:], Su[-n:]
+        Hu += SuN.T @ P @ SuN
+        self._Fu = Su0.T @ Qb @ Sx0 + Nb.T @ Sx0 + SuN.T @ P @ SxN          # g_u = Fu x0
+        # constrained outputs on x_1..x_N: travel, tyre load, chamber pressures (scaled)
+        out = list(G.output_labels)
+        sy_of = {k: sm.sy[list(sm.physical.output_labels).index(k)] for k in ("susp_travel", "tyre_force_dyn", "p_a", "p_b")}
+        Ct = G.C[[out.index("susp_travel")]]
+        Cf = G.C[[out.index("tyre_force_dyn")]]
+        Cpa, Cpb = G.C[[out.index("p_a")]], G.C[[out.index("p_b")]]
+        blk = lambda C: np.kron(np.eye(N), C)   # noqa: E731
+        self._rows = {"travel": (blk(Ct) @ Sx, blk(Ct) @ Su), "tyre": (blk(Cf) @ Sx, blk(Cf) @ Su),
+                      "pa": (blk(Cpa) @ Sx, blk(Cpa) @ Su), "pb": (blk(Cpb) @ Sx, blk(Cpb) @ Su)}
+        p = plant.params
+        static_tyre = -p.tyre_stiffness * op.state("tyre_ext")
+        self._bounds = {"travel": s.travel_budget / sy_of["susp_travel"],
+                        "tyre_low": -(1 - s.tyre_margin) * static_tyre / sy_of["tyre_force_dyn"],
+                        "p_low": (p.vapour_pressure - op.output("p_a")) / sy_of["p_a"],
+                        "p_high": (p.return_pressure + p.relief_cracking_pressure - op.output("p_a")) / sy_of["p_a"]}
+        # decision z = [u (N), s_travel (N), s_tyre (N), s_p (N)] (scaled); slacks >= 0
+        ns = 3 * N
+        nz = N + ns
+        H = np.zeros((nz, nz))
+        H[:N, :N] = Hu
+        H[N:, N:] = s.slack_quadratic * np.eye(ns)
+        self._H = 0.5 * (H + H.T) * 2.0      # qpsol minimises z'Hz/2 + g'z
+        self._gs = np.concatenate([np.zeros(N), s.penalty * np.ones(ns)])
+        I, Z = np.eye(N), np.zeros((N, N))
+        Tt, Tf, Ta, Tb = (self._rows[k][1] for k in ("travel", "tyre", "pa", "pb"))
+        self._A = np.block([[Tt, -I, Z, Z], [-Tt, -I, Z, Z], [-Tf, Z, -I, Z],
+                            [Ta, Z, Z, -I], [-Ta, Z, Z, -I], [Tb, Z, Z, -I], [-Tb, Z, Z, -I]])
+        ulim = self.command_limit / self._su
+        self._lbx = np.concatenate([-ulim * np.ones(N), np.zeros(ns)])
+        self._ubx = np.concatenate([ulim * np.ones(N), np.inf * np.ones(ns)])
+        opts = {"printLevel": "none", "error_on_fail": False} if s.solver == "qpoases" else {"error_on_fail": False}
+        with _quiet_stdout():      # qpOASES prints its banner on stdout, which --json must keep clean
+            self._solver = ca.conic("mpc_qp", s.solver, {"h": ca.DM(self._H).sparsity(),
+                                                        "a": ca.DM(self._A).sparsity()}, opts)
+        self.info = {"limits": dict(self.limits), "command_limit": self.command_limit, "settings": s,
+                     "fallbacks": 0, "solves": 0, "solve_times": [], "kkt_max": 0.0, "active_travel": 0,
+                     "lqr_gain_scaled": self._K, "substeps": 8}
+        self.reset()
+
+    def linear_equivalent(self):
+        """The unconstrained MPC is the LQR of the same weights; at the loop rate for linear analysis
+        (the MPC itself holds its move for ``ts``)."""
+        from .lqr import bryson_lqr
+
+        return bryson_lqr(self.plant, dt=self.dt, limits=self.limits, command_limit=self.command_limit,
+                          name=f"{self.name} (unconstrained: LQR)")
+
+    # --- protocol ------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self._k = 0
+        self._u = np.zeros(1)
+        self._z0 = None
+        self.info.update(fallbacks=0, solves=0, solve_times=[], kkt_max=0.0, active_travel=0)
+
+    def _x0(self, m):
+        return (np.asarray(m, float) - self._op.x)[self._slow] / self._sx
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, dict]:
+        """First move (scaled) and solver data for the scaled design state ``x0``."""
+        N = self.settings.horizon
+        g = self._gs.copy()
+        g[:N] = 2.0 * (self._Fu @ x0)          # the QP is z'Hz/2 + g'z with H = 2 Hu
+        b = self._bounds
+        tr_x, fx, pa_x, pb_x = (self._rows[k][0] @ x0 for k in ("travel", "tyre", "pa", "pb"))
+        uba = np.concatenate([b["travel"] - tr_x, b["travel"] + tr_x, -b["tyre_low"] + fx,
+                              b["p_high"] - pa_x, -b["p_low"] + pa_x, b["p_high"] - pb_x, -b["p_low"] + pb_x])
+        lba = -np.inf * np.ones_like(uba)
+        args = {"h": self._H, "g": g, "a": self._A, "lba": lba, "uba": uba, "lbx": self._lbx, "ubx": self._ubx}
+        if self._z0 is not None:
+            args["x0"] = self._z0
+        t0 = time.perf_counter()
+        if self.info.get("solves", 0) == 0:
+            with _quiet_stdout():
+                sol = self._solver(**args)
+        else:
+            sol = self._solver(**args)
+        dt = time.perf_counter() - t0
+        z = np.asarray(sol["x"]).ravel()
+        kkt = kkt_residual(self._H, g, self._A, lba, uba, self._lbx, self._ubx, z,
+                           np.asarray(sol["lam_a"]).ravel(), np.asarray(sol["lam_x"]).ravel())
+        ok = bool(self._solver.stats()["success"]) and np.all(np.isfinite(z))
+        return z, {"time": dt, "kkt": kkt, "success": ok, "slack_travel": float(np.max(z[N:2 * N]))}
+
+    def step(self, t: float, m: np.ndarray) -> np.ndarray:
+        if self._k % self.every == 0:
+            x0 = self._x0(m)
+            z, st = self.solve(x0)
+            self.info["solves"] += 1
+            self.info["solve_times"].append(st["time"])
+            self.info["kkt_max"] = max(self.info["kkt_max"], st["kkt"] if np.isfinite(st["kkt"]) else np.inf)
+            N = self.settings.horizon
+            if st["success"] and st["kkt"] <= self.settings.kkt_tol * max(1.0, np.abs(self._Fu @ x0).max())\
+                    and st["time"] <= self.settings.time_budget:
+                u = z[0]
+                self._z0 = np.concatenate([z[1:N], z[N - 1:N], z[N:]])        # shifted warm start
+                self.info["active_travel"] += int(st["slack_travel"] > 1e-9)
+            else:
+                u = float(-(self._K @ x0)[0])                                 # LQR fallback
+                self.info["fallbacks"] += 1
+                self._z0 = None
+            self._u = np.array([np.clip(u * self._su, -1.0, 1.0)])
+        self._k += 1
+        return self._u.copy()

@@ -1,0 +1,72 @@
+"""Linear MPC: equals the LQR when no constraint is active, KKT-checked solutions, the travel
+budget, fallback counting."""
+
+import numpy as np
+import pytest
+
+from hasctl import registry
+from hasctl.closedloop import simulate
+from hasctl.parameters import upgraded
+from hasctl.roads import bump
+from hasctl.synthesis import bryson_lqr
+from hasctl.synthesis.mpc import LinearMPC, MPCSettings, kkt_residual
+
+
+@pytest.fixture(scope="module")
+def setup():
+    params = upgraded()
+    plant, _ = registry.build("lqr", params)
+    c = registry.choices()["sets"]["upgraded"]["lqr"]
+    return plant, c
+
+
+@pytest.mark.parametrize("kick", [("v_body", 1e-4), ("p_a", 2e3), ("spring_ext", 1e-5)])
+def test_unconstrained_mpc_is_the_dlqr_move(setup, kick):
+    """With the DARE terminal cost and no active constraint, the first move is the LQR's (1e-6)."""
+    plant, c = setup
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                    settings=MPCSettings(ts=1e-3, time_budget=10.0))       # no timing dependence here
+    lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    x = plant.reference.x.copy()
+    x[plant.state_index(kick[0])] += kick[1]
+    mpc.reset()
+    u_mpc, u_lqr = mpc.step(0.0, x)[0], lqr.step(0.0, x)[0]
+    assert u_mpc == pytest.approx(u_lqr, rel=1e-6, abs=1e-12)
+    assert mpc.info["fallbacks"] == 0 and mpc.info["kkt_max"] < 1e-9
+
+
+def test_kkt_residual_on_a_known_qp():
+    """min (x - 2)^2 s.t. x <= 1: x* = 1, multiplier 2 (CasADi convention H x + g + A' lam = 0)."""
+    H, g, A = np.array([[2.0]]), np.array([-4.0]), np.array([[1.0]])
+    args = (H, g, A, np.array([-np.inf]), np.array([1.0]), np.array([-np.inf]), np.array([np.inf]))
+    assert kkt_residual(*args, np.array([1.0]), np.array([2.0]), np.array([0.0])) == pytest.approx(0.0, abs=1e-15)
+    assert kkt_residual(*args, np.array([1.0]), np.array([1.0]), np.array([0.0])) == pytest.approx(1.0)
+    assert kkt_residual(*args, np.array([0.5]), np.array([2.0]), np.array([0.0])) > 0.5     # complementarity
+
+
+def test_mpc_keeps_the_travel_budget_where_the_lqr_does_not(setup):
+    """Issue 7: on bump:0.08:2 at 30 km/h the LQR uses more than 40 mm; the MPC at most 42 mm."""
+    plant, c = setup
+    road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
+    lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    assert simulate(plant, lqr, road).metrics["susp_travel_peak"] > 0.040
+    res = simulate(plant, mpc, road)
+    assert res.metrics["susp_travel_peak"] <= 0.042
+    assert mpc.info["solves"] == 600 and mpc.info["kkt_max"] < 1e-6
+
+
+def test_fallback_to_lqr_is_counted(setup):
+    plant, c = setup
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                    settings=MPCSettings(time_budget=1e-9))          # no solve can be this fast
+    res = simulate(plant, mpc, bump(0.05, speed=60 / 3.6, duration=0.5))
+    assert mpc.info["fallbacks"] == mpc.info["solves"] == 100
+    assert np.all(np.isfinite(res.u))
+
+
+def test_settings_are_validated():
+    with pytest.raises(ValueError, match="horizon"):
+        MPCSettings(horizon=0)
+    with pytest.raises(ValueError, match="tyre_margin"):
+        MPCSettings(tyre_margin=1.5)
