@@ -308,6 +308,8 @@ def _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, pr
     u_prev = np.asarray(getattr(controller, "u0", np.zeros(nu)), float).reshape(nu)
     if controller is not None:
         controller.reset()
+        if getattr(controller, "wants_road", False):     # a preview controller sees the road ahead
+            controller.set_road(road)
     line = []
     if d:
         m0 = np.asarray(meas(x0, np.r_[u_prev, 0.0])).ravel()

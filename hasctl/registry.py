@@ -143,3 +143,15 @@ def _mpc(plant, *, dt):
     ctrl = LinearMPC(plant=plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="mpc")
     ctrl.info["weights_from"] = used
     return ctrl
+
+
+@register("mpc-preview", summary="the MPC with road preview: the road ahead over the horizon (a preview sensor at "
+                                 "the vehicle's speed) enters the prediction")
+def _mpc_preview(plant, *, dt):
+    from .synthesis.mpc import LinearMPC
+
+    c, used = _choice(plant.params, "lqr")
+    ctrl = LinearMPC(plant=plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="mpc-preview",
+                     preview=True)
+    ctrl.info["weights_from"] = used
+    return ctrl

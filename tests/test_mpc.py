@@ -70,3 +70,21 @@ def test_settings_are_validated():
         MPCSettings(horizon=0)
     with pytest.raises(ValueError, match="tyre_margin"):
         MPCSettings(tyre_margin=1.5)
+
+
+def test_preview_helps(setup):
+    """The road ahead in the prediction: lower body acceleration than the same MPC without it."""
+    from hasctl.evaluation import evaluate
+
+    a = evaluate("mpc", upgraded(), "iso-c-60-short")["ratios"]
+    b = evaluate("mpc-preview", upgraded(), "iso-c-60-short")["ratios"]
+    assert b["body_acc_rms"] < 0.9 * a["body_acc_rms"]
+
+
+def test_preview_road_must_match_the_loop(setup):
+    from hasctl.roads import flat
+
+    plant, c = setup
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True)
+    with pytest.raises(ValueError, match="sample time"):
+        mpc.set_road(flat(speed=10.0, duration=1.0, dt=2e-3))

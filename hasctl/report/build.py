@@ -32,7 +32,7 @@ from . import plots
 
 __all__ = ["build_report", "DEFAULT_DESIGNS"]
 
-DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "mpc", "ideal-lqr")
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "mpc", "mpc-preview", "ideal-lqr")
 _ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                    autoescape=select_autoescape(["html", "j2"]))
 _SCEN = ("iso-c-60", "bump5", "step5")

@@ -13,7 +13,9 @@ by an exact (L1) penalty plus a small quadratic term, so the QP is always feasib
 
 Every solution is checked by its KKT residual (stationarity, primal feasibility, complementarity);
 a solver failure, a residual above ``kkt_tol`` or an exceeded time budget falls back to the LQR move,
-and ``info["fallbacks"]`` counts such steps.  The road is not previewed (``mpc``).
+and ``info["fallbacks"]`` counts such steps.  ``mpc`` does not preview the road; ``mpc-preview``
+(``preview=True``) adds the road velocity a preview sensor sees over the horizon (the road ahead at
+the vehicle's speed, averaged over each MPC interval) to the prediction.
 """
 
 from __future__ import annotations
@@ -102,6 +104,7 @@ class LinearMPC:
     command_limit: float = 1.0
     settings: MPCSettings = field(default_factory=MPCSettings)
     name: str = "mpc"
+    preview: bool = False
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -121,7 +124,7 @@ class LinearMPC:
         self._sx = sm.sx[self._slow]
         j = plant.input_index(d.command)
         self._su = sm.su[j]
-        Phi, Gam = G.A, G.B[:, [0]]
+        Phi, Gam, Gr = G.A, G.B[:, [0]], G.B[:, [1]]
         n, N = Phi.shape[0], s.horizon
         # stage cost from the LQR design (y = Cz x + Dz u, Bryson weights) and the DARE terminal cost
         rows = [list(G.output_labels).index(k) for k in self.limits]
@@ -140,16 +143,24 @@ class LinearMPC:
         for k in range(1, N + 1):
             for i in range(k):
                 Su[(k - 1) * n:k * n, [i]] = Phik[k - 1 - i] @ Gam
+        Sv = np.zeros((N * n, N))          # the previewed road velocity enters like the command
+        for k in range(1, N + 1):
+            for i in range(k):
+                Sv[(k - 1) * n:k * n, [i]] = Phik[k - 1 - i] @ Gr
         # state sequence x_0..x_{N-1} for the stage costs
         Sx0 = np.vstack([Phik[k] for k in range(0, N)])
         Su0 = np.vstack([np.zeros((n, N)), Su[:-n]])
+        Sv0 = np.vstack([np.zeros((n, N)), Sv[:-n]])
         Qb = scipy.linalg.block_diag(*([Q] * N))
         Nb = scipy.linalg.block_diag(*([Nx] * N))
         Rb = np.kron(np.eye(N), R)
         Hu = Su0.T @ Qb @ Su0 + Rb + Su0.T @ Nb + Nb.T @ Su0
         SxN, SuN = Sx[-n:], Su[-n:]
         Hu += SuN.T @ P @ SuN
-        self._Fu = Su0.T @ Qb @ Sx0 + Nb.T @ Sx0 + SuN.T @ P @ SxN          # g_u = Fu x0
+        self._Fu = Su0.T @ Qb @ Sx0 + Nb.T @ Sx0 + SuN.T @ P @ SxN          # g_u = Fu x0 + Fv v
+        self._Fv = Su0.T @ Qb @ Sv0 + Nb.T @ Sv0 + SuN.T @ P @ Sv[-n:]
+        self._jr = plant.input_index("road_velocity")
+        self._sv = sm.su[self._jr]
         # constrained outputs on x_1..x_N: travel, tyre load, chamber pressures (scaled)
         out = list(G.output_labels)
         sy_of = {k: sm.sy[list(sm.physical.output_labels).index(k)] for k in ("susp_travel", "tyre_force_dyn", "p_a", "p_b")}
@@ -159,6 +170,8 @@ class LinearMPC:
         blk = lambda C: np.kron(np.eye(N), C)   # noqa: E731
         self._rows = {"travel": (blk(Ct) @ Sx, blk(Ct) @ Su), "tyre": (blk(Cf) @ Sx, blk(Cf) @ Su),
                       "pa": (blk(Cpa) @ Sx, blk(Cpa) @ Su), "pb": (blk(Cpb) @ Sx, blk(Cpb) @ Su)}
+        self._vrows = {"travel": blk(Ct) @ Sv, "tyre": blk(Cf) @ Sv, "pa": blk(Cpa) @ Sv, "pb": blk(Cpb) @ Sv}
+        self._road = None
         p = plant.params
         static_tyre = -p.tyre_stiffness * op.state("tyre_ext")
         self._bounds = {"travel": s.travel_budget / sy_of["susp_travel"],
@@ -207,13 +220,31 @@ class LinearMPC:
     def _x0(self, m):
         return (np.asarray(m, float) - self._op.x)[self._slow] / self._sx
 
-    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, dict]:
-        """First move (scaled) and solver data for the scaled design state ``x0``."""
+    wants_road = property(lambda self: self.preview)
+
+    def set_road(self, road) -> None:
+        """The road a preview sensor sees (``mpc-preview``); the engine calls it before the run."""
+        if not np.isclose(road.dt, self.dt):
+            raise ValueError(f"road sample time {road.dt:g} s differs from the MPC's loop dt {self.dt:g} s")
+        self._road = road
+
+    def _preview(self, t: float) -> np.ndarray:
         N = self.settings.horizon
+        if not self.preview or self._road is None:
+            return np.zeros(N)
+        k = int(round(t / self.dt))
+        v = self._road.preview(k, N * self.every).reshape(N, self.every).mean(axis=1)
+        return v / self._sv
+
+    def solve(self, x0: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+        """First move (scaled) and solver data for the scaled design state ``x0`` and previewed
+        (scaled) road velocities ``v`` over the horizon (default none)."""
+        N = self.settings.horizon
+        v = np.zeros(N) if v is None else np.asarray(v, float)
         g = self._gs.copy()
-        g[:N] = 2.0 * (self._Fu @ x0)          # the QP is z'Hz/2 + g'z with H = 2 Hu
+        g[:N] = 2.0 * (self._Fu @ x0 + self._Fv @ v)    # the QP is z'Hz/2 + g'z with H = 2 Hu
         b = self._bounds
-        tr_x, fx, pa_x, pb_x = (self._rows[k][0] @ x0 for k in ("travel", "tyre", "pa", "pb"))
+        tr_x, fx, pa_x, pb_x = (self._rows[k][0] @ x0 + self._vrows[k] @ v for k in ("travel", "tyre", "pa", "pb"))
         uba = np.concatenate([b["travel"] - tr_x, b["travel"] + tr_x, -b["tyre_low"] + fx,
                               b["p_high"] - pa_x, -b["p_low"] + pa_x, b["p_high"] - pb_x, -b["p_low"] + pb_x])
         lba = -np.inf * np.ones_like(uba)
@@ -236,7 +267,7 @@ class LinearMPC:
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         if self._k % self.every == 0:
             x0 = self._x0(m)
-            z, st = self.solve(x0)
+            z, st = self.solve(x0, self._preview(t))
             self.info["solves"] += 1
             self.info["solve_times"].append(st["time"])
             self.info["kkt_max"] = max(self.info["kkt_max"], st["kkt"] if np.isfinite(st["kkt"]) else np.inf)
