@@ -25,7 +25,7 @@ def test_unconstrained_mpc_is_the_dlqr_move(setup, kick):
     """With the DARE terminal cost and no active constraint, the first move is the LQR's (1e-6)."""
     plant, c = setup
     mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
-                    settings=MPCSettings(ts=1e-3, time_budget=10.0))       # no timing dependence here
+                    settings=MPCSettings(ts=1e-3))
     lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
     x = plant.reference.x.copy()
     x[plant.state_index(kick[0])] += kick[1]

@@ -48,12 +48,16 @@ class MPCSettings:
     penalty: float = 1e3            # exact-penalty price of a unit slack (scaled units)
     slack_quadratic: float = 1.0
     kkt_tol: float = 1e-6
-    time_budget: float = 5e-3       # s per solve before falling back
+    #: wall-clock budget per solve [s] before falling back to the LQR move; None (default) checks no
+    #: time, so that simulations stay deterministic (a real-time target would set e.g. 1e-3)
+    time_budget: float | None = None
     solver: str = "qpoases"
 
     def __post_init__(self):
         for name in ("ts", "travel_budget", "penalty", "kkt_tol", "time_budget"):
             v = getattr(self, name)
+            if v is None and name == "time_budget":
+                continue
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"MPCSettings.{name}: {v!r} must be positive")
         if not (isinstance(self.horizon, int) and self.horizon >= 1):
@@ -273,7 +277,7 @@ class LinearMPC:
             self.info["kkt_max"] = max(self.info["kkt_max"], st["kkt"] if np.isfinite(st["kkt"]) else np.inf)
             N = self.settings.horizon
             if st["success"] and st["kkt"] <= self.settings.kkt_tol * max(1.0, np.abs(self._Fu @ x0).max())\
-                    and st["time"] <= self.settings.time_budget:
+                    and (self.settings.time_budget is None or st["time"] <= self.settings.time_budget):
                 u = z[0]
                 self._z0 = np.concatenate([z[1:N], z[N - 1:N], z[N:]])        # shifted warm start
                 self.info["active_travel"] += int(st["slack_travel"] > 1e-9)
