@@ -20,7 +20,9 @@ def main():
             t0 = time.perf_counter()
             subprocess.run([str(exe), "report", "--out", tmp], check=True, capture_output=True)
             times.append(time.perf_counter() - t0)
-    print("hasctl report (6 designs, upgraded set): runs " + ", ".join(f"{t:.1f} s" for t in times)
+    from hasctl.report import DEFAULT_DESIGNS
+
+    print(f"hasctl report ({len(DEFAULT_DESIGNS)} designs, upgraded set): runs " + ", ".join(f"{t:.1f} s" for t in times)
           + f"; median {statistics.median(times):.1f} s (target <= 120 s: "
           + ("met" if statistics.median(times) <= 120 else "NOT met") + ")")
 
