@@ -104,25 +104,27 @@ def _skyhook(plant, *, dt):
     return ctrl
 
 
+def _with_lqr_weights(build, plant, dt, name, **kw):
+    """A design built from the LQR's chosen weights (for the plant's parameter set)."""
+    c, used = _choice(plant.params, "lqr")
+    ctrl = build(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name=name, **kw)
+    ctrl.info["weights_from"] = used
+    return ctrl
+
+
 @register("lqr", summary="full-state discrete LQR on the residualised hydraulic model, Bryson weights chosen "
                          "by a Pareto sweep checked on the nonlinear plant")
 def _lqr(plant, *, dt):
     from .synthesis import bryson_lqr
 
-    c, used = _choice(plant.params, "lqr")
-    ctrl = bryson_lqr(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="lqr")
-    ctrl.info["weights_from"] = used
-    return ctrl
+    return _with_lqr_weights(bryson_lqr, plant, dt, "lqr")
 
 
 @register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position")
 def _lqg(plant, *, dt):
     from .synthesis.lqg import lqg
 
-    c, used = _choice(plant.params, "lqr")
-    ctrl = lqg(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="lqg")
-    ctrl.info["weights_from"] = used
-    return ctrl
+    return _with_lqr_weights(lqg, plant, dt, "lqg")
 
 
 @register("ideal-lqr", summary="ideal-force LQ bound: full-state LQR on the seed 5.3 car with an ideal actuator",
@@ -139,10 +141,7 @@ def _ideal_lqr(plant, *, dt):
 def _mpc(plant, *, dt):
     from .synthesis.mpc import LinearMPC
 
-    c, used = _choice(plant.params, "lqr")
-    ctrl = LinearMPC(plant=plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="mpc")
-    ctrl.info["weights_from"] = used
-    return ctrl
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc")
 
 
 @register("mpc-preview", summary="the MPC with road preview: the road ahead over the horizon (a preview sensor at "
@@ -150,8 +149,4 @@ def _mpc(plant, *, dt):
 def _mpc_preview(plant, *, dt):
     from .synthesis.mpc import LinearMPC
 
-    c, used = _choice(plant.params, "lqr")
-    ctrl = LinearMPC(plant=plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name="mpc-preview",
-                     preview=True)
-    ctrl.info["weights_from"] = used
-    return ctrl
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc-preview", preview=True)
