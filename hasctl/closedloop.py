@@ -172,7 +172,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     progress : bool, optional
         tqdm bar on stderr (default: when stderr is a terminal and the run is longer than 5 s).
     travel_limit : float, optional
-        Travel [m] counted by ``time_above_travel_limit`` (default: half the cylinder stroke).
+        Travel [m] counted by ``time_above_travel_limit`` (default: from the equilibrium to the nearer
+        end of the cylinder's stroke).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
@@ -373,9 +374,13 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name) -
     sig.update({k: Y[:, i] for i, k in enumerate(plant.output_names)})
     p = plant.params
     static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
-    limit = 0.5 * p.stroke if travel_limit is None else travel_limit
+    if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
+        offset = plant.reference.x[plant.state_index("spring_ext")] - p.cylinder_reference_extension
+        travel_limit = 0.5 * p.stroke - abs(offset)
+    limit = travel_limit
+    info["travel_limit"] = limit
     metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
-                           commands=U[:, 0] if len(commands) else None)
+                           commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
     warnings = _warnings(plant, road, sig, metrics, limit)
     return SimulationResult(t=road.t.copy(), x=X, u=u_in, y=Y, state_names=plant.state_names,
                             input_names=plant.input_names, output_names=plant.output_names, metrics=metrics,
@@ -406,7 +411,7 @@ def _warnings(plant, road, sig, metrics, limit) -> list[str]:
             out.append(f"cavitation: below the vapour pressure ({p.vapour_pressure / 1e3:g} kPa): {where}; "
                        f"the model has no cavitation, results after it are not physical")
         ps = sig["p_supply"]
-        if np.min(ps) < 0.5 * (p.relief_cracking_pressure + p.return_pressure):
+        if np.min(ps) - p.return_pressure < 0.5 * p.relief_cracking_pressure:
             out.append(f"supply pressure fell to {np.min(ps) / 1e6:.2f} MPa (relief setting "
                        f"{p.relief_cracking_pressure / 1e6:.2f} MPa): the pump cannot keep up")
         if metrics["spool_saturation_fraction"] > 0.05:

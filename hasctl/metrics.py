@@ -9,12 +9,12 @@ Time domain, :func:`time_metrics`, over every sample of a run (simulations start
 ``comfort``                 ISO 2631-1 comfort label(s) of ``body_acc_wk_rms`` (the bands overlap)
 ``body_acc_peak``           max |body acceleration| [m/s^2]
 ``susp_travel_rms``, ``susp_travel_peak``   suspension travel from the equilibrium [m]
-``time_above_travel_limit`` time with |travel| above ``travel_limit`` (default: half the stroke) [s]
+``time_above_travel_limit`` time with |travel| above ``travel_limit`` (default: to the nearer stroke end) [s]
 ``tyre_load_rms_rel``       RMS dynamic tyre load / static tyre load [-]
 ``tyre_load_peak_rel``      max |dynamic tyre load| / static tyre load [-]
 ``tyre_liftoff_fraction``   fraction of time with no tyre contact [-]
 ``actuator_force_rms``      RMS actuator force deviation [N]
-``spool_saturation_fraction`` fraction of commands at or beyond the spool stroke [-]
+``spool_saturation_fraction`` fraction of valve commands at or beyond the spool stroke [-] (nan without a valve)
 ``min_chamber_pressure``    lowest p_a, p_b [Pa, absolute] (the cavitation margin)
 ``hydraulic_power_mean``    mean hydraulic power the valve draws from the supply [W]
 ``pump_power_mean``         mean pump power [W]
@@ -139,7 +139,8 @@ def time_metrics(*, t: np.ndarray, signals: dict[str, np.ndarray], static_tyre_l
         "tyre_load_peak_rel": float(np.max(np.abs(tyre))) / static_tyre_load,
         "tyre_liftoff_fraction": float(np.mean(tyre <= -static_tyre_load)),
         "actuator_force_rms": _rms(force),
-        "spool_saturation_fraction": float(np.mean(np.abs(commands) >= 1.0)) if commands is not None and len(commands) else 0.0,
+        "spool_saturation_fraction": (float(np.mean(np.abs(commands) >= 1.0)) if commands is not None and len(commands)
+                                      else math.nan),
         "min_chamber_pressure": float(min(np.min(signals["p_a"]), np.min(signals["p_b"]))) if "p_a" in signals else math.nan,
         "hydraulic_power_mean": float(np.mean(signals.get("supply_power", zero))),
         "pump_power_mean": float(np.mean(signals.get("pump_power", zero))),

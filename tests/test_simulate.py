@@ -29,12 +29,12 @@ def assert_metrics_close(a, b, duration, rel=5e-3):
         vb = b[k]
         if isinstance(va, str):
             assert va == vb, k
+        elif np.isnan(vb):
+            assert np.isnan(va), k
         elif k in FRACTIONS:
             assert abs(va - vb) <= rel, (k, va, vb)
         elif k == "time_above_travel_limit":
             assert abs(va - vb) <= rel * duration, (k, va, vb)
-        elif np.isnan(vb):
-            assert np.isnan(va), k
         else:
             assert abs(va - vb) <= rel * abs(vb) + 1e-12, (k, va, vb, (va - vb) / vb)
 
@@ -206,3 +206,25 @@ def test_every_shipped_design_within_half_a_percent_of_cvodes(design):
     plant, ctrl = registry.build(design, upgraded())
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
     assert_metrics_close(simulate(plant, ctrl, road).metrics, simulate(plant, ctrl, road, engine="reference").metrics, 3.0)
+
+
+def test_saturation_metric_only_for_the_valve(ideal):
+    """Regression (review): the ideal-force car's newtons were counted as a saturated spool."""
+    from hasctl.controllers import LinearController
+
+    K = LinearController.static_gain([[-2000.0]], dt=1e-3, measurements=("body_vel",), commands=("actuator_force",),
+                                     m0=[0.0], u0=[0.0], lower=-np.inf, upper=np.inf)
+    res = simulate(ideal, K, bump(0.05, speed=V, duration=1.0))
+    assert np.isnan(res.metrics["spool_saturation_fraction"])
+
+
+def test_travel_limit_defaults_to_the_nearer_stop(params):
+    """Regression (review): with a heavier car the equilibrium is off the cylinder's centre."""
+    from hasctl import HydraulicSuspension
+
+    heavy = HydraulicSuspension(dataclasses.replace(params, sprung_mass=377.0))
+    offset = heavy.reference.state("spring_ext") - params.cylinder_reference_extension
+    res = simulate(heavy, ConstantController([0.0], 1e-3, ("valve_command",)), flat(speed=V, duration=0.1))
+    assert abs(offset) > 0.04
+    assert res.info["travel_limit"] == pytest.approx(0.5 * params.stroke - abs(offset), rel=1e-12)
+    assert res.metrics["time_above_travel_limit"] == 0.0

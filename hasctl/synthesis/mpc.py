@@ -194,7 +194,8 @@ class LinearMPC:
         Tt, Tf, Ta, Tb = (self._rows[k][1] for k in ("travel", "tyre", "pa", "pb"))
         self._A = np.block([[Tt, -I, Z, Z], [-Tt, -I, Z, Z], [-Tf, Z, -I, Z],
                             [Ta, Z, Z, -I], [-Ta, Z, Z, -I], [Tb, Z, Z, -I], [-Tb, Z, Z, -I]])
-        ulim = self.command_limit / self._su
+        # hard bound: the valve's stroke |u| <= 1 (command_limit is the cost's Bryson weight, not a bound)
+        ulim = (1.0 if d.command == "valve_command" else np.inf) / self._su
         self._lbx = np.concatenate([-ulim * np.ones(N), np.zeros(ns)])
         self._ubx = np.concatenate([ulim * np.ones(N), np.inf * np.ones(ns)])
         opts = {"printLevel": "none", "error_on_fail": False} if s.solver == "qpoases" else {"error_on_fail": False}
