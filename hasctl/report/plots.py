@@ -69,21 +69,29 @@ def time_compare(runs: dict[str, object], signals: list[tuple[str, str, float]],
     return svg(fig)
 
 
-def tradeoff(rows: list[dict]) -> str:
-    """Body acceleration against travel (ratios to passive); marker colour is the tyre-load ratio."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    acc = [r["acc"] for r in rows]
-    trav = [r["travel"] for r in rows]
+def tradeoff(rows: list[dict], *, y_max: float = 1.8) -> str:
+    """Body acceleration against travel (ratios to passive); marker colour is the tyre-load ratio.
+
+    Designs above ``y_max`` are drawn at the top edge as triangles with their value in the label.
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
     tyre = [r["tyre"] for r in rows]
-    sc = ax.scatter(trav, acc, c=tyre, cmap="viridis", s=80, edgecolor="k", vmin=min(tyre + [0.8]), vmax=max(tyre + [1.4]))
-    for r in rows:
-        ax.annotate(r["name"], (r["travel"], r["acc"]), textcoords="offset points", xytext=(6, 4), fontsize=8)
+    norm = matplotlib.colors.Normalize(vmin=min(tyre + [0.8]), vmax=max(tyre + [1.4]))
+    markers = "osDvPXh*p<>"
+    for i, r in enumerate(rows):
+        off = r["acc"] > y_max
+        label = f"{r['name']} (body acc {r['acc']:.2f}, off the chart)" if off else r["name"]
+        ax.scatter([r["travel"]], [min(r["acc"], y_max)], c=[r["tyre"]], cmap="viridis", norm=norm, s=90,
+                   edgecolor="k", marker="^" if off else markers[i % len(markers)], zorder=3, label=label)
+    ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     ax.axhline(1.0, color="grey", lw=0.8)
     ax.axvline(1.0, color="grey", lw=0.8)
+    ax.set_ylim(top=y_max * 1.05)
     ax.set_xlabel("RMS suspension travel / passive [-]")
     ax.set_ylabel("RMS body acceleration / passive [-]")
-    fig.colorbar(sc, ax=ax, label="RMS dynamic tyre load / passive [-]")
-    ax.set_title("ISO 8608 class C at 60 km/h, nonlinear plant", fontsize=9)
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax,
+                 label="RMS dynamic tyre load / passive [-]")
+    ax.set_title("ISO 8608 class C at 60 km/h, nonlinear plant (passive at 1, 1)", fontsize=9)
     return svg(fig)
 
 
