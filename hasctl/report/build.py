@@ -136,6 +136,21 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
                                                [("p_supply", "supply [MPa]", 1e-6), ("p_a", "p_a [MPa]", 1e-6),
                                                 ("p_b", "p_b [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                                title="valve saturation and supply droop show here", t_max=5.0)))
+        if name.startswith("mpc"):
+            road8 = scenario_road("bump8-30")
+            r8 = simulate(plant, ctrl, road8, name=name)
+            lq, _ = registry.build("lqr", params)
+            r8l = simulate(lq, _lqr_of(params), road8, name="lqr")
+            budget = ctrl.settings.travel_budget
+            figures.append((f"Constraint use on {SCENARIOS['bump8-30'][0]}: travel budget ±{budget * 1e3:.0f} mm "
+                            f"(peak {r8.metrics['susp_travel_peak'] * 1e3:.1f} mm; LQR "
+                            f"{r8l.metrics['susp_travel_peak'] * 1e3:.1f} mm), valve command within ±1; "
+                            f"{ctrl.info['fallbacks']} LQR fallbacks in {ctrl.info['solves']} solves",
+                            plots.time_compare({name: r8, "lqr": r8l},
+                                               [("susp_travel", "travel [mm]", 1e3), ("spool_pos", "spool [-]", 1.0),
+                                                ("body_acc", "body acc [m/s²]", 1.0)],
+                                               title=f"dashed limits: ±{budget * 1e3:.0f} mm", t_max=2.0,
+                                               limits={"susp_travel": budget * 1e3, "spool_pos": 1.0})))
         if name == "lqr":
             c = registry.choices()["sets"].get(params.name, registry.choices()["sets"]["thesis"])
             figures.append(("Weight selection: the LQR Pareto sweep",
@@ -159,6 +174,10 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
         derived=implied, designs=designs, generated=_stamp(), changed=changed_fields(params))
     _write(out / "index.html", index)
     return [str(out / "index.html")] + pages
+
+
+def _lqr_of(params):
+    return registry.build("lqr", params)[1]
 
 
 def _stamp() -> str:

@@ -53,8 +53,10 @@ def bode_road(curves: dict[str, dict], *, invariant: tuple[float, float] | None 
     return svg(fig)
 
 
-def time_compare(runs: dict[str, object], signals: list[tuple[str, str, float]], *, title: str, t_max=None) -> str:
-    """Time responses of several runs; ``signals`` are (output name, axis label, scale)."""
+def time_compare(runs: dict[str, object], signals: list[tuple[str, str, float]], *, title: str, t_max=None,
+                 limits: dict | None = None) -> str:
+    """Time responses of several runs; ``signals`` are (output name, axis label, scale); ``limits``
+    draws dashed +-bounds (in the plotted units) on the named signals."""
     fig, axes = plt.subplots(len(signals), 1, figsize=(8.5, 1.9 * len(signals)), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, label, scale) in zip(axes, signals):
@@ -62,6 +64,9 @@ def time_compare(runs: dict[str, object], signals: list[tuple[str, str, float]],
             if name in res.output_names:
                 sel = slice(None) if t_max is None else res.t <= t_max
                 ax.plot(res.t[sel], res.output(name)[sel] * scale, label=run_label, lw=1)
+        if limits and name in limits:
+            for sgn in (1, -1):
+                ax.axhline(sgn * limits[name], color="k", ls="--", lw=0.8)
         ax.set_ylabel(label, fontsize=8)
         ax.legend(fontsize=7, loc="upper right")
     axes[0].set_title(title, fontsize=9)
