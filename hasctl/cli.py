@@ -359,11 +359,8 @@ def _finite_float(text: str) -> float:
 
 
 def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v > 0):
+    v = _finite_float(text)
+    if v <= 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
     return v
 

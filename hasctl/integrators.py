@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import casadi as ca
-import numpy as np
 
 from .plant.base import Plant
 
@@ -71,7 +70,3 @@ def cvodes_step(plant: Plant, *, dt: float, rtol: float = 1e-10, atol: float = 1
     zs, us = ca.MX.sym("z", n), ca.MX.sym("u", m)
     return ca.Function("plant_step", [zs, us], [F(x0=zs, p=us)["xf"]], ["z", "u"], ["z_next"])
 
-
-def scaled(plant: Plant, x) -> np.ndarray:
-    """Physical state -> scaled state."""
-    return np.asarray(x, float) / np.asarray(plant.state_scale, float)

@@ -1,6 +1,5 @@
 """Random command lines never produce a traceback: exit 0, 1 (numerical) or 2 (bad input), one line."""
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -139,8 +139,8 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
         if name.startswith("mpc"):
             road8 = scenario_road("bump8-30")
             r8 = simulate(plant, ctrl, road8, name=name)
-            lq, _ = registry.build("lqr", params)
-            r8l = simulate(lq, _lqr_of(params), road8, name="lqr")
+            lq_plant, lq = registry.build("lqr", params)
+            r8l = simulate(lq_plant, lq, road8, name="lqr")
             budget = ctrl.settings.travel_budget
             figures.append((f"Constraint use on {SCENARIOS['bump8-30'][0]}: travel budget ±{budget * 1e3:.0f} mm "
                             f"(peak {r8.metrics['susp_travel_peak'] * 1e3:.1f} mm; LQR "
@@ -174,10 +174,6 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
         derived=implied, designs=designs, generated=_stamp(), changed=changed_fields(params))
     _write(out / "index.html", index)
     return [str(out / "index.html")] + pages
-
-
-def _lqr_of(params):
-    return registry.build("lqr", params)[1]
 
 
 def _stamp() -> str:

@@ -27,7 +27,6 @@ import time
 from dataclasses import dataclass, field
 
 import casadi as ca
-import control
 import numpy as np
 import scipy.linalg
 
