@@ -37,7 +37,7 @@ def _out_dir(path: str | None) -> Path | None:
         return None
     p = Path(path)
     if p.exists() and not p.is_dir():
-        raise UsageError(f"--out: {path!r} exists and is not a directory")
+        raise UsageError(f"hasctl: --out: {path!r} exists and is not a directory")
     return p
 
 
@@ -53,6 +53,11 @@ def _write_atomic(path: Path, text: str) -> None:
 def _cmd_reproduce_seed(args) -> int:
     from .seed import format_report, plot_runs, reproduce_seed
 
+    from .roads import MAX_SAMPLES
+
+    if not 1e-3 <= args.duration <= MAX_SAMPLES * 1e-3:          # the seed's 1 ms output grid
+        raise UsageError(f"hasctl reproduce-seed: --duration {args.duration:g} must be between 0.001 and "
+                         f"{MAX_SAMPLES * 1e-3:g} s (1 ms output steps)")
     out_dir = _out_dir(args.out)
     out = reproduce_seed(duration=args.duration, keep=out_dir is not None)
     files = []
@@ -78,6 +83,7 @@ def _cmd_linearize(args) -> int:
 
     from .family import PLANTS
     from .modes import format_modes, modal_analysis
+    from .operating import EquilibriumError
     from .parameters import named
     from .scaling import scale_model
 
@@ -93,6 +99,8 @@ def _cmd_linearize(args) -> int:
             raise UsageError(f"hasctl linearize: --valve-command {args.valve_command:g} is outside [-1, 1]")
         inputs["valve_command"] = args.valve_command
     op = plant.equilibrium(**inputs)
+    if not (math.isfinite(op.residual) and np.all(np.isfinite(op.x))):     # e.g. an absurd --sprung-mass
+        raise EquilibriumError(f"{plant.name}: no finite equilibrium (residual {op.residual}) with these parameters")
     G = plant.linearize(op)
     modes = modal_analysis(G)
     scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
@@ -167,16 +175,36 @@ def _cmd_simulate(args) -> int:
 
     out_dir = _out_dir(args.out)
     registry.get(args.design)                       # validate before any work
+    if args.delay > args.duration:                  # the delay line would outgrow the run (and memory)
+        raise UsageError(f"hasctl simulate: --delay {args.delay:g} s is longer than --duration {args.duration:g} s")
     params = named(args.params)
     noise = _parse_noise(args.noise)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed, dt=args.dt)
     plant, controller = registry.build(args.design, params, dt=args.dt)
     if args.noise is None and controller is not None:
         noise = dict(getattr(controller, "info", {}).get("sensor_noise", {}))    # the design's stated sensors
-    res = simulate(plant, controller, road, noise=noise, delay=args.delay, seed=args.seed, engine=args.engine,
-                   progress=None if not args.json else sys.stderr.isatty(), name=args.design)
+    fault = None
+    if args.fault is not None:
+        from .faults import parse_fault
+
+        try:
+            fault = parse_fault(args.fault)
+        except ValueError as exc:
+            raise UsageError(f"hasctl simulate: --fault: {exc}") from None
+        if fault.time > args.duration:
+            raise UsageError(f"hasctl simulate: --fault at {fault.time:g} s is after the end of the run "
+                             f"(--duration {args.duration:g} s)")
+    run = dict(noise=noise, delay=args.delay, seed=args.seed, engine=args.engine,
+               progress=None if not args.json else sys.stderr.isatty(), name=args.design)
+    res = simulate(plant, controller, road, fault=fault, **run)
     summary = res.summary()
     summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh, "params": params.name})
+    healthy = None
+    if fault is not None:             # the degradation against the healthy run on the same road
+        healthy = simulate(plant, controller, road, **run).metrics
+        summary["healthy_metrics"] = healthy
+        summary["degradation"] = {k: (v / healthy[k] if isinstance(v, float) and healthy.get(k) else None)
+                                  for k, v in res.metrics.items() if not isinstance(v, str)}
     files = res.save(out_dir, stem=f"{args.design}") if out_dir is not None else []
     if args.json:
         _emit_json(summary)
@@ -185,9 +213,15 @@ def _cmd_simulate(args) -> int:
 
     print(f"{args.design} ({params.name} parameters) on {road.name} at {args.speed_kmh:g} km/h, "
           f"{args.duration:g} s, seed {args.seed}" + (f", sensor noise {noise}" if noise else ""))
+    if healthy is not None:
+        print(f"fault {fault}; columns: faulted, healthy, ratio")
     for k, v in res.metrics.items():
         val = v if isinstance(v, str) else f"{v:.5g}"
-        print(f"  {k:28s} {val:>14s} {METRIC_UNITS.get(k, '')}")
+        tail = ""
+        if healthy is not None and not isinstance(v, str):
+            h = healthy[k]
+            tail = f" {h:14.5g} " + (f"{v / h:8.3f}" if h else f"{'-':>8s}")
+        print(f"  {k:28s} {val:>14s}{tail} {METRIC_UNITS.get(k, '')}")
     for w in res.warnings:
         print(f"  warning: {w}")
     i = res.info
@@ -300,6 +334,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
     p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
     p.add_argument("--params", choices=("thesis", "upgraded"), default="thesis", help="parameter set (default thesis)")
+    p.add_argument("--fault", metavar="KIND@T[:ARG]",
+                   help="a fault from time T on: pump-loss@T[:fraction], supply-leak@T[:flow/pump], valve-stuck@T, "
+                        "sensor-dropout@T[:measurement]; also runs the healthy car and prints the degradation")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
     p.set_defaults(func=_cmd_simulate)
@@ -307,7 +344,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p = add("bench", "closed-loop speed against scipy solve_ivp and python-control, as ratios",
             "hasctl bench --duration 10 --repeats 5")
     p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T", help="simulated time per run")
-    p.add_argument("--repeats", type=_nonneg_int, default=5, metavar="R", help="runs per route (median)")
+    p.add_argument("--repeats", type=_positive_int, default=5, metavar="R", help="runs per route (median)")
     p.add_argument("--peer-duration", type=_positive_float, default=0.5, metavar="T",
                    help="simulated time of the (slow) peer routes")
     p.add_argument("--no-peers", action="store_true", help="measure hasctl only")
@@ -338,6 +375,16 @@ def _nonneg_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if v < 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
     return v
 
 

@@ -144,7 +144,7 @@ def _check_inputs(plant: Plant, controller, road: Road, delay: float):
 def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None, noise: dict | None = None,
              delay: float = 0.0, seed: int = 0, engine: str = "auto", substeps: int | None = None,
              jacobian_every: int | None = None, progress: bool | None = None,
-             travel_limit: float | None = None, name: str = "") -> SimulationResult:
+             travel_limit: float | None = None, fault=None, name: str = "") -> SimulationResult:
     """Close ``controller`` around ``plant`` on ``road``; return a :class:`~hasctl.result.SimulationResult`.
 
     Parameters
@@ -174,6 +174,10 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     travel_limit : float, optional
         Travel [m] counted by ``time_above_travel_limit`` (default: from the equilibrium to the nearer
         end of the cylinder's stroke).
+    fault : hasctl.faults.Fault or str, optional
+        A fault from its time on (``"pump-loss@2"``, ...; :mod:`hasctl.faults`).  Plant faults switch
+        to the faulted plant at the first sample at or after the fault time; a sensor dropout freezes
+        the named measurement there (it runs on the python engine).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
@@ -186,6 +190,9 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if engine == "fused" and not (lin is None or isinstance(lin, LinearController)):
         raise ValueError(f"the fused engine needs a LinearController, not {type(controller).__name__}")
     measurements = tuple(controller.measurements) if controller is not None else ()
+    fault, k_fault, plant2, dropout = _fault_setup(fault, plant, measurements, road)
+    if dropout is not None and engine == "fused":      # the frozen sensor is held in the Python loop
+        engine = "python"
     noise = dict(noise or {})
     for k, v in noise.items():
         if k not in measurements:
@@ -198,7 +205,9 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if x0.shape != (n,):
         raise ValueError(f"x0 must have {n} entries for the {plant.name} plant")
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
-    eta = np.random.default_rng(seed).standard_normal((N, len(measurements))) * sigma
+    eta = np.zeros((N, len(measurements)))
+    noisy = np.flatnonzero(sigma > 0)      # draws for the noisy signals only: a noise-free extra
+    eta[:, noisy] = np.random.default_rng(seed).standard_normal((N, len(noisy))) * sigma[noisy]   # one changes none
     if progress is None:
         progress = sys.stderr.isatty() and road.duration > 5.0
     t0 = time.perf_counter()
@@ -206,85 +215,141 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
                                     reference=engine == "reference")
     step_key = (road.dt, substeps, jacobian_every, engine == "reference")
     t_build = time.perf_counter() - t0
+    if plant2 is not None:
+        plant_step(plant2, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
+                   reference=engine == "reference")
+        t_build = time.perf_counter() - t0
     if engine == "fused":
-        x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress)
+        x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress,
+                            switch=(k_fault, plant2))
     else:
         meas = _measurement_function(plant, measurements)
-        stepper = PlantStepper(plant, dt=road.dt, substeps=substeps, reference=engine == "reference")
-        x, cmd = _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, progress)
+        steppers = [PlantStepper(p_, dt=road.dt, substeps=substeps, reference=engine == "reference")
+                    for p_ in ((plant,) if plant2 is None else (plant, plant2))]
+        x, cmd = _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress,
+                             k_fault=k_fault, dropout=dropout)
     wall = time.perf_counter() - t0 - t_build
     info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
             "jacobian_every": (jacobian_every or substeps) if engine != "reference" else None,
             "wall_s": wall, "build_s": t_build, "compile_s": jit_info.get("compile_s", 0.0),
             "cache_hit": jit_info.get("cache_hit"), "jit": jit_info.get("path", jit_info.get("reason")),
             "realtime_factor": road.duration / wall if wall > 0 else math.inf, "seed": seed,
-            "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed}
-    return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name)
+            "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed,
+            "fault": str(fault) if fault is not None else None,
+            "fault_time": float(road.t[k_fault]) if fault is not None else None}
+    if dropout is not None:
+        info["fault_target"] = measurements[dropout]
+    if controller is not None and "tripped_at" in getattr(controller, "info", {}):
+        info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
+    return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name,
+                   switch=(k_fault, plant2))
 
 
-def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d):
+def _fault_setup(fault, plant, measurements, road):
+    """``(fault, first faulted sample, faulted plant or None, index of the frozen measurement or None)``."""
+    if fault is None:
+        return None, len(road.t), None, None
+    from .faults import Fault, parse_fault
+
+    fault = parse_fault(fault) if isinstance(fault, str) else fault
+    if not isinstance(fault, Fault):
+        raise ValueError(f"fault must be a hasctl.faults.Fault or a spelling like 'pump-loss@2', not {fault!r}")
+    if fault.time > road.duration:
+        raise ValueError(f"fault time {fault.time:g} s is after the end of the run ({road.duration:g} s)")
+    k = int(math.ceil(fault.time / road.dt - 1e-9))
+    if fault.is_plant_fault:
+        return fault, k, plant.faulted(fault), None
+    if not measurements:
+        raise ValueError("sensor-dropout: the design measures nothing, so no sensor can drop out")
+    target = fault.target or measurements[0]
+    if target not in measurements:
+        raise ValueError(f"sensor-dropout: {target!r} is not measured by the controller "
+                         f"(it measures {', '.join(measurements)})")
+    return fault, k, None, measurements.index(target)
+
+
+def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None):
     """The closed-loop step as one MX Function, the controller's matrices a parameter vector.
 
-    Cached on the plant per structure (dimensions, measured names, delay), with its chunked
-    ``mapaccum``s, so a new controller of the same shape reuses everything.
+    Cached on the plant per structure (dimensions, measured names, delay, supply-monitor input), with
+    its chunked ``mapaccum``s, so a new controller of the same shape reuses everything.  The loop state
+    is ``(z, xi, u_prev, delay line, below-count, tripped)``; the second output is the tripped flag.
     """
     cache = plant.__dict__.setdefault("_loop_cache", {})
-    key = (step_key, measurements, nk, nu, d)
+    key = (step_key, measurements, nk, nu, d, monitor)
     if key in cache:
         return cache[key]
     n, nm = len(plant.state_names), len(measurements)
     meas = _measurement_function(plant, measurements)
     scale = ca.DM(plant.state_scale)
     z, xi, up, buf = ca.MX.sym("z", n), ca.MX.sym("xi", nk), ca.MX.sym("u_prev", nu), ca.MX.sym("buf", nm * d)
+    mon = ca.MX.sym("mon", 2)
     v, e = ca.MX.sym("v"), ca.MX.sym("e", nm)
-    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2]
+    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2, 3]
     P = ca.MX.sym("P", sum(sizes))
-    A, B, C, D, E, m0, u0, lim = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
+    A, B, C, D, E, m0, u0, lim, mp = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
     A, B, C, D, E = (ca.reshape(M, r, c) for M, r, c in ((A, nk, nk), (B, nk, nm), (C, nu, nk), (D, nu, nm),
                                                          (E, nk, nu)))
+    mon_next, trip = mon, ca.MX(0)
     if nu:
         m_now = meas(scale * z, ca.vertcat(up, v)) + e
         m_used, buf_next = (buf[:nm], ca.vertcat(buf[nm:], m_now)) if d else (m_now, buf)
         dm = m_used - m0
         u = ca.fmin(ca.fmax(u0 + ca.mtimes(C, xi) + ca.mtimes(D, dm), lim[0]), lim[1])
         xi_next = ca.mtimes(A, xi) + ca.mtimes(B, dm) + ca.mtimes(E, u - u0)
+        if monitor is not None:           # the LinearController's supply monitor, as in its step()
+            below = ca.if_else(mon[1] > 0.5, mon[0], ca.if_else(m_used[monitor] < mp[0], mon[0] + 1, 0))
+            trip = ca.if_else(ca.logic_or(mon[1] > 0.5, below >= mp[1] - 0.5), 1, 0)
+            u = ca.if_else(trip > 0.5, mp[2] * ca.DM.ones(nu), u)
+            mon_next = ca.vertcat(below, trip)
     else:
         u, xi_next, buf_next = ca.MX(0, 1), xi, buf
     z_next = step_fun(z, ca.vertcat(u, v))
-    loop = ca.Function("loop", [ca.vertcat(z, xi, up, buf), v, e, P],
-                       [ca.vertcat(z_next, xi_next, u, buf_next), u])
+    loop = ca.Function("loop", [ca.vertcat(z, xi, up, buf, mon), v, e, P],
+                       [ca.vertcat(z_next, xi_next, u, buf_next, mon_next), ca.vertcat(u, trip)])
     cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
     return cache[key]
 
 
 def _pack(lin) -> np.ndarray:
     if lin is None:
-        return np.zeros(2)
+        return np.zeros(5)
+    mp = [lin.monitor[1], lin.monitor[2], lin.monitor[3]] if getattr(lin, "monitor", None) else [0.0, 0.0, 0.0]
     return np.concatenate([lin.A.ravel(order="F"), lin.B.ravel(order="F"), lin.C.ravel(order="F"),
-                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper]])
+                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper],
+                           mp])
 
 
-def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress):
+def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch=(None, None)):
     n, N = len(plant.state_names), len(road.t) - 1
     measurements = tuple(lin.measurements) if lin is not None else ()
     nm, nu = len(measurements), len(commands)
     nk = lin.nstates if lin is not None else 0
-    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d)
+    monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
+    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor)
+    k_fault, plant2 = switch
+    if plant2 is not None:
+        step2, _ = plant_step(plant2, dt=step_key[0], substeps=step_key[1], jacobian_every=step_key[2],
+                              reference=step_key[3])
+        fused2 = _fused_loop(plant2, step2, step_key, measurements, nk, nu, d, monitor)
     P = _pack(lin)
     s = np.concatenate([x0 / np.asarray(plant.state_scale), np.zeros(nk), lin.u0 if lin is not None else [],
-                        np.zeros(nm * d)])
+                        np.zeros(nm * d), np.zeros(2)])
     if lin is not None and d:
-        s[n + nk + nu:] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
+        s[n + nk + nu:n + nk + nu + nm * d] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
     X = np.empty((N + 1, n))
     X[0] = x0
     U = np.empty((N, nu))
+    tripped = None
     bar = _bar(progress, N)
     scale = np.asarray(plant.state_scale)
-    for k0 in range(0, N, CHUNK):
-        L = min(CHUNK, N - k0)
-        if L not in fused["chunks"]:
-            fused["chunks"][L] = fused["loop"].mapaccum(L)
-        S, Uc = fused["chunks"][L](s, road.velocity[None, k0:k0 + L], eta[k0:k0 + L].T if nm else np.zeros((0, L)), P)
+    starts = sorted(set(range(0, N, CHUNK)) | ({k_fault} if plant2 is not None and k_fault < N else set()))
+    for i0, k0 in enumerate(starts):
+        L = (starts[i0 + 1] if i0 + 1 < len(starts) else N) - k0
+        loop = fused2 if plant2 is not None and k0 >= k_fault else fused
+        if L not in loop["chunks"]:
+            loop["chunks"][L] = loop["loop"].mapaccum(L)
+        S, Uc = loop["chunks"][L](s, road.velocity[None, k0:k0 + L], eta[k0:k0 + L].T if nm else np.zeros((0, L)), P)
         S, Uc = np.asarray(S), np.asarray(Uc)
         bad = ~np.all(np.isfinite(S), axis=0)
         Xc = S[:n].T * scale
@@ -293,14 +358,19 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
             raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k0 + j + 1]),
                                   state=Xc[j - 1] if j else X[k0])
         X[k0 + 1:k0 + L + 1] = Xc
-        U[k0:k0 + L] = Uc.T
+        U[k0:k0 + L] = Uc[:nu].T
+        if tripped is None and monitor is not None and np.any(Uc[nu] > 0.5):
+            tripped = float(road.t[k0 + int(np.argmax(Uc[nu] > 0.5))])
         s = S[:, -1]
         bar.update(L)
     bar.close()
+    if monitor is not None:
+        lin.info["tripped_at"] = tripped
     return X, U
 
 
-def _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, progress):
+def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress, *, k_fault=None,
+                dropout=None):
     n, N = len(plant.state_names), len(road.t) - 1
     nu = len(commands)
     X = np.empty((N + 1, n))
@@ -315,12 +385,20 @@ def _run_python(plant, controller, road, x0, eta, d, stepper, meas, commands, pr
     if d:
         m0 = np.asarray(meas(x0, np.r_[u_prev, 0.0])).ravel()
         line = [m0.copy() for _ in range(d)]
+    stepper = steppers[0]
     stepper.reset(x0)
     bar = _bar(progress, N)
+    frozen = None
     for k in range(N):
         xk = X[k]
+        if len(steppers) > 1 and k == k_fault:
+            stepper = steppers[1]
+            stepper.reset(xk)
         if controller is not None:
             m_now = np.asarray(meas(xk, np.r_[u_prev, road.velocity[k]])).ravel() + eta[k]
+            if dropout is not None and k >= k_fault:
+                frozen = m_now[dropout] if frozen is None else frozen
+                m_now[dropout] = frozen
             if d:
                 line.append(m_now)
                 m_used = line.pop(0)
@@ -364,11 +442,19 @@ def _bar(progress: bool, total: int):
     return tqdm(total=total, unit="step", file=sys.stderr, leave=False, desc="simulate")
 
 
-def _result(plant, controller, road, X, U, commands, info, travel_limit, name) -> SimulationResult:
+def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
+            switch=(None, None)) -> SimulationResult:
     N = len(road.t) - 1
     U_full = np.vstack([U, U[-1:]]) if len(commands) else np.zeros((N + 1, 0))
     u_in = np.column_stack([U_full, road.velocity])
-    YS = np.asarray(_post_map(plant, N + 1)(X.T, u_in.T)).T
+    k_fault, plant2 = switch
+    if plant2 is None or k_fault > N:
+        YS = np.asarray(_post_map(plant, N + 1)(X.T, u_in.T)).T
+    else:       # the faulted plant's signals (pump flow, spool, leak) from the fault on
+        k = k_fault
+        parts = [np.asarray(_post_map(plant, k)(X[:k].T, u_in[:k].T)).T] if k else []
+        parts.append(np.asarray(_post_map(plant2, N + 1 - k)(X[k:].T, u_in[k:].T)).T)
+        YS = np.vstack(parts)
     Y, S = YS[:, :len(plant.output_names)], YS[:, len(plant.output_names):]
     sig = {k: S[:, i] for i, k in enumerate(plant.signal_names)}
     sig.update({k: Y[:, i] for i, k in enumerate(plant.output_names)})
@@ -382,6 +468,11 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name) -
     metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
                            commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
     warnings = _warnings(plant, road, sig, metrics, limit)
+    if info.get("fault"):
+        trip = info.get("supply_monitor_tripped_at")
+        warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"
+                        + (f"; the supply monitor put the valve in its safe state at t = {trip:.3f} s" if trip is not None
+                           else ""))
     return SimulationResult(t=road.t.copy(), x=X, u=u_in, y=Y, state_names=plant.state_names,
                             input_names=plant.input_names, output_names=plant.output_names, metrics=metrics,
                             warnings=warnings, info=info, design=name or getattr(controller, "name", plant.name),

@@ -69,6 +69,10 @@ class LinearController:
     upper: float = 1.0
     E: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False, compare=False)
+    #: supply monitor ``(measurement index, absolute pressure threshold [Pa], samples to confirm, safe
+    #: command)``: latches the safe command once that measurement stays below the threshold
+    #: (:func:`hasctl.faults.add_supply_monitor`)
+    monitor: tuple | None = None
     _xi: np.ndarray = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -102,11 +106,24 @@ class LinearController:
 
     def reset(self) -> None:
         self._xi = np.zeros(self.nstates)
+        self._below, self._tripped = 0, False
+        if self.monitor is not None:
+            self.info["tripped_at"] = None
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
-        dm = np.asarray(m, float) - self.m0
+        m = np.asarray(m, float)
+        dm = m - self.m0
         u = np.clip(self.u0 + self.C @ self._xi + self.D @ dm, self.lower, self.upper)
         self._xi = self.A @ self._xi + self.B @ dm + self.E @ (u - self.u0)
+        if self.monitor is not None:
+            i, threshold, confirm, safe = self.monitor
+            if not self._tripped:
+                self._below = self._below + 1 if m[i] < threshold else 0
+                if self._below >= confirm:
+                    self._tripped = True
+                    self.info["tripped_at"] = float(t)
+            if self._tripped:
+                return np.full_like(u, safe)
         return u
 
 

@@ -130,6 +130,17 @@ class Parameters:
         2.0e3, "Pa", "engineering choice: the order of a mineral oil's vapour pressure; a chamber below it "
         "is flagged as cavitating (dissolved air is released at one to two orders of magnitude higher, "
         "so the flag is a last line, not a margin)")
+    bypass_area: float = _p(
+        2.3e-4, "m^2", "engineering completion (not in the seed): a pilot-operated fail-safe bypass between "
+        "chambers A and B, 17 mm bore: 50 N at 0.5 m/s piston speed",
+        note="Closed while the supply is above bypass_pilot_pressure + 0.5 MPa, so it changes no healthy run; "
+             "fully open below bypass_pilot_pressure - 0.5 MPa, when the cylinder floats and the car rides on "
+             "its spring and damper (seed chapter 3's parallel configuration; hasctl.faults)",
+        lower=0.0, strict=False)
+    bypass_pilot_pressure: float = _p(
+        3.6e6, "Pa", "engineering choice (gauge): 1.2 MPa below the lowest supply pressure a healthy run of the "
+        "shipped designs reaches (thesis LQR, 8 cm bump: 5.3 MPa); the supply monitor of every shipped design "
+        "centres the valve at 0.28 of the relief setting (2.9 MPa), where the bypass is fully open")
 
     # --- lines between valve ports and cylinder (seed I9, I10) --------------------------------------
     line_length: float = _p(0.5, "m", "engineering choice: short hoses, valve close to the cylinder")
@@ -180,20 +191,27 @@ class Parameters:
             value = getattr(self, f.name)
             lo, hi, strict = bounds
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"Parameters.{f.name}: {value!r} is not a number ({f.metadata['unit']})")
-            ok = math.isfinite(value) and (value > lo if strict else value >= lo) and value <= hi
+                raise ValueError(f"Parameters.{f.name}: {_show(value)} is not a number ({f.metadata['unit']})")
+            try:
+                finite = math.isfinite(value)
+            except OverflowError:          # an int beyond the float range
+                finite = False
+            ok = finite and (value > lo if strict else value >= lo) and value <= hi
             if not ok:
                 rng = f"{'(' if strict else '['}{lo:g}, {hi:g}]"
-                raise ValueError(f"Parameters.{f.name}: {value!r} {f.metadata['unit']} is outside the "
+                raise ValueError(f"Parameters.{f.name}: {_show(value)} {f.metadata['unit']} is outside the "
                                  f"allowed range {rng}")
-        half = 0.5 * self.stroke * self.piston_area
+        # d * d, not d ** 2: a huge diameter gives inf (rejected below), not OverflowError
+        half = 0.5 * self.stroke * (math.pi * self.piston_diameter * self.piston_diameter / 4.0)
         for name in ("chamber_volume_a", "chamber_volume_b"):
             if getattr(self, name) <= half:
                 raise ValueError(f"Parameters.{name}: {getattr(self, name)!r} m^3 must exceed the volume "
-                                 f"swept by half the stroke, {half:.4g} m^3")
+                                 f"swept by half the stroke, {half:.4g} m^3 (Parameters.stroke = "
+                                 f"{self.stroke!r} m, Parameters.piston_diameter = {self.piston_diameter!r} m)")
         if self.piston_clearance >= 0.5 * self.piston_diameter:
             raise ValueError(f"Parameters.piston_clearance: {self.piston_clearance!r} m must be below "
-                             f"half the piston diameter, {0.5 * self.piston_diameter:g} m")
+                             f"half the piston diameter, {0.5 * self.piston_diameter:g} m "
+                             f"(Parameters.piston_diameter = {self.piston_diameter!r} m)")
 
     # Derived quantities: one definition each, used by the plant, the tests and the report.
     @property
@@ -249,6 +267,14 @@ class Parameters:
     def valve_full_area(self) -> float:
         """Orifice area of one metering edge at full stroke [m^2]."""
         return self.valve_area_gradient * self.spool_stroke
+
+
+def _show(value: Any) -> str:
+    """``repr`` of a rejected value, also for an int too long to print (``sys.set_int_max_str_digits``)."""
+    try:
+        return repr(value)
+    except ValueError:
+        return f"an integer of {value.bit_length()} bits"
 
 
 def derived(params: Parameters) -> dict[str, tuple[float, str, str]]:

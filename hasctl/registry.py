@@ -80,7 +80,12 @@ def build(name: str, params: Parameters, *, dt: float = 1e-3, tyre_contact: str 
     """``(plant, controller)`` for the design ``name`` on ``params``."""
     design = get(name)
     plant = _PLANTS[design.plant](params, tyre_contact=tyre_contact)
-    return plant, design.factory(plant, dt=dt)
+    ctrl = design.factory(plant, dt=dt)
+    if ctrl is not None and "valve_command" in ctrl.commands and not isinstance(ctrl, ConstantController):
+        from .faults import add_supply_monitor      # every shipped valve design falls back safely (issue 9)
+
+        ctrl = add_supply_monitor(ctrl, plant)
+    return plant, ctrl
 
 
 @register("passive", summary="the seed's spring and damper, no actuator (seed 5.2)", plant="passive")

@@ -40,6 +40,7 @@ BAND = (0.01, 10.0)  #: ISO 8608 useful band [cycles/m]
 ISO8608_GD0 = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
 ROAD_SPELLINGS = "iso8608:CLASS (A-H), bump:H[:L], step:H, pothole:D[:L], sweep:A[:F0:F1], flat"
 BUMP_START = 0.25  #: start time of bumps, steps and potholes [s]
+MAX_SAMPLES = 10 ** 7  #: longest road record (10^4 s at 1 kHz): beyond, memory and run time explode
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,10 @@ def _check(speed: float, duration: float, dt: float) -> int:
     for name, v in (("speed", speed), ("duration", duration), ("dt", dt)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name}: {v!r} must be a positive finite number")
-    n = int(round(duration / dt))
+    ratio = duration / dt
+    if not ratio <= MAX_SAMPLES:        # also inf (dt underflows) and nan
+        raise ValueError(f"duration {duration!r} s over dt = {dt!r} s is more than {MAX_SAMPLES:.0e} samples")
+    n = int(round(ratio))
     if n < 2:
         raise ValueError(f"duration {duration!r} s is shorter than two samples of dt = {dt!r} s")
     return n
@@ -82,10 +86,13 @@ def _check(speed: float, duration: float, dt: float) -> int:
 def _from_height(h: np.ndarray, dt: float, speed: float, name: str, **info) -> Road:
     t = np.arange(len(h)) * dt
     v = np.empty_like(h)
-    v[:-1] = np.diff(h) / dt
-    v[-1] = 0.0
-    # rebuild the height from the velocity so that the two agree to round-off
-    h = np.concatenate([[h[0]], h[0] + np.cumsum(v[:-1]) * dt])
+    with np.errstate(over="ignore", invalid="ignore"):     # overflow is rejected below, not warned about
+        v[:-1] = np.diff(h) / dt
+        v[-1] = 0.0
+        # rebuild the height from the velocity so that the two agree to round-off
+        h = np.concatenate([[h[0]], h[0] + np.cumsum(v[:-1]) * dt])
+    if not (np.all(np.isfinite(h)) and np.all(np.isfinite(v))):
+        raise ValueError(f"road {name}: height or velocity overflows (not finite) at dt = {dt:g} s")
     return Road(t=t, height=h, velocity=v, speed=float(speed), name=name, info=info)
 
 
@@ -109,10 +116,14 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
     gd0 = _gd0(road_class)
     n = _check(speed, duration, dt) + 1
     nfft = n - 1                       # periodic record; the last sample closes the period
+    length = nfft * dt * speed         # road length of the record [m]
+    if not (length > 0 and math.isfinite(1.0 / length)):
+        raise ValueError(f"speed: {speed!r} m/s over {duration!r} s covers no road length (underflow)")
     f = np.fft.rfftfreq(nfft, dt)      # temporal frequencies [Hz]
-    ns = f / speed                     # spatial frequencies [cycles/m]
+    with np.errstate(over="ignore"):   # a crawling speed: spatial frequencies beyond the band, no line
+        ns = f / speed                 # spatial frequencies [cycles/m]
     band = (ns >= BAND[0]) & (ns <= BAND[1])
-    dn = 1.0 / (nfft * dt * speed)
+    dn = 1.0 / length
     gd = np.zeros_like(ns)
     gd[band] = gd0 * (ns[band] / N0) ** (-waviness)
     amp = np.sqrt(2.0 * gd * dn)
@@ -125,7 +136,8 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
 
 
 def _cosine(t: np.ndarray, start: float, length_s: float) -> np.ndarray:
-    s = (t - start) / length_s
+    with np.errstate(all="ignore"):      # a bump shorter than a sample: s = +-inf (nan at t = start)
+        s = (t - start) / length_s
     inside = (s >= 0.0) & (s < 1.0)
     return np.where(inside, 0.5 * (1.0 - np.cos(2 * np.pi * np.clip(s, 0, 1))), 0.0)
 
@@ -169,8 +181,10 @@ def sweep(amplitude: float, *, speed: float, duration: float, f0: float = 0.5, f
     import scipy.signal
 
     n = _check(speed, duration, dt)
-    if not (0 < f0 < f1 < 0.5 / dt):
-        raise ValueError(f"sweep frequencies must satisfy 0 < f0 < f1 < {0.5 / dt:g} Hz, got {f0!r}, {f1!r}")
+    # f0 * f1 > 0 and a finite f1 / f0: scipy's log sweep needs both (they fail for a denormal f0)
+    if not (0 < f0 < f1 < 0.5 / dt and f0 * f1 > 0 and math.isfinite(f1 / f0)):
+        raise ValueError(f"sweep frequencies must satisfy 0 < f0 < f1 < {0.5 / dt:g} Hz (f0 * f1 and f1 / f0 "
+                         f"representable), got {f0!r}, {f1!r}")
     t = np.arange(n + 1) * dt
     h = amplitude * scipy.signal.chirp(t, f0=f0, f1=f1, t1=t[-1], method="logarithmic", phi=-90)
     return _from_height(h, dt, speed, f"sweep:{amplitude:g}:{f0:g}:{f1:g}", f0=f0, f1=f1)

@@ -123,7 +123,8 @@ def test_non_finite_command_raises(hydraulic):
 def test_cavitation_is_flagged(params):
     from hasctl import HydraulicSuspension
 
-    weak = HydraulicSuspension(dataclasses.replace(params, relief_cracking_pressure=0.5e6))
+    # a 0.5 MPa supply, and no fail-safe bypass (it would open at this supply and float the cylinder)
+    weak = HydraulicSuspension(dataclasses.replace(params, relief_cracking_pressure=0.5e6, bypass_area=0.0))
     res = simulate(weak, ConstantController([0.0], 1e-3, ("valve_command",)),
                    bump(0.08, speed=30 / 3.6, length=2.0, duration=2.0))
     assert res.metrics["min_chamber_pressure"] < params.vapour_pressure

@@ -32,11 +32,15 @@ class Plant:
     #: (output name, signal name, is a deviation from the reference equilibrium)
     _outputs: ClassVar[tuple[tuple[str, str, bool], ...]]
 
-    def __init__(self, params: Parameters, *, tyre_contact: TyreContact = "unilateral") -> None:
+    def __init__(self, params: Parameters, *, tyre_contact: TyreContact = "unilateral", fault=None,
+                 healthy: "Plant | None" = None) -> None:
         if not isinstance(params, Parameters):
             raise TypeError(f"params must be hasctl.Parameters, not {type(params).__name__}")
         self.params = params
         self.tyre_contact = tyre_contact
+        self.fault = fault
+        if fault is not None and healthy is None:
+            raise ValueError("a faulted plant is built by Plant.faulted(fault) from its healthy plant")
         n, m = len(self.state_names), len(self.input_names)
         x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
         model = self._model(x, u)
@@ -55,10 +59,11 @@ class Plant:
             [ca.vertcat(*model["sources"].values()), ca.vertcat(*model["dissipators"].values()),
              ca.vertcat(*model["stores"].values())],
             ["x", "u"], ["sources", "dissipators", "stores"])
-        # reference equilibrium and deviation outputs
-        ref = equilibrium(self, self._input_vector({}), self._initial_guess(self._input_vector({})),
-                          output=False)
-        s_ref = np.asarray(self.signals(ref.x, ref.u)).ravel()
+        # reference equilibrium and deviation outputs (a faulted plant keeps its healthy plant's)
+        ref = healthy.reference if healthy is not None else equilibrium(
+            self, self._input_vector({}), self._initial_guess(self._input_vector({})), output=False)
+        s_ref = (healthy._s_ref if healthy is not None else np.asarray(self.signals(ref.x, ref.u)).ravel())
+        self._s_ref = s_ref
         sig = model["signals"]
         ys = []
         for out, key, deviation in self._outputs:
@@ -85,6 +90,23 @@ class Plant:
         raise NotImplementedError
 
     # --- public API ---------------------------------------------------------------------------------
+    def faulted(self, fault) -> "Plant":
+        """The same plant with a plant fault (:class:`hasctl.faults.Fault`) active, for all time; it
+        keeps this plant's reference and output offsets (see :mod:`hasctl.faults`)."""
+        from ..faults import Fault
+
+        if not isinstance(fault, Fault) or not fault.is_plant_fault:
+            raise ValueError(f"{fault!r} is not a plant fault (pump-loss, supply-leak, valve-stuck)")
+        if self.fault is not None:
+            raise ValueError(f"the {self.name} plant already has the fault {self.fault}")
+        if "p_supply" not in self.state_names:
+            raise ValueError(f"the {self.name} plant has no hydraulics to fail: {fault.kind} needs the hydraulic plant")
+        cache = self.__dict__.setdefault("_fault_cache", {})
+        if fault.kind + str(fault.severity) not in cache:
+            cache[fault.kind + str(fault.severity)] = type(self)(self.params, tyre_contact=self.tyre_contact,
+                                                                 fault=fault, healthy=self)
+        return cache[fault.kind + str(fault.severity)]
+
     def _input_vector(self, values: dict) -> np.ndarray:
         unknown = set(values) - set(self.input_names)
         if unknown:

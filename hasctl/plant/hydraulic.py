@@ -99,7 +99,10 @@ class HydraulicSuspension(Plant):
             return effort(pr, **oil)
 
         # spool: first-order lag from the clipped command (a signal, no power bond)
+        fault = self.fault.kind if self.fault is not None else None
         spool_dot = (ca.fmin(ca.fmax(cmd, -1.0), 1.0) - spool) / p.spool_time_constant
+        if fault == "valve-stuck":
+            spool_dot = 0 * spool
         # metering edges; the +/- openings are smooth positive parts of the spool position
         open_pos = p.valve_full_area * smooth_ramp(spool, p.spool_edge_smoothing)
         open_neg = p.valve_full_area * smooth_ramp(-spool, p.spool_edge_smoothing)
@@ -113,14 +116,21 @@ class HydraulicSuspension(Plant):
         w_at = edge(open_neg, pva - p0)
         w_pb = edge(open_neg, ps - pvb)
         w_bt = edge(open_pos, pvb - p0)
-        w_pump = p.pump_flow
+        w_pump = p.pump_flow * (1.0 - self.fault.severity if fault == "pump-loss" else 1.0)
+        # a burst supply line: an orifice to tank passing severity x the pump flow at the relief setting
+        a_burst = (self.fault.severity * p.pump_flow / (p.discharge_coefficient * np.sqrt(
+            2.0 * p.relief_cracking_pressure / p.oil_density))) if fault == "supply-leak" else 0.0
+        w_burst = orifice_flow(a_burst, ps - p0, **orf) if fault == "supply-leak" else 0 * ps
         w_relief = relief_flow(ps - p0, cracking=p.relief_cracking_pressure,
                                gradient=p.relief_flow_gradient, width=p.relief_smoothing_pressure)
         w_leak = laminar_flow(pa - pb, p.leakage_conductance)      # A -> B across the piston
+        # fail-safe bypass A -> B, piloted by the supply pressure: exactly closed above pilot + 0.5 MPa
+        bypass_open = ca.fmin(ca.fmax((p.bypass_pilot_pressure + 0.5e6 - (ps - p0)) / 1.0e6, 0.0), 1.0)
+        w_bypass = orifice_flow(p.bypass_area * bypass_open, pa - pb, **orf)
         # supply node: gallery oil plus the accumulator (seed C3 = V/E) as a parallel compliance
         c_acc = p.accumulator_volume / p.accumulator_bulk_modulus
         v_supply = p.port_volume + c_acc * (ps - p0)
-        ps_dot = node_pressure_rate(ps, w_pump - w_relief - w_pa - w_pb, volume=v_supply,
+        ps_dot = node_pressure_rate(ps, w_pump - w_relief - w_burst - w_pa - w_pb, volume=v_supply,
                                     extra_compliance=c_acc, **oil)
         # valve ports: gallery plus half a line (pi model of the line)
         v_port = p.port_volume + 0.5 * p.line_volume
@@ -137,15 +147,16 @@ class HydraulicSuspension(Plant):
         force = a * (pa - pb)
         mech = car.equations(x[0:4], force, v_road)
         v_rel = mech["signals"]["susp_vel"]
-        pa_dot = node_pressure_rate(pa, qa - w_leak, volume=va, volume_rate=a * v_rel, **oil)
-        pb_dot = node_pressure_rate(pb, qb + w_leak, volume=vb, volume_rate=-a * v_rel, **oil)
+        pa_dot = node_pressure_rate(pa, qa - w_leak - w_bypass, volume=va, volume_rate=a * v_rel, **oil)
+        pb_dot = node_pressure_rate(pb, qb + w_leak + w_bypass, volume=vb, volume_rate=-a * v_rel, **oil)
 
         xdot = ca.vertcat(mech["xdot"], spool_dot, ps_dot, pva_dot, pvb_dot, qa_dot, qb_dot,
                           pa_dot, pb_dot)
         signals = dict(mech["signals"])
         signals.update({"actuator_force": force, "p_supply": ps, "p_a": pa, "p_b": pb, "spool": spool,
                         "p_port_a": pva, "p_port_b": pvb, "q_pa": w_pa, "q_at": w_at, "q_pb": w_pb,
-                        "q_bt": w_bt, "q_relief": w_relief, "q_leak": w_leak, "q_pump": w_pump + 0 * ps,
+                        "q_bt": w_bt, "q_relief": w_relief, "q_leak": w_leak, "q_burst": w_burst, "q_bypass": w_bypass,
+                        "q_pump": w_pump + 0 * ps,
                         "q_line_a": qa, "q_line_b": qb,
                         "supply_power": (w_pa + w_pb) * g(ps), "pump_power": w_pump * g(ps),
                         "actuator_power": force * v_rel})
@@ -155,7 +166,8 @@ class HydraulicSuspension(Plant):
         dissipators.update({
             "edge_pa": w_pa * (g(ps) - g(pva)), "edge_at": w_at * g(pva),
             "edge_pb": w_pb * (g(ps) - g(pvb)), "edge_bt": w_bt * g(pvb),
-            "relief": w_relief * g(ps), "piston_leak": w_leak * (g(pa) - g(pb)),
+            "relief": w_relief * g(ps), "supply_burst": w_burst * g(ps),
+            "piston_leak": w_leak * (g(pa) - g(pb)), "bypass": w_bypass * (g(pa) - g(pb)),
             "line_a": r_line * qa ** 2, "line_b": r_line * qb ** 2,
         })
         stores = dict(mech["stores"])

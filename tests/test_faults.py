@@ -1,0 +1,141 @@
+"""Faults (issue 9): the run completes, degradation is reported, supply loss ends in the safe state."""
+
+import numpy as np
+import pytest
+
+from hasctl import registry
+from hasctl.cli import main
+from hasctl.closedloop import simulate
+from hasctl.faults import Fault, parse_fault
+from hasctl.parameters import named
+from hasctl.roads import iso8608
+
+ROAD = iso8608("C", speed=60 / 3.6, duration=5.0, seed=3)
+T_FAULT = 1.0
+LAST = ROAD.t >= 3.5                       # the last 1.5 s, long after the monitor trips
+
+
+@pytest.fixture(scope="module")
+def passive():
+    plant, _ = registry.build("passive", named("upgraded"))
+    return simulate(plant, None, ROAD)
+
+
+def _rms(x):
+    return float(np.sqrt(np.mean(x ** 2)))
+
+
+@pytest.mark.parametrize("spec, kind, time, severity, target", [
+    ("pump-loss@2", "pump-loss", 2.0, 1.0, None), ("pump-loss@0.5:0.5", "pump-loss", 0.5, 0.5, None),
+    ("supply-leak@1", "supply-leak", 1.0, 2.0, None), ("valve-stuck@3", "valve-stuck", 3.0, None, None),
+    ("sensor-dropout@1:v_body", "sensor-dropout", 1.0, None, "v_body")])
+def test_parse(spec, kind, time, severity, target):
+    f = parse_fault(spec)
+    assert (f.kind, f.time, f.severity, f.target) == (kind, time, severity, target)
+    assert parse_fault(str(f)) == f
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("pump-loss", "KIND@T"), ("pump-lost@1", "not one of"), ("pump-loss@x", "not a number"),
+    ("pump-loss@-1", "non-negative"), ("pump-loss@1:2", "(0, 1]"), ("supply-leak@1:-3", "positive"),
+    ("valve-stuck@1:0.5", "no argument")])
+def test_bad_specs(spec, words):
+    with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")
+                       .replace("]", r"\]")):
+        parse_fault(spec)
+
+
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "mpc"])
+@pytest.mark.parametrize("kind", ["pump-loss", "supply-leak"])
+def test_supply_loss_ends_on_spring_and_damper(design, kind, passive):
+    """Every shipped valve design trips its supply monitor, centres the valve, the pilot bypass floats
+    the cylinder: over the last 1.5 s the car rides like the passive car (its spring and damper)."""
+    plant, ctrl = registry.build(design, named("upgraded"))
+    r = simulate(plant, ctrl, ROAD, fault=Fault(kind, T_FAULT), noise=ctrl.info.get("sensor_noise"))
+    trip = r.info["supply_monitor_tripped_at"]
+    assert trip is not None and T_FAULT < trip < 3.5, trip
+    assert r.warnings[0].startswith(f"fault {kind}@1") and "safe state" in r.warnings[0]
+    u = r.u[:, 0]
+    assert np.all(u[r.t > trip + 1e-3][:-1] == 0.0)             # the valve stays centred once tripped
+    acc, acc0 = _rms(r.output("body_acc")[LAST]), _rms(passive.output("body_acc")[LAST])
+    trav, trav0 = _rms(r.output("susp_travel")[LAST]), _rms(passive.output("susp_travel")[LAST])
+    assert 0.8 < acc / acc0 < 1.25 and 0.8 < trav / trav0 < 1.25, (acc / acc0, trav / trav0)
+    assert _rms(r.output("actuator_force")[LAST] - np.mean(r.output("actuator_force")[LAST])) < 100.0  # floats
+    assert not any("stop" in w or "cavitation" in w for w in r.warnings), r.warnings
+
+
+def test_without_the_bypass_the_centred_valve_locks_the_cylinder(passive):
+    """The same fault with no bypass: the monitor still centres the valve, which locks the cylinder:
+    stable, but far stiffer than the spring and damper (why the bypass is there)."""
+    import dataclasses
+
+    params = dataclasses.replace(named("upgraded"), bypass_area=0.0)
+    plant, ctrl = registry.build("lqr", params)
+    r = simulate(plant, ctrl, ROAD, fault="pump-loss@1")
+    assert r.info["supply_monitor_tripped_at"] is not None
+    assert _rms(r.output("body_acc")[LAST]) > 2.0 * _rms(passive.output("body_acc")[LAST])
+
+
+def test_healthy_runs_unchanged_by_monitor_and_bypass():
+    """Bypass closed and monitor idle in a healthy run: metrics bit-identical to the bare LQR."""
+    import dataclasses
+
+    params = named("thesis")                         # the hardware whose supply dips lowest
+    plant, ctrl = registry.build("lqr", params)
+    bare_plant = registry.get("lqr").factory(registry._PLANTS["hydraulic"](dataclasses.replace(params, bypass_area=0.0)),
+                                            dt=1e-3)
+    a = simulate(plant, ctrl, ROAD)
+    b = simulate(registry._PLANTS["hydraulic"](dataclasses.replace(params, bypass_area=0.0)), bare_plant, ROAD)
+    assert a.info["supply_monitor_tripped_at"] is None
+    assert a.metrics == b.metrics
+
+
+@pytest.mark.parametrize("design", ["lqr", "valve-closed"])
+def test_valve_stuck_completes_and_reports(design):
+    plant, ctrl = registry.build(design, named("upgraded"))
+    r = simulate(plant, ctrl, ROAD, fault="valve-stuck@1")
+    assert r.warnings[0] == "fault valve-stuck@1 from t = 1.000 s"
+    spool = r.output("spool_pos")
+    assert np.ptp(spool[ROAD.t >= 1.0 + 1e-3]) < 1e-12                 # frozen
+    assert np.all(np.isfinite(r.x))
+
+
+def test_sensor_dropout_freezes_the_named_measurement():
+    plant, ctrl = registry.build("lqr", named("upgraded"))
+    healthy = simulate(plant, ctrl, ROAD, engine="python")
+    r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:v_body")
+    assert r.info["engine"] == "python" and r.info["fault_target"] == "v_body"
+    k = int(np.argmax(ROAD.t >= 1.0))
+    np.testing.assert_array_equal(r.x[:k + 1], healthy.x[:k + 1])        # identical until the dropout
+    assert r.metrics["susp_travel_rms"] > 1.5 * healthy.metrics["susp_travel_rms"]   # the LQR drifts without it
+    with pytest.raises(ValueError, match="not measured"):
+        simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:body_acc")
+
+
+def test_fused_and_python_agree_under_a_fault():
+    plant, ctrl = registry.build("lqr", named("upgraded"))
+    a = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="fused")
+    b = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="python")
+    assert a.info["supply_monitor_tripped_at"] == b.info["supply_monitor_tripped_at"]
+    scale = np.abs(a.x).max(axis=0)
+    np.testing.assert_allclose(a.x / scale, b.x / scale, rtol=0, atol=1e-9)
+
+
+def test_fault_rejected_on_the_passive_car():
+    plant, _ = registry.build("passive", named("thesis"))
+    with pytest.raises(ValueError, match="no hydraulics"):
+        simulate(plant, None, ROAD, fault="pump-loss@1")
+
+
+def test_cli_prints_degradation(capsys):
+    assert main(["simulate", "--design", "lqr", "--params", "upgraded", "--duration", "3",
+                 "--fault", "pump-loss@1"]) == 0
+    out = capsys.readouterr().out
+    assert "fault pump-loss@1:1; columns: faulted, healthy, ratio" in out
+
+
+@pytest.mark.parametrize("spec", ["pump-loss@9", "nonsense", "valve-stuck@1:3"])
+def test_cli_bad_fault_exit_2(spec, capsys):
+    assert main(["simulate", "--design", "lqr", "--duration", "3", "--fault", spec]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--fault" in err
