@@ -1,19 +1,23 @@
 """Property-based tests (issue 9), with hypothesis on a fixed, derandomised profile.
 
 1. Parameters: any value outside a field's documented bounds (``field_info(name)["bounds"]``), any
-   non-finite value and any non-number is rejected by ``dataclasses.replace`` with a ``ValueError``
-   whose message names the field and says what is allowed; so is any value that breaks a cross-field
-   check (chamber volumes against the stroke, clearance against the diameter), naming the field set.
-2. Valid sets: several fields at once drawn inside the bounds, within an envelope of x1/3..x3 around
-   the ``thesis`` and ``upgraded`` sets (the bounds themselves are mostly (0, inf), which is no range to
-   draw a car from), give an equilibrium of the passive car (static deflection m g / k, stable
-   linearisation) and of the hydraulic plant at any held valve command (small residual, positive oil
-   volumes, chamber pressures between tank and supply).  Each field alone across twelve decades either
-   side of its value gives an equilibrium or a clear ``EquilibriumError``, never another exception.
-   Known defects found here, outside this file's remit, are pinned by strict ``xfail`` tests below.
+   non-finite value, any int beyond the float range and any non-number is rejected by
+   ``dataclasses.replace`` with a one-line ``ValueError`` that names the field and says what is allowed;
+   so is a value that breaks a cross-field check (chamber volumes against stroke and piston diameter,
+   clearance against the diameter), naming the field that was set.
+2. Valid sets: up to 12 fields at once drawn inside the bounds, within an envelope of x1/3..x3 around the
+   ``thesis`` and ``upgraded`` sets (the bounds are mostly (0, inf), which is no range to draw a car
+   from), give an equilibrium of the passive car (residual, static deflection m g / k, every pole in the
+   left half-plane) and of the hydraulic plant with the valve centred (residual, positive oil volumes,
+   pressures between tank and supply, the spring carrying the load); at a held valve command, an
+   equilibrium or a clear ``EquilibriumError``.  Each field alone across twelve decades either side of
+   its value gives an equilibrium or ``EquilibriumError``, never another exception.  Defects found here
+   in code outside this file's remit (hasctl/operating.py, hasctl/plant/) are pinned by strict
+   ``xfail`` tests, so that their fix shows up as an XPASS.
 3. Random road specs (``parse_road``) and command lines (``hasctl.cli.main`` in process): never a
-   traceback; a road is finite and consistent or a one-line ``ValueError``; the CLI exits 0, or 2 (bad
-   input) / 1 (numerical failure) with one line on stderr, which for bad input names the culprit.
+   traceback or a warning; a road is finite and consistent, or a one-line ``ValueError`` about the road;
+   the CLI exits 0, or 2 (bad input) / 1 (numerical failure) with one line on stderr, which for a
+   library ``ValueError`` names something on the command line.
 """
 
 from __future__ import annotations
@@ -499,7 +503,7 @@ def _without_casadi_warnings(err: str) -> list[str]:
     return [ln for ln in err.strip().splitlines() if not (ln.startswith("CasADi - ") and " WARNING(" in ln)]
 
 
-@settings(PROFILE, max_examples=80)
+@settings(PROFILE, max_examples=200)
 @given(argv=command_lines())
 def test_random_command_lines_exit_cleanly(argv, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                 # a stray token after --out must not write into the project
