@@ -68,7 +68,7 @@ def _index(names, name, what):
 
 
 def equilibrium(plant: "Plant", u: np.ndarray, x_guess: np.ndarray, *, output: bool = True,
-                tol: float = 1e-12, max_iter: int = 60) -> OperatingPoint:
+                tol: float = 1e-12, max_iter: int = 200) -> OperatingPoint:
     """Solve ``plant.rhs(x, u) = 0`` for ``x`` near ``x_guess`` (CasADi Newton, scaled).
 
     Raises :class:`EquilibriumError` when Newton does not converge to ``tol`` in scaled units.
@@ -81,7 +81,7 @@ def equilibrium(plant: "Plant", u: np.ndarray, x_guess: np.ndarray, *, output: b
     G = ca.Function("g", [z], [g])
     solver = ca.rootfinder("equilibrium", "newton", G,
                            {"abstol": tol * 1e-3, "abstolStep": tol, "max_iter": max_iter,
-                            "error_on_fail": False})
+                            "error_on_fail": False, "show_eval_warnings": False})
     z0 = np.asarray(x_guess, float) / scale
     zs = np.asarray(solver(z0)).ravel()
     x = zs * scale
@@ -92,9 +92,13 @@ def equilibrium(plant: "Plant", u: np.ndarray, x_guess: np.ndarray, *, output: b
     except np.linalg.LinAlgError:  # singular: the equilibrium is not isolated
         raise EquilibriumError(f"{plant.name}: Jacobian is singular at the equilibrium") from None
     residual = float(np.max(np.abs(step)))
-    if not np.all(np.isfinite(x)) or residual > 1e-8:
+    if not (np.all(np.isfinite(x)) and residual <= 1e-8):      # a NaN residual is no equilibrium
         raise EquilibriumError(f"{plant.name}: Newton did not converge (implied state error "
                                f"{residual:.3g} of the state scales, u = {list(np.round(u, 6))})")
+    volumes = getattr(plant, "volumes", None)
+    if volumes is not None and min(float(v) for v in volumes(x[plant.state_names.index("spring_ext")])) <= 0:
+        raise EquilibriumError(f"{plant.name}: the only equilibrium found has the piston through its end stop "
+                               f"(a chamber volume <= 0): the load is beyond what the cylinder can carry")
     y = np.asarray(plant.output(x, u)).ravel() if output else np.zeros(0)
     return OperatingPoint(x=x, u=np.asarray(u, float), y=y, state_names=plant.state_names,
                           input_names=plant.input_names, output_names=plant.output_names if output else (),

@@ -80,7 +80,8 @@ class Parameters:
              "car at 16.7 m/s; its figures show no such motion, so they match zero road input.")
 
     # --- pump, accumulator, relief valve (seed 6.2.1-6.2.2: Sf, C3, R4) ---------------------------
-    pump_speed: float = _p(1470 * _RPM, "rad/s", _TABLE10 + ": 1470 rpm", strict=False)
+    pump_speed: float = _p(1470 * _RPM, "rad/s", _TABLE10 + ": 1470 rpm",
+                           note="Positive: a stopped pump is the pump-loss fault (hasctl.faults), not a parameter set")
     pump_displacement: float = _p(3.8038e-6, "m^3/rad", _TABLE10,
                                   note=f"Pump flow {_PUMP_FLOW * 6e4:.1f} L/min at 1470 rpm.")
     accumulator_volume: float = _p(1.13e-4, "m^3", _TABLE10 + " (C3 = V/E)")
@@ -208,6 +209,11 @@ class Parameters:
                 raise ValueError(f"Parameters.{name}: {getattr(self, name)!r} m^3 must exceed the volume "
                                  f"swept by half the stroke, {half:.4g} m^3 (Parameters.stroke = "
                                  f"{self.stroke!r} m, Parameters.piston_diameter = {self.piston_diameter!r} m)")
+        if self.relief_smoothing_pressure > 0.1 * self.relief_cracking_pressure:
+            raise ValueError(f"Parameters.relief_smoothing_pressure: {self.relief_smoothing_pressure!r} Pa must be at "
+                             f"most a tenth of the cracking pressure, {0.1 * self.relief_cracking_pressure:g} Pa "
+                             f"(Parameters.relief_cracking_pressure = {self.relief_cracking_pressure!r} Pa): a wider "
+                             f"ramp opens the relief valve far below its setting")
         if self.piston_clearance >= 0.5 * self.piston_diameter:
             raise ValueError(f"Parameters.piston_clearance: {self.piston_clearance!r} m must be below "
                              f"half the piston diameter, {0.5 * self.piston_diameter:g} m "

@@ -88,8 +88,10 @@ def test_zero_rejected_where_physics_forbids(name):
 
 
 def test_zero_allowed_where_physical():
-    for name in ("damping", "piston_mass", "pump_speed"):
+    for name in ("damping", "piston_mass", "bypass_area"):
         dataclasses.replace(thesis(), **{name: 0.0})
+    with pytest.raises(ValueError, match="pump_speed"):      # a stopped pump is the pump-loss fault
+        dataclasses.replace(thesis(), pump_speed=0.0)
 
 
 def test_cross_field_checks():
@@ -97,6 +99,8 @@ def test_cross_field_checks():
         dataclasses.replace(thesis(), chamber_volume_a=1e-4)
     with pytest.raises(ValueError, match="discharge_coefficient"):
         dataclasses.replace(thesis(), discharge_coefficient=1.5)
+    with pytest.raises(ValueError, match="relief_smoothing_pressure.*a tenth"):
+        dataclasses.replace(thesis(), relief_smoothing_pressure=2e7)
     with pytest.raises(ValueError, match="piston_clearance"):
         dataclasses.replace(thesis(), piston_clearance=0.03)
 

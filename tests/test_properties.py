@@ -11,9 +11,10 @@
    left half-plane) and of the hydraulic plant with the valve centred (residual, positive oil volumes,
    pressures between tank and supply, the spring carrying the load); at a held valve command, an
    equilibrium or a clear ``EquilibriumError``.  Each field alone across twelve decades either side of
-   its value gives an equilibrium or ``EquilibriumError``, never another exception.  Defects found here
-   in code outside this file's remit (hasctl/operating.py, hasctl/plant/) are pinned by strict
-   ``xfail`` tests, so that their fix shows up as an XPASS.
+   its value gives an equilibrium or ``EquilibriumError``, never another exception.  Six defects found
+   here (a NaN residual accepted, a piston through its stop, a stopped pump, a relief ramp wider than
+   its setting, Newton stalling near the relief knee, CasADi warnings on stderr) are fixed and guarded
+   by the tests after ``test_hydraulic_plant_with_pump_stopped``.
 3. Random road specs (``parse_road``) and command lines (``hasctl.cli.main`` in process): never a
    traceback or a warning; a road is finite and consistent, or a one-line ``ValueError`` about the road;
    the CLI exits 0, or 2 (bad input) / 1 (numerical failure) with one line on stderr, which for a
@@ -246,7 +247,7 @@ def test_valid_set_at_held_valve_command_gives_equilibrium_or_clear_error(p, com
         msg = str(exc)
         note(f"EquilibriumError: {msg}")
         assert "\n" not in msg and msg.startswith("hydraulic: "), msg
-        assert "did not converge" in msg or "singular" in msg, msg
+        assert "did not converge" in msg or "singular" in msg or "end stop" in msg, msg
         assert "did not converge" not in msg or "u = [" in msg, msg        # names the held inputs
         return
     _check_hydraulic_equilibrium(plant, op, centred=command == 0.0)
@@ -293,27 +294,17 @@ def test_undamped_passive_car_is_marginally_stable():
     assert np.all(np.abs(poles.real) <= 1e-9 * np.abs(poles))
 
 
-# Known defects outside this file's remit (hasctl/operating.py, hasctl/plant/): strict xfail, so that a fix
-# shows up as XPASS and the marker is removed.
-@pytest.mark.xfail(strict=True, raises=RuntimeError,
-                   reason="defect A: pump_speed = 0 is allowed ([0, inf)) but the hydraulic plant's state "
-                          "and rate scales are the pump flow, so CasADi's Newton fails to initialise "
-                          "(structurally singular Jacobian) with a raw RuntimeError")
+# Defects this file found outside its first remit, now fixed; each test guards its fix.
 def test_hydraulic_plant_with_pump_stopped():
-    p = dataclasses.replace(thesis(), pump_speed=0.0)
-    try:
-        HydraulicSuspension(p).equilibrium()
-    except (EquilibriumError, ValueError):
-        pass
+    """A stopped pump is the pump-loss fault, not a parameter set (the plant's scales are the pump flow)."""
+    with pytest.raises(ValueError, match="Parameters.pump_speed"):
+        dataclasses.replace(thesis(), pump_speed=0.0)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="defect B: operating.equilibrium tests `residual > 1e-8`, which is False for a "
-                          "NaN residual (pressures far above the oil bulk modulus overflow exp), so a NaN "
-                          "'equilibrium' is returned instead of EquilibriumError")
 @pytest.mark.parametrize("change", [{"relief_cracking_pressure": 1e13}, {"oil_bulk_modulus": 1.6e3},
                                     {"pump_speed": 1e9}])
 def test_nan_residual_is_not_an_equilibrium(change):
+    """Pressures far above the oil bulk modulus overflow: a NaN residual is an EquilibriumError."""
     p = dataclasses.replace(thesis(), **change)
     try:
         op = HydraulicSuspension(p).equilibrium()
@@ -322,39 +313,24 @@ def test_nan_residual_is_not_an_equilibrium(change):
     assert math.isfinite(op.residual), op.residual
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="defect C: a load far beyond the end stops (here 290 t) drives the piston through "
-                          "the stop into a negative chamber volume; the plant returns that 'equilibrium'")
 def test_equilibrium_has_positive_chamber_volumes():
-    plant = HydraulicSuspension(dataclasses.replace(thesis(), sprung_mass=2.9e5))
-    try:
-        op = plant.equilibrium()
-    except EquilibriumError:
-        return
-    assert min(float(v) for v in plant.volumes(op.state("spring_ext"))) > 0
+    """290 t on the car: the piston would go through its stop; that is no equilibrium."""
+    with pytest.raises(EquilibriumError, match="end stop"):
+        HydraulicSuspension(dataclasses.replace(thesis(), sprung_mass=2.9e5))
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="defect D: the relief valve's smooth ramp passes flow at any pressure difference, "
-                          "so a smoothing width of the order of the cracking pressure drains the supply "
-                          "below tank pressure (negative absolute pressures)")
 def test_relief_smoothing_never_drains_the_supply_below_tank():
-    p = dataclasses.replace(thesis(), relief_smoothing_pressure=2e7)
-    try:
-        op = HydraulicSuspension(p).equilibrium()
-    except EquilibriumError:
-        return
-    assert op.state("p_supply") >= p.return_pressure, op.state("p_supply")
+    """A relief ramp as wide as the cracking pressure opened the valve at tank pressure: now refused."""
+    with pytest.raises(ValueError, match="relief_smoothing_pressure"):
+        dataclasses.replace(thesis(), relief_smoothing_pressure=2e7)
 
 
-@pytest.mark.xfail(strict=True, raises=EquilibriumError,
-                   reason="defect F: full-step Newton (hasctl/operating.py, max_iter=60, no line search) "
-                          "from the plant's initial guess stalls at 2.3e-7 of the state scales near the "
-                          "relief knee; the same solve from the same guess converges with max_iter=80")
 def test_newton_finds_the_equilibrium_at_a_held_command():
+    """Full-step Newton stalled here at 2.3e-7 of the state scales with 60 iterations; 200 converge."""
     p = dataclasses.replace(BASES["upgraded"], pump_speed=83.69466065139655,
                             discharge_coefficient=0.3699837024247064)
-    HydraulicSuspension(p).equilibrium(valve_command=0.6484375)
+    op = HydraulicSuspension(p).equilibrium(valve_command=0.6484375)
+    assert op.residual <= 1e-8
 
 
 # --- 3. random road specs and command lines: never a traceback ------------------------------------------
@@ -561,10 +537,7 @@ def test_absurd_load_in_linearize_is_a_numerical_failure(capsys):
     assert out == "" and len(lines) == 1 and lines[0].startswith("hasctl: numerical failure: hydraulic: "), err
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="defect E: CasADi's Newton solve prints 'CasADi - ... WARNING(... NaN detected ...)' "
-                          "lines on stderr (the rootfinder in hasctl/operating.py does not set "
-                          "show_eval_warnings=False), so the CLI's error is not the only line")
 def test_numerical_failure_is_one_line(capsys):
+    """CasADi's 'NaN detected' warnings no longer reach stderr (show_eval_warnings off in the rootfinder)."""
     main(["linearize", "--sprung-mass", "2.9e16", "--json"])
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
