@@ -468,6 +468,16 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
     metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
                            commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
     warnings = _warnings(plant, road, sig, metrics, limit)
+    cinfo = getattr(controller, "info", None) or {}
+    if cinfo.get("solves"):                     # an optimising controller: its fallbacks are the user's business
+        info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
+                    mpc_kkt_max=float(cinfo.get("kkt_max", 0.0)))
+        times = cinfo.get("solve_times") or []
+        if times:
+            info["mpc_solve_median_s"] = float(np.median(times))
+        if cinfo.get("fallbacks"):
+            warnings.append(f"MPC fell back to the LQR move in {cinfo['fallbacks']} of {cinfo['solves']} solves "
+                            f"(solver failure, KKT residual above tolerance or time budget exceeded)")
     if info.get("fault"):
         trip = info.get("supply_monitor_tripped_at")
         warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"

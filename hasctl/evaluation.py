@@ -14,12 +14,16 @@ True
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
+
 from . import registry
 from .closedloop import simulate
 from .parameters import Parameters
 from .roads import bump, iso8608, step
 
-__all__ = ["SCENARIOS", "scenario_road", "evaluate", "ACCEPTANCE"]
+__all__ = ["SCENARIOS", "scenario_road", "evaluate", "ACCEPTANCE", "robustness", "ROBUSTNESS_CASES"]
 
 V60 = 60 / 3.6
 #: name -> (description, road builder)
@@ -57,3 +61,37 @@ def evaluate(design: str, params: Parameters, scenario: str, *, dt: float = 1e-3
     ratios = {k: res.metrics[k] / pas.metrics[k] for k in RATIO_METRICS if pas.metrics[k]}
     return {"design": design, "params": params.name, "scenario": scenario, "metrics": res.metrics,
             "passive": pas.metrics, "ratios": ratios, "warnings": res.warnings, "result": res}
+
+
+#: issue 6's robustness cases: name -> multipliers of Parameters fields (the controller stays nominal)
+ROBUSTNESS_CASES = {"nominal": {}, "sprung mass +30 %": {"sprung_mass": 1.3}, "sprung mass -30 %": {"sprung_mass": 0.7},
+                    "bulk modulus / 2": {"oil_bulk_modulus": 0.5}}
+
+
+def robustness(params: Parameters, *, design: str = "hinf-ls", scenario: str = "iso-c-60", dt: float = 1e-3) -> dict:
+    """The design built for ``params``, run on perturbed cars (:data:`ROBUSTNESS_CASES`).
+
+    Per case: ratios to the passive car *with the same perturbation* of RMS body acceleration,
+    dynamic travel (the standard deviation: a controller that holds the nominal ride height of a
+    heavier car carries a constant offset, which is levelling, not rattle) and relative tyre load,
+    whether the run stayed finite without a travel stop, and the warnings.
+
+    """
+    road = scenario_road(scenario)
+    _, ctrl = registry.build(design, params, dt=dt)
+    noise = dict(getattr(ctrl, "info", {}).get("sensor_noise", {}))
+    kind = registry.get(design).plant
+    out = {}
+    for case, mult in ROBUSTNESS_CASES.items():
+        p = dataclasses.replace(params, **{k: getattr(params, k) * m for k, m in mult.items()}) if mult else params
+        plant = registry._PLANTS[kind](p)
+        pas = simulate(registry._PLANTS["passive"](p), None, road)
+        res = simulate(plant, ctrl, road, noise=noise, name=design)
+        tr, tr0 = res.output("susp_travel"), pas.output("susp_travel")
+        out[case] = {"body_acc_rms": res.metrics["body_acc_rms"] / pas.metrics["body_acc_rms"],
+                     "susp_travel_dyn": float(np.std(tr) / np.std(tr0)),
+                     "tyre_load_rms_rel": res.metrics["tyre_load_rms_rel"] / pas.metrics["tyre_load_rms_rel"],
+                     "travel_offset_mm": float(1e3 * (np.mean(tr) - np.mean(tr0))),
+                     "stable": bool(np.all(np.isfinite(res.x)) and not any("stop" in w for w in res.warnings)),
+                     "warnings": list(res.warnings)}
+    return out

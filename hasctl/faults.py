@@ -34,7 +34,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -132,7 +132,6 @@ class SupplyMonitor:
     threshold: float = MONITOR_THRESHOLD
     confirm: float = MONITOR_CONFIRM
     safe_command: float = 0.0
-    info: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if not 0 < self.threshold < 1:
@@ -146,14 +145,27 @@ class SupplyMonitor:
         self.commands = tuple(self.inner.commands)
         self.dt = self.inner.dt
         self.name = self.inner.name
-        self.info = dict(getattr(self.inner, "info", {}))
-        self.info.update(supply_monitor={"threshold": self.threshold, "confirm_s": self.confirm,
-                                         "safe_command": self.safe_command})
+        if not hasattr(self.inner, "info"):
+            self.inner.info = {}
+        self.inner.info.update(supply_monitor={"threshold": self.threshold, "confirm_s": self.confirm,
+                                               "safe_command": self.safe_command})
         self.u0 = getattr(self.inner, "u0", np.zeros(len(self.commands)))
         for key in ("wants_road",):
             if hasattr(self.inner, key):
                 setattr(self, key, getattr(self.inner, key))
         self.reset()
+
+    @property
+    def info(self) -> dict:
+        """The wrapped controller's ``info`` (it keeps counting its solves and fallbacks), plus the
+        monitor's settings and ``tripped_at``."""
+        return self.inner.info
+
+    def __getattr__(self, key):
+        # everything else (settings, linear_equivalent, ...) is the wrapped controller's
+        if key == "inner":
+            raise AttributeError(key)
+        return getattr(self.inner, key)
 
     def set_road(self, road) -> None:
         self.inner.set_road(road)

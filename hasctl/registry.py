@@ -141,6 +141,17 @@ def _ideal_lqr(plant, *, dt):
     return bryson_lqr(plant, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr")
 
 
+@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of the body acceleration (w-plane, 1 kHz) "
+                             "around an inner road-holding LQR; eps >= 0.25")
+def _hinf_ls(plant, *, dt):
+    from .synthesis.hinfls import HinfLSSettings, hinf_ls
+
+    c = json.loads(DATA.with_name("hinf_ls.json").read_text())["choice"]["settings"]   # designs/hinf_ls.py
+    ctrl = hinf_ls(plant, dt=dt, settings=HinfLSSettings(**c), name="hinf-ls")
+    ctrl.info["weights_from"] = "designs/hinf_ls.py (upgraded set)"
+    return ctrl
+
+
 @register("mpc", summary="linear MPC (5 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
                          "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
 def _mpc(plant, *, dt):

@@ -63,6 +63,22 @@ def test_fallback_to_lqr_is_counted(setup):
     res = simulate(plant, mpc, bump(0.05, speed=60 / 3.6, duration=0.5))
     assert mpc.info["fallbacks"] == mpc.info["solves"] == 100
     assert np.all(np.isfinite(res.u))
+    # the user sees it: in the result's info and as a warning
+    assert res.info["mpc_fallbacks"] == res.info["mpc_solves"] == 100
+    assert "MPC fell back to the LQR move in 100 of 100 solves" in " ".join(res.warnings)
+
+
+def test_infeasible_constraints_stay_feasible_and_are_reported(setup):
+    """A travel budget no car can keep (0.1 mm on a 5 cm bump): the soft constraints keep every QP
+    feasible (no fallback), the slack is used, and the result shows the budget exceeded."""
+    plant, c = setup
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                    settings=MPCSettings(travel_budget=1e-4))
+    res = simulate(plant, mpc, bump(0.05, speed=60 / 3.6, duration=0.8))
+    assert mpc.info["fallbacks"] == 0 and mpc.info["kkt_max"] < 1e-6
+    assert mpc.info["active_travel"] > 0
+    assert res.metrics["susp_travel_peak"] > 1e-3
+    assert res.info["mpc_fallbacks"] == 0
 
 
 def test_settings_are_validated():

@@ -22,7 +22,7 @@ from jinja2 import Environment, FileSystemLoader, select_autoescape
 from .. import registry
 from ..closedloop import simulate
 from ..controllers import LinearController
-from ..evaluation import SCENARIOS, scenario_road
+from ..evaluation import SCENARIOS, robustness, scenario_road
 from ..frequency import frequency_responses, invariant_point
 from ..metrics import METRIC_UNITS
 from ..modes import modal_analysis
@@ -32,7 +32,7 @@ from . import plots
 
 __all__ = ["build_report", "DEFAULT_DESIGNS"]
 
-DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "mpc", "mpc-preview", "ideal-lqr")
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "ideal-lqr")
 _ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                    autoescape=select_autoescape(["html", "j2"]))
 _SCEN = ("iso-c-60", "bump5", "step5")
@@ -151,6 +151,16 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
                                                 ("body_acc", "body acc [m/s²]", 1.0)],
                                                title=f"dashed limits: ±{budget * 1e3:.0f} mm", t_max=2.0,
                                                limits={"susp_travel": budget * 1e3, "spool_pos": 1.0})))
+        if name == "hinf-ls":
+            i = ctrl.info
+            figures.append((f"Loop shapes: G, Gs and the achieved loop; eps = {i['eps']:.3f} (gamma_min "
+                            f"{i['gamma_min']:.3f}), controller order {i['order']} (reduced from {i['order_full']})",
+                            plots.loop_shapes(i["loop"], eps=i["eps"])))
+            rob = robustness(params)
+            figures.append(("Robustness on the ISO road (nonlinear plant, controller designed for the nominal car): "
+                            + "; ".join(f"{k}: acc x{v['body_acc_rms']:.3f}, dyn. travel x{v['susp_travel_dyn']:.3f}, "
+                                        f"tyre x{v['tyre_load_rms_rel']:.3f}" for k, v in rob.items()),
+                            plots.robustness(rob)))
         if name == "lqr":
             c = registry.choices()["sets"].get(params.name, registry.choices()["sets"]["thesis"])
             figures.append(("Weight selection: the LQR Pareto sweep",

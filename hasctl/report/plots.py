@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["svg", "bode_road", "time_compare", "tradeoff", "pareto"]
+__all__ = ["svg", "bode_road", "time_compare", "tradeoff", "pareto", "loop_shapes", "robustness"]
 
 plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "svg.fonttype": "none"})
 
@@ -117,4 +117,38 @@ def pareto(sweep: list[dict], choice: dict, *, title: str) -> str:
     fig.colorbar(sc, ax=ax, label="RMS dynamic tyre load / passive [-]")
     ax.legend(fontsize=7)
     ax.set_title(title, fontsize=9)
+    return svg(fig)
+
+
+def loop_shapes(loop: dict, *, eps: float) -> str:
+    """``hinf-ls``: gains of the plant G (inner loop closed, v -> body acc), the shaped plant Gs and the
+    achieved loop Gs Ks against frequency (SISO, so the singular values are the magnitudes)."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    f = loop["f"]
+    ax.loglog(f, loop["G"], label="G: inner LQR loop closed, v -> body acc (scaled)")
+    ax.loglog(f, loop["Gs"], label="Gs = W2 G W1 (shaped)")
+    ax.loglog(f, loop["L"], "--", label=f"achieved loop Gs Ks (eps = {eps:.2f})")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("gain [-]")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("H-infinity loop shaping of the outer loop, 1 kHz sampled (w-plane)", fontsize=9)
+    return svg(fig)
+
+
+def robustness(rob: dict) -> str:
+    """Grouped bars: ratios to the (equally perturbed) passive car per robustness case."""
+    keys = [("body_acc_rms", "RMS body acc"), ("susp_travel_dyn", "dyn. travel (std)"),
+            ("tyre_load_rms_rel", "RMS tyre load")]
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    cases = list(rob)
+    x = np.arange(len(keys))
+    width = 0.8 / len(cases)
+    for i, c in enumerate(cases):
+        ax.bar(x + (i - (len(cases) - 1) / 2) * width, [rob[c][k] for k, _ in keys], width, label=c)
+    ax.set_xticks(x, [lab for _, lab in keys])
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_ylabel("ratio to the passive car [-]")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("same controller, perturbed car, against the passive car with the same perturbation", fontsize=9)
     return svg(fig)
