@@ -9,45 +9,23 @@ damper: ratios near 1), and the warnings the user sees.
 
 import warnings
 
-import numpy as np
-
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
-from hasctl import registry  # noqa: E402
-from hasctl.closedloop import simulate  # noqa: E402
+from hasctl.faults import fault_study  # noqa: E402
 from hasctl.parameters import named  # noqa: E402
-from hasctl.roads import iso8608  # noqa: E402
 
-FAULTS = ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "sensor-dropout@2")
-DESIGNS = ("lqr", "lqg", "skyhook", "mpc")
-
-
-def _rms(x):
-    return float(np.sqrt(np.mean(x ** 2)))
+DESIGNS = ("lqr", "lqg", "skyhook", "hinf-ls", "mpc")
 
 
 def main():
-    params = named("upgraded")
-    road = iso8608("C", speed=60 / 3.6, duration=8.0, seed=3)
-    last = road.t >= 5.0
-    pas_plant, _ = registry.build("passive", params)
-    pas = simulate(pas_plant, None, road)
+    study = fault_study(named("upgraded"), DESIGNS)
     print(f"{'design':8s} {'fault':17s} {'trip [s]':>8s} {'acc/healthy':>11s} {'trav/healthy':>12s} "
           f"{'acc/passive (last 3 s)':>22s} {'trav/passive':>12s}  first warnings")
-    for d in DESIGNS:
-        plant, ctrl = registry.build(d, params)
-        noise = ctrl.info.get("sensor_noise")
-        healthy = simulate(plant, ctrl, road, noise=noise)
-        for f in FAULTS:
-            r = simulate(plant, ctrl, road, fault=f, noise=noise)
-            trip = r.info.get("supply_monitor_tripped_at")
-            acc = r.metrics["body_acc_rms"] / healthy.metrics["body_acc_rms"]
-            trav = r.metrics["susp_travel_rms"] / healthy.metrics["susp_travel_rms"]
-            acc_p = _rms(r.output("body_acc")[last]) / _rms(pas.output("body_acc")[last])
-            trav_p = _rms(r.output("susp_travel")[last]) / _rms(pas.output("susp_travel")[last])
-            trip_txt = f"{trip:.3f}" if trip is not None else "-"
-            print(f"{d:8s} {str(r.info['fault']):17s} {trip_txt:>8s} {acc:11.3f} {trav:12.3f} {acc_p:22.3f} "
-                  f"{trav_p:12.3f}  {'; '.join(w[:60] for w in r.warnings[1:3])}", flush=True)
+    for r in study["rows"]:
+        trip = f"{r['tripped_at']:.3f}" if r["tripped_at"] is not None else "-"
+        print(f"{r['design']:8s} {r['fault']:17s} {trip:>8s} {r['acc_vs_healthy']:11.3f} {r['travel_vs_healthy']:12.3f} "
+              f"{r['acc_vs_passive_tail']:22.3f} {r['travel_vs_passive_tail']:12.3f}  "
+              f"{'; '.join(w[:60] for w in r['warnings'][:2])}", flush=True)
 
 
 if __name__ == "__main__":

@@ -256,7 +256,7 @@ def _cmd_report(args) -> int:
         designs = ("passive",) + designs
     out = _out_dir(args.out)
     files = build_report(designs=designs, params=named(args.params), out=out,
-                         progress=sys.stderr.isatty())
+                         progress=sys.stderr.isatty(), workers=args.jobs)
     print(f"wrote {len(files)} pages; open {files[0]}")
     return 0
 
@@ -357,6 +357,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded",
                    help="parameter set (default upgraded: the thesis hardware cannot run an active design)")
     p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
+    p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+                   help="worker processes building the pages (default: the CPU count)")
     p.set_defaults(func=_cmd_report)
 
     p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")

@@ -39,7 +39,10 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Fault", "FAULT_KINDS", "PLANT_FAULTS", "parse_fault", "SupplyMonitor", "add_supply_monitor",
-           "MONITOR_THRESHOLD", "MONITOR_CONFIRM"]
+           "MONITOR_THRESHOLD", "MONITOR_CONFIRM", "fault_study", "STUDY_FAULTS"]
+
+#: the faults of ``designs/fault_study.py`` and the report's fault page
+STUDY_FAULTS = ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "sensor-dropout@2")
 
 #: the supply monitor trips below this fraction of the relief setting (gauge) ...
 MONITOR_THRESHOLD = 0.28
@@ -231,3 +234,39 @@ def add_supply_monitor(controller, plant, *, threshold: float = MONITOR_THRESHOL
                             commands=controller.commands, m0=m0, u0=controller.u0, name=controller.name,
                             lower=controller.lower, upper=controller.upper, E=controller.E, info=info,
                             monitor=mon)
+
+
+def fault_study(params, designs, *, faults=STUDY_FAULTS, duration: float = 8.0, seed: int = 3, tail: float = 3.0):
+    """Each design on ISO 8608 class C at 60 km/h, healthy and with each fault.
+
+    Returns ``{"rows": [...], "runs": {(design, fault or "healthy"): SimulationResult}, "passive": result}``;
+    a row has the monitor's trip time, the whole-run body acceleration and travel against the healthy
+    run (the degradation), and over the last ``tail`` seconds the same against the passive car on the
+    same road (near 1 once a supply fault has floated the cylinder).
+    """
+    from . import registry
+    from .closedloop import simulate
+    from .roads import iso8608
+
+    road = iso8608("C", speed=60 / 3.6, duration=duration, seed=seed)
+    last = road.t >= duration - tail
+    pas_plant, _ = registry.build("passive", params)
+    pas = simulate(pas_plant, None, road, name="passive")
+    rms = lambda x: float(np.sqrt(np.mean(x ** 2)))     # noqa: E731
+    rows, runs = [], {}
+    for d in designs:
+        plant, ctrl = registry.build(d, params)
+        noise = (getattr(ctrl, "info", None) or {}).get("sensor_noise")
+        healthy = simulate(plant, ctrl, road, noise=noise, name=d)
+        runs[(d, "healthy")] = healthy
+        for f in faults:
+            r = simulate(plant, ctrl, road, fault=f, noise=noise, name=d)
+            runs[(d, f)] = r
+            rows.append({
+                "design": d, "fault": r.info["fault"], "tripped_at": r.info.get("supply_monitor_tripped_at"),
+                "acc_vs_healthy": r.metrics["body_acc_rms"] / healthy.metrics["body_acc_rms"],
+                "travel_vs_healthy": r.metrics["susp_travel_rms"] / healthy.metrics["susp_travel_rms"],
+                "acc_vs_passive_tail": rms(r.output("body_acc")[last]) / rms(pas.output("body_acc")[last]),
+                "travel_vs_passive_tail": rms(r.output("susp_travel")[last]) / rms(pas.output("susp_travel")[last]),
+                "warnings": list(r.warnings[1:])})
+    return {"rows": rows, "runs": runs, "passive": pas, "road": road, "tail": tail}

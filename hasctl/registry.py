@@ -152,6 +152,14 @@ def _hinf_ls(plant, *, dt):
     return ctrl
 
 
+@register("nmpc", summary="nonlinear MPC (5 ms, horizon 20, ipopt) on a reduced model that keeps the orifice law; "
+                          "the LQR's cost and a DARE terminal cost; not real time (about 50 ms per solve)")
+def _nmpc(plant, *, dt):
+    from .synthesis.nmpc import NonlinearMPC
+
+    return _with_lqr_weights(lambda p, **kw: NonlinearMPC(plant=p, **kw), plant, dt, "nmpc")
+
+
 @register("mpc", summary="linear MPC (5 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
                          "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
 def _mpc(plant, *, dt):

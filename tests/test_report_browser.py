@@ -31,7 +31,7 @@ def test_every_page_renders_its_figures(browser, tmp_path):
     out = tmp_path / "report"
     assert main(["report", "--designs", "lqr,skyhook", "--out", str(out)]) == 0
     pages = sorted(out.glob("*.html"))
-    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html"}
+    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "faults.html"}
     for page_file in pages:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         errors = []

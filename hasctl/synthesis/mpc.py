@@ -201,6 +201,9 @@ class LinearMPC:
         with _quiet_stdout():      # qpOASES prints its banner on stdout, which --json must keep clean
             self._solver = ca.conic("mpc_qp", s.solver, {"h": ca.DM(self._H).sparsity(),
                                                         "a": ca.DM(self._A).sparsity()}, opts)
+        # the constant matrices as CasADi DMs once: converting numpy arrays on every call cost about
+        # 0.8 ms, more than the solve (benchmarks/mpc_speed.py)
+        self._Hdm, self._Adm = ca.DM(self._H), ca.DM(self._A)
         self.info = {"limits": dict(self.limits), "command_limit": self.command_limit, "settings": s,
                      "fallbacks": 0, "solves": 0, "solve_times": [], "kkt_max": 0.0, "active_travel": 0,
                      "lqr_gain_scaled": self._K, "substeps": 8}
@@ -252,7 +255,7 @@ class LinearMPC:
         uba = np.concatenate([b["travel"] - tr_x, b["travel"] + tr_x, -b["tyre_low"] + fx,
                               b["p_high"] - pa_x, -b["p_low"] + pa_x, b["p_high"] - pb_x, -b["p_low"] + pb_x])
         lba = -np.inf * np.ones_like(uba)
-        args = {"h": self._H, "g": g, "a": self._A, "lba": lba, "uba": uba, "lbx": self._lbx, "ubx": self._ubx}
+        args = {"h": self._Hdm, "g": g, "a": self._Adm, "lba": lba, "uba": uba, "lbx": self._lbx, "ubx": self._ubx}
         if self._z0 is not None:
             args["x0"] = self._z0
         t0 = time.perf_counter()

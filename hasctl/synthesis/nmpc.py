@@ -1,0 +1,286 @@
+"""Nonlinear MPC (``nmpc``): a CasADi NLP on a reduced nonlinear model that keeps the orifice law.
+
+Reduced model (7 states ``spring_ext, tyre_ext, v_body, v_wheel, spool, p_a, p_b``): the full plant
+(:class:`~hasctl.plant.hydraulic.HydraulicSuspension`) with the supply pressure frozen at its reference
+value (the accumulator holds it on the MPC's 0.1 s horizon) and the lines quasi-static (their 610 Hz
+mode is far above the 200 Hz MPC rate: each chamber is one node with its port and line volume).  Kept:
+the spool lag, the four turbulent metering edges with their laminar regularisation and null leakage,
+the piston leakage, the volume-dependent chamber compliance, the quarter car (bilateral tyre, no travel
+stops: smooth for the NLP).  :func:`reduced_model` returns it; ``tests/test_nmpc.py`` holds its
+linearisation to the full plant's below 50 Hz.
+
+NLP (multiple shooting, stage-wise ordered ``x0, u0, s0, x1, ...`` for structure exploitation): RK4
+with ``substeps`` steps per interval ``ts``; stage cost the LQR's Bryson cost on body acceleration,
+travel and dynamic tyre load and the command; terminal cost ``x_N' P x_N`` with P from the DARE of
+the reduced model linearised and discretised at ``ts`` (so small-signal NMPC is the LQR); ``|u| <= 1``
+hard; travel within ``travel_budget`` soft (slack in mm with an exact penalty): always feasible.
+Solved by ``ipopt`` (default) or ``fatrop``, warm-started with the previous plan's moves shifted by one
+interval and the shooting nodes they give from the measured state; a solver failure or an exceeded
+time budget falls back to the LQR move and is counted in ``info["fallbacks"]``.
+
+For the NLP the metering edges' opening and the orifice law near zero pressure drop are smoothed more
+than in the plant (:data:`NLP_EDGE_SMOOTHING`, :data:`NLP_TRANSITION_PRESSURE`): with the plant's
+near-kinks ipopt stalled (maximum iterations) whenever the spool crossed null, 31 of 200 solves on the
+8 cm bump, even with 1000 iterations.
+
+Measured (``tests/test_nmpc.py``; upgraded set, ``bump:0.08:2`` at 30 km/h): peak travel 40.05 mm
+within the 40 mm budget, about 50 ms per ipopt solve — ten times slower than the 5 ms sample time, so
+``nmpc`` does not run in real time here (``fatrop``: 21 ms, but 47 of 300 solves failed and the travel
+reached 83 mm).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..plant.elements import laminar_flow, node_pressure_rate, orifice_flow, smooth_ramp
+from ..plant.hydraulic import HydraulicSuspension
+from ..plant.quarter_car import QuarterCar
+from .lqr import dlqr
+from .mpc import _quiet_stdout
+
+__all__ = ["NMPCSettings", "NonlinearMPC", "reduced_model", "REDUCED_STATES"]
+
+REDUCED_STATES = ("spring_ext", "tyre_ext", "v_body", "v_wheel", "spool", "p_a", "p_b")
+
+
+@dataclass(frozen=True)
+class NMPCSettings:
+    """Settings of :class:`NonlinearMPC` (SI)."""
+
+    ts: float = 5e-3
+    horizon: int = 20
+    substeps: int = 4
+    travel_budget: float = 0.04
+    penalty: float = 1e3
+    solver: str = "ipopt"
+    max_iter: int = 50
+    tol: float = 1e-6
+    #: wall-clock budget per solve [s]; None (default) checks no time, so runs stay deterministic
+    time_budget: float | None = None
+
+    def __post_init__(self):
+        for k in ("ts", "travel_budget", "penalty", "tol"):
+            v = getattr(self, k)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"NMPCSettings.{k}: {v!r} must be positive")
+        for k in ("horizon", "substeps", "max_iter"):
+            v = getattr(self, k)
+            if not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"NMPCSettings.{k}: {v!r} must be a positive integer")
+        if self.solver not in ("fatrop", "ipopt"):
+            raise ValueError(f"NMPCSettings.solver: {self.solver!r} is not one of 'fatrop', 'ipopt'")
+        if self.time_budget is not None and not (np.isfinite(self.time_budget) and self.time_budget > 0):
+            raise ValueError(f"NMPCSettings.time_budget: {self.time_budget!r} must be positive or None")
+
+
+#: the NLP's smoothing of the metering edges' opening and of the orifice law near zero pressure drop
+#: (the plant's 1e-4 and 20 kPa are near-kinks that stall Newton steps when the spool crosses null)
+NLP_EDGE_SMOOTHING = 0.02
+NLP_TRANSITION_PRESSURE = 2.0e5
+
+
+def reduced_model(plant: HydraulicSuspension, *, edge_smoothing: float | None = None,
+                  transition_pressure: float | None = None) -> ca.Function:
+    """``f(x, u, v) -> (xdot, y)`` of the reduced model (module docstring); ``y`` = body acceleration,
+    travel and dynamic tyre load (deviations from the plant's reference), SI units.
+
+    Examples
+    --------
+    >>> import hasctl
+    >>> plant = hasctl.HydraulicSuspension(hasctl.parameters.upgraded())
+    >>> f = reduced_model(plant)
+    >>> x0 = [plant.reference.state(n) for n in REDUCED_STATES]
+    >>> float(np.max(np.abs(np.asarray(f(x0, 0.0, 0.0)[0]) / plant.params.oil_bulk_modulus))) < 1e-6
+    True
+    """
+    if not isinstance(plant, HydraulicSuspension):
+        raise ValueError(f"nmpc needs the hydraulic plant, not {plant.name!r}")
+    p, op = plant.params, plant.reference
+    x, u, v = ca.SX.sym("x", 7), ca.SX.sym("u"), ca.SX.sym("v")
+    s_ext, t_ext, v_b, v_w, spool, pa, pb = (x[i] for i in range(7))
+    ps, p0 = op.state("p_supply"), p.return_pressure
+    oil = {"p0": p0, "bulk_modulus": p.oil_bulk_modulus}
+    dp_t = p.orifice_transition_pressure if transition_pressure is None else transition_pressure
+    width = p.spool_edge_smoothing if edge_smoothing is None else edge_smoothing
+    orf = {"cd": p.discharge_coefficient, "rho": p.oil_density, "dp_t": dp_t}
+    open_pos = p.valve_full_area * smooth_ramp(spool, width)
+    open_neg = p.valve_full_area * smooth_ramp(-spool, width)
+
+    def edge(area, dp):
+        return orifice_flow(area, dp, **orf) + laminar_flow(dp, p.null_leakage_conductance)
+
+    q_a = edge(open_pos, ps - pa) - edge(open_neg, pa - p0)
+    q_b = edge(open_neg, ps - pb) - edge(open_pos, pb - p0)
+    w_leak = laminar_flow(pa - pb, p.leakage_conductance)
+    va, vb = plant.volumes(s_ext)
+    extra = p.port_volume + 0.5 * p.line_volume          # the port and the other half line join the chamber
+    car = QuarterCar(p, body_mass=p.body_mass, tyre_contact="bilateral", stops=False)
+    mech = car.equations(x[0:4], p.piston_area * (pa - pb), v)
+    v_rel = mech["signals"]["susp_vel"]
+    a = p.piston_area
+    pa_dot = node_pressure_rate(pa, q_a - w_leak, volume=va + extra, volume_rate=a * v_rel, **oil)
+    pb_dot = node_pressure_rate(pb, q_b + w_leak, volume=vb + extra, volume_rate=-a * v_rel, **oil)
+    spool_dot = (ca.fmin(ca.fmax(u, -1.0), 1.0) - spool) / p.spool_time_constant
+    xdot = ca.vertcat(mech["xdot"], spool_dot, pa_dot, pb_dot)
+    sig = mech["signals"]
+    y = ca.vertcat(sig["body_acc"] - float(plant.reference.output("body_acc")) * 0.0,
+                   s_ext - op.state("spring_ext"),
+                   sig["tyre_force"] - (-p.tyre_stiffness * op.state("tyre_ext")))
+    return ca.Function("reduced", [x, u, v], [xdot, y], ["x", "u", "v"], ["xdot", "y"])
+
+
+@dataclass
+class NonlinearMPC:
+    """The NMPC in the loop's protocol (measures the plant's full state; uses its 7 reduced states)."""
+
+    plant: HydraulicSuspension
+    dt: float
+    limits: dict
+    command_limit: float = 1.0
+    settings: NMPCSettings = field(default_factory=NMPCSettings)
+    name: str = "nmpc"
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        s = self.settings
+        every = s.ts / self.dt
+        if abs(every - round(every)) > 1e-9 or round(every) < 1:
+            raise ValueError(f"NMPC sample time {s.ts:g} s must be a multiple of the loop's dt {self.dt:g} s")
+        self.every = int(round(every))
+        plant, op = self.plant, self.plant.reference
+        for k in self.limits:
+            if k not in ("body_acc", "susp_travel", "tyre_force_dyn"):
+                raise ValueError(f"nmpc: a limit on {k!r}; the NMPC weighs body_acc, susp_travel, tyre_force_dyn")
+        self.measurements = plant.state_names
+        self.commands = ("valve_command",)
+        self.u0 = op.u[[0]]
+        self._idx = [plant.state_names.index(n) for n in REDUCED_STATES]
+        self._xref = op.x[self._idx]
+        self._sx = np.asarray(plant.state_scale, float)[self._idx]
+        f = reduced_model(plant, edge_smoothing=NLP_EDGE_SMOOTHING, transition_pressure=NLP_TRANSITION_PRESSURE)
+        N, M, h = s.horizon, s.substeps, s.ts / s.substeps
+        # scaled dynamics z = (x - xref) / sx
+        z, uu, vv = ca.SX.sym("z", 7), ca.SX.sym("u"), ca.SX.sym("v")
+        xs = self._xref + self._sx * z
+        fz = lambda zz: f(self._xref + self._sx * zz, uu, vv)[0] / self._sx   # noqa: E731
+        zk = z
+        for _ in range(M):
+            k1 = fz(zk)
+            k2 = fz(zk + h / 2 * k1)
+            k3 = fz(zk + h / 2 * k2)
+            k4 = fz(zk + h * k3)
+            zk = zk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        F = ca.Function("F", [z, uu, vv], [zk])
+        self._F = F
+        y = f(xs, uu, vv)[1]
+        keys = ("body_acc", "susp_travel", "tyre_force_dyn")
+        w = np.array([1.0 / self.limits[k] ** 2 if k in self.limits else 0.0 for k in keys])
+        stage = ca.Function("stage", [z, uu, vv], [ca.sum1(w * y ** 2) + (uu / self.command_limit) ** 2])
+        travel = ca.Function("travel", [z], [1e3 * (xs[0] - op.state("spring_ext"))])   # [mm]
+        # terminal cost: DARE of the linearised, discretised reduced model with the same stage cost
+        A = np.asarray(ca.Function("A", [z, uu, vv], [ca.jacobian(zk, z)])(0, 0, 0))
+        B = np.asarray(ca.Function("B", [z, uu, vv], [ca.jacobian(zk, uu)])(0, 0, 0))
+        Hs = ca.hessian(stage(z, uu, vv), ca.vertcat(z, uu))[0]
+        Hn = np.asarray(ca.Function("H", [z, uu, vv], [Hs])(0, 0, 0)) / 2
+        Q, R, Nx = Hn[:7, :7], Hn[7:, 7:], Hn[:7, 7:]
+        Q = 0.5 * (Q + Q.T) + 1e-9 * np.trace(Q) * np.eye(7)
+        K, P, _ = dlqr(A, B, Q, R, Nx)
+        self._K = np.asarray(K)
+        # the NLP, stage-wise ordered: x0, u0, s0, x1, u1, s1, ..., xN
+        X = [ca.MX.sym(f"x{k}", 7) for k in range(N + 1)]
+        U = [ca.MX.sym(f"u{k}") for k in range(N)]
+        S = [ca.MX.sym(f"s{k}") for k in range(N)]
+        x0p, vp = ca.MX.sym("x0", 7), ca.MX.sym("v", N)
+        budget = 1e3 * s.travel_budget                  # slack and budget in mm, as LinearMPC's scaled units
+        J, g, lbg, ubg, w_all, lbw, ubw = 0, [], [], [], [], [], []
+        for k in range(N):      # per stage: the gap to the next stage, then its path constraints
+            w_all += [X[k], U[k], S[k]]
+            lbw += [-np.inf] * 7 + [-1.0, 0.0]
+            ubw += [np.inf] * 7 + [1.0, np.inf]
+            J += stage(X[k], U[k], vp[k]) + s.penalty * S[k] + S[k] ** 2
+            g += [X[k + 1] - F(X[k], U[k], vp[k])]
+            lbg += [0.0] * 7
+            ubg += [0.0] * 7
+            if k > 0:               # x0 is fixed by its bounds at each solve
+                tr = travel(X[k])
+                g += [tr - S[k], tr + S[k]]
+                lbg += [-np.inf, -budget]
+                ubg += [budget, np.inf]
+        w_all += [X[N]]
+        lbw += [-np.inf] * 7
+        ubw += [np.inf] * 7
+        J += ca.bilin(ca.DM(P), X[N], X[N])
+        nlp = {"x": ca.vertcat(*w_all), "f": J, "g": ca.vertcat(*g), "p": ca.vertcat(x0p, vp)}
+        if s.solver == "fatrop":
+            opts = {"structure_detection": "auto", "print_time": False, "expand": True,
+                    "equality": [bool(lo == hi) for lo, hi in zip(lbg, ubg)],
+                    "fatrop": {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol, "mu_init": 1e-1}}
+        else:
+            opts = {"print_time": False, "expand": True,
+                    "ipopt": {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol, "sb": "yes",
+                              }}
+        with _quiet_stdout():
+            self._solver = ca.nlpsol("nmpc", s.solver, nlp, opts)
+        self._bounds = {"lbx": np.array(lbw), "ubx": np.array(ubw), "lbg": np.array(lbg), "ubg": np.array(ubg)}
+        self._nw = len(lbw)
+        self.info = {"limits": dict(self.limits), "command_limit": self.command_limit, "settings": s,
+                     "fallbacks": 0, "solves": 0, "solve_times": [], "iterations": [], "lqr_gain_scaled": self._K,
+                     "model": "reduced: 7 states, orifice law kept, supply frozen, lines quasi-static"}
+        self.reset()
+
+    def reset(self) -> None:
+        self._k = 0
+        self._u = self.u0.copy()
+        self._w0 = None
+        self.info.update(fallbacks=0, solves=0, solve_times=[], iterations=[])
+
+    def _z0(self, m):
+        return (np.asarray(m, float)[self._idx] - self._xref) / self._sx
+
+    def solve(self, z0: np.ndarray) -> tuple[float, dict]:
+        """First move and solver data from the scaled reduced state ``z0`` (no preview)."""
+        N = self.settings.horizon
+        args = dict(self._bounds, p=np.r_[z0, np.zeros(N)])
+        args["lbx"], args["ubx"] = args["lbx"].copy(), args["ubx"].copy()
+        args["lbx"][:7] = args["ubx"][:7] = z0
+        # initial guess: the previous plan's moves shifted by one interval (zero without one), with the
+        # states they give from z0 by the model (consistent shooting nodes), slacks zero
+        useq = np.zeros(N) if self._w0 is None else np.r_[self._w0[7::9][1:N], self._w0[7::9][N - 1]]
+        guess, zk = [], np.asarray(z0, float)
+        for k in range(N):
+            guess += [zk, [useq[k], 0.0]]
+            zk = np.asarray(self._F(zk, useq[k], 0.0)).ravel()
+        guess.append(zk)
+        args["x0"] = np.concatenate(guess)
+        t0 = time.perf_counter()
+        with _quiet_stdout():
+            sol = self._solver(**args)
+        dt = time.perf_counter() - t0
+        st = self._solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        ok = bool(st.get("success", False)) and np.all(np.isfinite(w))
+        return float(w[7]), {"time": dt, "success": ok, "w": w, "iter": int(st.get("iter_count", -1)),
+                             "status": st.get("return_status")}
+
+    def step(self, t: float, m: np.ndarray) -> np.ndarray:
+        if self._k % self.every == 0:
+            z0 = self._z0(m)
+            u, st = self.solve(z0)
+            self.info["solves"] += 1
+            self.info["solve_times"].append(st["time"])
+            self.info["iterations"].append(st["iter"])
+            tb = self.settings.time_budget
+            if st["success"] and (tb is None or st["time"] <= tb):
+                self._w0 = st["w"]
+            else:
+                u = float(-(self._K @ z0)[0])
+                self.info["fallbacks"] += 1
+                self._w0 = None
+            self._u = np.array([np.clip(u, -1.0, 1.0)])
+        self._k += 1
+        return self._u.copy()

@@ -1,0 +1,97 @@
+"""Nonlinear MPC (issue 7): the reduced model, the small-signal LQR move, the travel budget, fallbacks."""
+
+import dataclasses
+
+import control
+import numpy as np
+import pytest
+
+from hasctl import HydraulicSuspension, registry
+from hasctl.closedloop import simulate
+from hasctl.parameters import upgraded
+from hasctl.reduction import FAST_HYDRAULIC_STATES, residualize
+from hasctl.roads import bump
+from hasctl.scaling import scale_model
+from hasctl.synthesis import bryson_lqr
+from hasctl.synthesis.nmpc import REDUCED_STATES, NMPCSettings, NonlinearMPC, reduced_model
+
+
+@pytest.fixture(scope="module")
+def setup():
+    plant = HydraulicSuspension(upgraded())
+    c = registry.choices()["sets"]["upgraded"]["lqr"]
+    return plant, c
+
+
+def test_reduced_model_matches_the_plant_below_50_hz(setup):
+    """Its linearisation against the plant's with supply and lines residualised: valve -> body acc
+    and road -> travel within 10 % from 0.3 to 50 Hz."""
+    import casadi as ca
+
+    plant, _ = setup
+    f = reduced_model(plant)
+    x0 = np.array([plant.reference.state(n) for n in REDUCED_STATES])
+    x, u, v = ca.SX.sym("x", 7), ca.SX.sym("u"), ca.SX.sym("v")
+    xd, y = f(x, u, v)
+    J = ca.Function("J", [x, u, v], [ca.jacobian(xd, x), ca.jacobian(xd, ca.vertcat(u, v)),
+                                     ca.jacobian(y, x), ca.jacobian(y, ca.vertcat(u, v))])
+    A, B, C, D = (np.asarray(M) for M in J(x0, 0.0, 0.0))
+    Gr = control.ss(A, B, C, D)
+    full = scale_model(plant.linearize()).physical
+    Gp = residualize(full, tuple(s for s in FAST_HYDRAULIC_STATES if s in plant.state_names)).sys
+    outs = [list(Gp.output_labels).index(o) for o in ("body_acc", "susp_travel")]
+    ins = [list(Gp.input_labels).index(i) for i in ("valve_command", "road_velocity")]
+    for fhz in (0.3, 1.0, 3.0, 10.0, 30.0, 50.0):
+        s = 2j * np.pi * fhz
+        a = complex(np.asarray(Gr(s))[0, 0]), complex(np.asarray(Gr(s))[1, 1])
+        b = complex(np.asarray(Gp(s))[outs[0], ins[0]]), complex(np.asarray(Gp(s))[outs[1], ins[1]])
+        for ar, br in zip(a, b):
+            assert abs(ar - br) <= 0.10 * abs(br), (fhz, ar, br)
+
+
+@pytest.mark.parametrize("kick", [("v_body", 1e-3), ("p_a", 2e4), ("v_wheel", 1e-2)])
+def test_small_signal_move_is_its_lqr_move(setup, kick):
+    """With the DARE terminal cost and nothing active, the first move is the reduced model's LQR move."""
+    plant, c = setup
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                     settings=NMPCSettings(ts=1e-3, substeps=1))
+    x = plant.reference.x.copy()
+    x[plant.state_index(kick[0])] += kick[1]
+    z0 = K._z0(x)
+    u, st = K.solve(z0)
+    assert st["success"]
+    assert u == pytest.approx(float(-(K._K @ z0)[0]), rel=1e-3, abs=1e-7)
+    lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    assert u == pytest.approx(float(lqr.step(0.0, x)[0] - lqr.u0[0]), rel=0.12)   # the full model's LQR
+
+
+def test_nmpc_keeps_the_travel_budget(setup):
+    """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC at most 42 mm, no fallback storm."""
+    plant, c = setup
+    road = bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0)
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    res = simulate(plant, K, road)
+    assert res.metrics["susp_travel_peak"] <= 0.042
+    assert K.info["solves"] == 200 and K.info["fallbacks"] <= 5
+    assert res.info["mpc_solves"] == 200
+
+
+def test_time_budget_falls_back_and_is_reported(setup):
+    plant, c = setup
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                     settings=NMPCSettings(time_budget=1e-9, horizon=5))
+    res = simulate(plant, K, bump(0.05, speed=60 / 3.6, duration=0.1))
+    assert K.info["fallbacks"] == K.info["solves"] == 20
+    assert any("fell back to the LQR move in 20 of 20" in w for w in res.warnings)
+
+
+def test_settings_validation(setup):
+    with pytest.raises(ValueError, match="solver"):
+        NMPCSettings(solver="snopt")
+    with pytest.raises(ValueError, match="horizon"):
+        NMPCSettings(horizon=0)
+    plant, c = setup
+    with pytest.raises(ValueError, match="multiple"):
+        NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], settings=NMPCSettings(ts=2.5e-3 + 1e-4))
+    with pytest.raises(ValueError, match="hydraulic"):
+        reduced_model(registry.build("passive", dataclasses.replace(upgraded()))[0])
