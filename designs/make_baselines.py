@@ -18,7 +18,7 @@ from hasctl.evaluation import evaluate  # noqa: E402
 from hasctl.parameters import named  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "regression" / "baselines.json"
-DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "ideal-lqr", "mpc", "mpc-preview")
+DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview")   # nmpc: too slow
 SETS = ("thesis", "upgraded")
 SCENARIOS = ("iso-c-60-short", "bump5")
 KEYS = ("body_acc_rms", "body_acc_peak", "susp_travel_rms", "susp_travel_peak", "tyre_load_rms_rel")

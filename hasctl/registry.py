@@ -141,7 +141,7 @@ def _ideal_lqr(plant, *, dt):
     return bryson_lqr(plant, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr")
 
 
-@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of the body acceleration (w-plane, 1 kHz) "
+@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of body acceleration and travel (w-plane, 1 kHz) "
                              "around an inner road-holding LQR; eps >= 0.25")
 def _hinf_ls(plant, *, dt):
     from .synthesis.hinfls import HinfLSSettings, hinf_ls
@@ -168,9 +168,10 @@ def _mpc(plant, *, dt):
     return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc")
 
 
-@register("mpc-preview", summary="the MPC with road preview: the road ahead over the horizon (a preview sensor at "
-                                 "the vehicle's speed) enters the prediction")
+@register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "
+                                 "0.1 s in the constrained prediction, 0.4 s more in the terminal cost (LQ preview)")
 def _mpc_preview(plant, *, dt):
-    from .synthesis.mpc import LinearMPC
+    from .synthesis.mpc import LinearMPC, MPCSettings
 
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc-preview", preview=True)
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(preview_tail=0.4), **kw),
+                             plant, dt, "mpc-preview", preview=True)

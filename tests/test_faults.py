@@ -45,7 +45,7 @@ def test_bad_specs(spec, words):
         parse_fault(spec)
 
 
-@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "mpc"])
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", "mpc", "mpc-preview"])
 @pytest.mark.parametrize("kind", ["pump-loss", "supply-leak"])
 def test_supply_loss_ends_on_spring_and_damper(design, kind, passive):
     """Every shipped valve design trips its supply monitor, centres the valve, the pilot bypass floats

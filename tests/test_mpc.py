@@ -97,6 +97,23 @@ def test_preview_helps(setup):
     assert b["body_acc_rms"] < 0.9 * a["body_acc_rms"]
 
 
+def test_preview_tail_is_exact_lq_preview(setup):
+    """Horizon 20 + 0.1 s of preview in the terminal cost = horizon 40 with the road in the prediction
+    (dynamic programming), when no constraint is active: first moves agree to 1e-6."""
+    plant, c = setup
+    kw = dict(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True)
+    tail = LinearMPC(settings=MPCSettings(horizon=20, preview_tail=0.1), **kw)
+    long = LinearMPC(settings=MPCSettings(horizon=40), **kw)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        v = 0.02 * rng.standard_normal(40)                  # small road velocities (scaled): nothing active
+        x0 = np.zeros(len(tail._sx))
+        z1, s1 = tail.solve(x0, v)
+        z2, s2 = long.solve(x0, v)
+        assert s1["slack_travel"] == 0.0 and s2["slack_travel"] == 0.0
+        assert z1[0] == pytest.approx(z2[0], rel=1e-6, abs=1e-9)
+
+
 def test_preview_road_must_match_the_loop(setup):
     from hasctl.roads import flat
 

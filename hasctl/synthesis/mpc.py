@@ -15,7 +15,11 @@ Every solution is checked by its KKT residual (stationarity, primal feasibility,
 a solver failure, a residual above ``kkt_tol`` or an exceeded time budget falls back to the LQR move,
 and ``info["fallbacks"]`` counts such steps.  ``mpc`` does not preview the road; ``mpc-preview``
 (``preview=True``) adds the road velocity a preview sensor sees over the horizon (the road ahead at
-the vehicle's speed, averaged over each MPC interval) to the prediction.
+the vehicle's speed, averaged over each MPC interval) to the prediction, and with ``preview_tail``
+the road beyond the horizon to the terminal cost: with the road known there, the cost-to-go at x_N of
+the unconstrained LQ problem is ``x'Px + 2 x's_N`` with ``s_N = sum_j (Ac')^(j+1) P E w_(N+j)``,
+``Ac = Phi - Gam K`` (LQ preview control, Tomizuka 1975), so the QP stays 20 moves long while the
+controller previews ``horizon * ts + preview_tail`` seconds.
 """
 
 from __future__ import annotations
@@ -51,6 +55,9 @@ class MPCSettings:
     #: time, so that simulations stay deterministic (a real-time target would set e.g. 1e-3)
     time_budget: float | None = None
     solver: str = "qpoases"
+    #: preview beyond the horizon [s] (``mpc-preview`` only): the road there enters the terminal cost's
+    #: exact linear term (LQ preview control), so the constrained horizon stays short
+    preview_tail: float = 0.0
 
     def __post_init__(self):
         for name in ("ts", "travel_budget", "penalty", "kkt_tol", "time_budget"):
@@ -61,6 +68,8 @@ class MPCSettings:
                 raise ValueError(f"MPCSettings.{name}: {v!r} must be positive")
         if not (isinstance(self.horizon, int) and self.horizon >= 1):
             raise ValueError(f"MPCSettings.horizon: {self.horizon!r} must be a positive integer")
+        if not (np.isfinite(self.preview_tail) and self.preview_tail >= 0):
+            raise ValueError(f"MPCSettings.preview_tail: {self.preview_tail!r} s must be non-negative")
         if not 0 <= self.tyre_margin < 1:
             raise ValueError(f"MPCSettings.tyre_margin: {self.tyre_margin!r} must be in [0, 1)")
 
@@ -139,6 +148,15 @@ class LinearMPC:
         Nx = Cz.T @ np.diag(w) @ Dz
         K, P, _ = dlqr(Phi, Gam, Q, R, Nx)
         self._K = np.asarray(K)
+        # LQ preview beyond the horizon: with the road w known there, the cost-to-go at x_N is
+        # x'Px + 2 x's_N, s_N = sum_j (Ac')^(j+1) P Gr w_(N+j), Ac = Phi - Gam K
+        L = int(round(s.preview_tail / s.ts)) if self.preview else 0
+        Ac_T = (Phi - Gam @ self._K).T
+        cols, M = [], Ac_T @ P @ Gr
+        for _ in range(L):
+            cols.append(M)
+            M = Ac_T @ M
+        self._tail = np.hstack(cols) if cols else np.zeros((n, 0))      # n x L
         # condensed prediction x_k = Phi^k x0 + sum Phi^(k-1-i) Gam u_i, k = 1..N
         Phik = [np.linalg.matrix_power(Phi, k) for k in range(N + 1)]
         Sx = np.vstack([Phik[k] for k in range(1, N + 1)])
@@ -159,6 +177,7 @@ class LinearMPC:
         Rb = np.kron(np.eye(N), R)
         Hu = Su0.T @ Qb @ Su0 + Rb + Su0.T @ Nb + Nb.T @ Su0
         SxN, SuN = Sx[-n:], Su[-n:]
+        self._SuN = SuN
         Hu += SuN.T @ P @ SuN
         self._Fu = Su0.T @ Qb @ Sx0 + Nb.T @ Sx0 + SuN.T @ P @ SxN          # g_u = Fu x0 + Fv v
         self._Fv = Su0.T @ Qb @ Sv0 + Nb.T @ Sv0 + SuN.T @ P @ Sv[-n:]
@@ -236,7 +255,8 @@ class LinearMPC:
         self._road = road
 
     def _preview(self, t: float) -> np.ndarray:
-        N = self.settings.horizon
+        """Previewed (scaled) road velocities over the horizon and its tail, one per MPC interval."""
+        N = self.settings.horizon + self._tail.shape[1]
         if not self.preview or self._road is None:
             return np.zeros(N)
         k = int(round(t / self.dt))
@@ -247,9 +267,12 @@ class LinearMPC:
         """First move (scaled) and solver data for the scaled design state ``x0`` and previewed
         (scaled) road velocities ``v`` over the horizon (default none)."""
         N = self.settings.horizon
-        v = np.zeros(N) if v is None else np.asarray(v, float)
+        v = np.zeros(N + self._tail.shape[1]) if v is None else np.asarray(v, float)
+        v, v_tail = v[:N], v[N:N + self._tail.shape[1]]
         g = self._gs.copy()
         g[:N] = 2.0 * (self._Fu @ x0 + self._Fv @ v)    # the QP is z'Hz/2 + g'z with H = 2 Hu
+        if v_tail.size:
+            g[:N] += 2.0 * self._SuN.T @ (self._tail[:, :v_tail.size] @ v_tail)
         b = self._bounds
         tr_x, fx, pa_x, pb_x = (self._rows[k][0] @ x0 + self._vrows[k] @ v for k in ("travel", "tyre", "pa", "pb"))
         uba = np.concatenate([b["travel"] - tr_x, b["travel"] + tr_x, -b["tyre_low"] + fx,
