@@ -261,6 +261,35 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import SweepSpec, parse_vary, run_sweep, summarise, write_report
+
+    try:
+        vary = parse_vary(args.vary)
+        spec = SweepSpec(designs=tuple(d.strip() for d in args.designs.split(",") if d.strip()), params=args.params,
+                         vary=vary, road_classes=tuple(c.strip().upper() for c in args.road_class.split(",")),
+                         speeds_kmh=tuple(_finite_float(v) for v in args.speed_kmh.split(",")),
+                         road_seeds=tuple(int(v) for v in args.road_seeds.split(",")), samples=args.samples,
+                         seed=args.seed, duration=args.duration)
+    except (ValueError, argparse.ArgumentTypeError, KeyError) as exc:
+        raise UsageError(f"hasctl sweep: {str(exc).strip(chr(39)).removeprefix('sweep: ')}") from None
+    out = _out_dir(args.out)
+    res = run_sweep(spec, out=out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                    progress=sys.stderr.isatty())
+    page = write_report(res["rows"], spec, out)
+    summ = summarise(res["rows"], spec)
+    if args.json:
+        _emit_json({"ran": res["ran"], "skipped": res["skipped"], "failed": res["failed"], "wall_s": res["wall_s"],
+                    "results": res["path"], "report": page, "summary": summ})
+        return 0
+    print(f"{res['ran']} runs ({res['skipped']} resumed, {res['failed']} failed) in {res['wall_s']:.1f} s; "
+          f"{res['path']}, {page}")
+    for d, s in summ.items():
+        print(f"  {d:10s} meets the limits in {100 * s['meets_fraction']:.0f} % of {s['runs'] - s['failed']} runs"
+              + "".join(f"; worst {m} x{w['ratio']:.3f} ({w['case']})" for m, w in s["worst"].items()))
+    return 0
+
+
 def _cmd_params(args) -> int:
     import dataclasses
 
@@ -360,6 +389,26 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
                    help="worker processes building the pages (default: the CPU count)")
     p.set_defaults(func=_cmd_report)
+
+    p = add("sweep", "robustness sweep: many nonlinear closed-loop runs over parameter spread x designs",
+            "hasctl sweep --designs lqr,hinf-ls --vary sprung_mass=0.7:1.3 --vary oil_bulk_modulus=0.5:1 "
+            "--samples 20 --duration 5 --out sweeps/")
+    p.add_argument("--designs", default="lqr", metavar="A,B", help="comma-separated designs (default lqr)")
+    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded", help="nominal parameter set")
+    p.add_argument("--vary", action="append", metavar="FIELD=LO:HI|V1,V2",
+                   help="multipliers of a Parameters field: a range (Monte Carlo) or a list (grid); repeatable")
+    p.add_argument("--samples", type=_positive_int, default=20, metavar="N", help="Monte Carlo draws (default 20)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="seed of the draws (default 0)")
+    p.add_argument("--road-class", default="C", metavar="C[,D]", help="ISO 8608 classes (default C)")
+    p.add_argument("--speed-kmh", default="60", metavar="V[,V]", help="speeds (default 60)")
+    p.add_argument("--road-seeds", default="1", metavar="S[,S]", help="road seeds (default 1)")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T", help="simulated time per run [s]")
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="local processes (default: CPUs)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed scheduler instead")
+    p.add_argument("--resume", action="store_true", help="skip the cases already in OUT/results.csv")
+    p.add_argument("--out", metavar="DIR", default="sweeps", help="output folder (default sweeps/)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_cmd_sweep)
 
     p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -3,7 +3,8 @@
 CasADi generates C for a Function; gcc turns it into a shared library that ``casadi.external``
 loads.  The library is cached under ``$HASCTL_CACHE`` (default ``~/.cache/hasctl``) keyed by the
 SHA-256 of the generated source, the compiler flags and the CasADi version, so a second run (or a
-second process) loads it without recompiling.  Without gcc, the Function runs in CasADi's virtual
+second process) loads it without recompiling.  Without gcc, or with ``HASCTL_JIT=off`` (a sweep over
+many parameter sets, where each set would compile once), the Function runs in CasADi's virtual
 machine (slower) and :data:`LAST` says so.
 
 Examples
@@ -42,6 +43,10 @@ def cache_dir() -> Path:
 def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
     """``fun`` as a compiled, cached ``casadi.external`` (or ``fun`` itself without a compiler)."""
     name = fun.name()
+    if os.environ.get("HASCTL_JIT", "").lower() in ("0", "off", "no"):
+        LAST.clear()
+        LAST.update(name=name, cache_hit=False, compile_s=0.0, reason="HASCTL_JIT off: CasADi VM")
+        return fun
     cc = shutil.which(compiler)
     if cc is None:
         LAST.clear()

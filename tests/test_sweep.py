@@ -1,0 +1,97 @@
+"""Robustness sweeps (issue 10): cases, local pool, resume, failures recorded, Dask, report page, CLI."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from hasctl.cli import main
+from hasctl.sweep import SweepSpec, cases, parse_vary, run_sweep, summarise, write_report
+
+SPEC = SweepSpec(designs=("lqr", "skyhook"), vary={"sprung_mass": (0.8, 1.2), "oil_bulk_modulus": (0.5, 1.0)},
+                 samples=2, duration=1.0)
+
+
+def test_cases_are_deterministic_and_cross_designs():
+    a, b = cases(SPEC), cases(SPEC)
+    assert a == b and len(a) == 4
+    assert {c["design"] for c in a} == {"lqr", "skyhook"}
+    assert all(0.8 <= c["sprung_mass"] <= 1.2 and 0.5 <= c["oil_bulk_modulus"] <= 1.0 for c in a)
+    grid = SweepSpec(designs=("lqr",), vary={"sprung_mass": [0.9, 1.1]}, road_classes=("B", "C"), duration=1.0)
+    assert len(cases(grid)) == 4 and not grid.monte_carlo
+
+
+def test_parse_vary_and_bad_specs():
+    assert parse_vary(["sprung_mass=0.7:1.3", "piston_clearance=1,2"]) == {"sprung_mass": (0.7, 1.3),
+                                                                         "piston_clearance": [1.0, 2.0]}
+    for bad in ("sprung_mass", "sprung_mass=2:1", "sprung_mass=a,b"):
+        with pytest.raises(ValueError, match="--vary"):
+            parse_vary([bad])
+    with pytest.raises(ValueError, match="not a Parameters field"):
+        SweepSpec(vary={"wheel_colour": (1, 2)})
+    with pytest.raises(ValueError, match="positive"):
+        SweepSpec(vary={"sprung_mass": (-1.0, 2.0)})
+
+
+def test_local_pool_equals_in_process_and_resumes(tmp_path):
+    one = run_sweep(SPEC, out=tmp_path / "a", workers=1)
+    two = run_sweep(SPEC, out=tmp_path / "b", workers=2)
+    assert one["ran"] == two["ran"] == 4 and one["failed"] == 0
+    key = lambda rows: {r["case"]: r["body_acc_rms_ratio"] for r in rows}   # noqa: E731
+    assert key(one["rows"]) == key(two["rows"])                              # same numbers either way
+    again = run_sweep(SPEC, out=tmp_path / "a", workers=1, resume=True)
+    assert again["ran"] == 0 and again["skipped"] == 4 and len(again["rows"]) == 4
+    npz = np.load(tmp_path / "a" / "results.npz")
+    assert npz["body_acc_rms_ratio"].shape == (4,)
+
+
+def test_an_interrupted_sweep_resumes(tmp_path):
+    out = tmp_path / "c"
+    run_sweep(SPEC, out=out, workers=1)
+    with (out / "results.csv").open() as f:                 # keep the header and the first row only
+        lines = f.readlines()
+    (out / "results.csv").write_text("".join(lines[:2]))
+    res = run_sweep(SPEC, out=out, workers=1, resume=True)
+    assert res["skipped"] == 1 and res["ran"] == 3 and len(res["rows"]) == 4
+
+
+def test_failed_runs_are_recorded_not_lost(tmp_path):
+    """A multiplier that makes an invalid car: the row carries the error; the sweep completes."""
+    spec = SweepSpec(designs=("lqr",), vary={"piston_clearance": [1.0, 1e4]}, duration=1.0)
+    res = run_sweep(spec, out=tmp_path, workers=1)
+    assert res["ran"] == 2 and res["failed"] == 1
+    bad = [r for r in res["rows"] if r["error"]]
+    assert "piston_clearance" in bad[0]["error"]
+    assert summarise(res["rows"], spec)["lqr"]["failed"] == 1
+    page = write_report(res["rows"], spec, tmp_path)
+    assert "Failed runs" in open(page).read()
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        res = run_sweep(SPEC, out=tmp_path, dask_client=client)
+    assert res["ran"] == 4 and res["failed"] == 0
+    local = run_sweep(SPEC, out=tmp_path / "local", workers=1)
+    assert {r["case"]: r["body_acc_rms_ratio"] for r in res["rows"]} == \
+        {r["case"]: r["body_acc_rms_ratio"] for r in local["rows"]}
+
+
+def test_cli_sweep_and_report(tmp_path, capsys):
+    assert main(["sweep", "--designs", "lqr", "--vary", "sprung_mass=0.9:1.1", "--samples", "2", "--duration", "1",
+                 "--workers", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "2 runs (0 resumed, 0 failed)" in out and "sweep.html" in out
+    html = (tmp_path / "sweep.html").read_text()
+    assert "<svg" in html and "Worst cases" in html and "meets the limits" in html
+    with (tmp_path / "results.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 2
+
+
+@pytest.mark.parametrize("argv", [["--vary", "foo=1:2"], ["--vary", "sprung_mass=3:1"], ["--road-class", "Z"],
+                                  ["--speed-kmh", "-5"], ["--designs", "nope"]])
+def test_cli_bad_input_exit_2(argv, tmp_path, capsys):
+    assert main(["sweep", "--out", str(tmp_path), *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
