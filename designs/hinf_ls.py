@@ -25,7 +25,6 @@ from pathlib import Path
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
-from hasctl import registry  # noqa: E402
 from hasctl.closedloop import simulate  # noqa: E402
 from hasctl.evaluation import ROBUSTNESS_CASES, scenario_road  # noqa: E402
 from hasctl.parameters import named  # noqa: E402

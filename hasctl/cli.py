@@ -290,6 +290,21 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from . import registry
+    from .export import export_design
+    from .parameters import named
+
+    registry.get(args.design)
+    out = _out_dir(args.out)
+    try:
+        files = export_design(args.design, named(args.params), out=out)
+    except ValueError as exc:
+        raise UsageError(f"hasctl export: {exc}") from None
+    print("wrote " + ", ".join(files) + f"; build: gcc -std=c99 -O2 {out}/*.c -o harness")
+    return 0
+
+
 def _cmd_params(args) -> int:
     import dataclasses
 
@@ -409,6 +424,13 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="sweeps", help="output folder (default sweeps/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_sweep)
+
+    p = add("export", "a discrete LTI design as plain C99 (header, step function, harness)",
+            "hasctl export --design lqr --params upgraded --out export/")
+    p.add_argument("--design", required=True, help="lqr, lqg, skyhook or hinf-ls")
+    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded", help="parameter set")
+    p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export/)")
+    p.set_defaults(func=_cmd_export)
 
     p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
