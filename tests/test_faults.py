@@ -90,7 +90,7 @@ def test_healthy_runs_unchanged_by_monitor_and_bypass():
     assert a.metrics == b.metrics
 
 
-@pytest.mark.parametrize("design", ["lqr", "valve-closed"])
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", "mpc", "valve-closed"])
 def test_valve_stuck_completes_and_reports(design):
     plant, ctrl = registry.build(design, named("upgraded"))
     r = simulate(plant, ctrl, ROAD, fault="valve-stuck@1")
@@ -110,6 +110,16 @@ def test_sensor_dropout_freezes_the_named_measurement():
     assert r.metrics["susp_travel_rms"] > 1.5 * healthy.metrics["susp_travel_rms"]   # the LQR drifts without it
     with pytest.raises(ValueError, match="not measured"):
         simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:body_acc")
+
+
+@pytest.mark.parametrize("design", ["lqg", "skyhook", "hinf-ls", "mpc"])
+def test_sensor_dropout_completes_for_every_design(design):
+    """The design's first measurement freezes at 1 s: the run completes, finite, and says so."""
+    plant, ctrl = registry.build(design, named("upgraded"))
+    r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1", noise=ctrl.info.get("sensor_noise"))
+    assert r.info["fault_target"] == ctrl.measurements[0]
+    assert r.warnings[0].startswith("fault sensor-dropout@1")
+    assert np.all(np.isfinite(r.x))
 
 
 def test_fused_and_python_agree_under_a_fault():
