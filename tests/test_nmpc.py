@@ -95,3 +95,16 @@ def test_settings_validation(setup):
         NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], settings=NMPCSettings(ts=2.5e-3 + 1e-4))
     with pytest.raises(ValueError, match="hydraulic"):
         reduced_model(registry.build("passive", dataclasses.replace(upgraded()))[0])
+
+
+def test_preview_enters_the_prediction(setup):
+    """A previewed road rise changes the first move; a road on another grid is refused."""
+    plant, c = setup
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True,
+                     settings=NMPCSettings(horizon=10))
+    z0 = np.zeros(7)
+    u0, _ = K.solve(z0)
+    u1, st = K.solve(z0, 0.5 * np.ones(10))
+    assert st["success"] and abs(u1 - u0) > 1e-3
+    with pytest.raises(ValueError, match="sample time"):
+        K.set_road(bump(0.05, speed=10.0, duration=0.5, dt=2e-3))

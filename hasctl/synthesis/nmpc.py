@@ -144,6 +144,7 @@ class NonlinearMPC:
     command_limit: float = 1.0
     settings: NMPCSettings = field(default_factory=NMPCSettings)
     name: str = "nmpc"
+    preview: bool = False
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -239,13 +240,30 @@ class NonlinearMPC:
         self._w0 = None
         self.info.update(fallbacks=0, solves=0, solve_times=[], iterations=[])
 
+    wants_road = property(lambda self: self.preview)
+
+    def set_road(self, road) -> None:
+        """The road a preview sensor sees (``preview=True``); the engine calls it before the run."""
+        if not np.isclose(road.dt, self.dt):
+            raise ValueError(f"road sample time {road.dt:g} s differs from the NMPC's loop dt {self.dt:g} s")
+        self._road = road
+
+    def _preview(self, t: float) -> np.ndarray:
+        N = self.settings.horizon
+        if not self.preview or getattr(self, "_road", None) is None:
+            return np.zeros(N)
+        k = int(round(t / self.dt))
+        return self._road.preview(k, N * self.every).reshape(N, self.every).mean(axis=1)
+
     def _z0(self, m):
         return (np.asarray(m, float)[self._idx] - self._xref) / self._sx
 
-    def solve(self, z0: np.ndarray) -> tuple[float, dict]:
-        """First move and solver data from the scaled reduced state ``z0`` (no preview)."""
+    def solve(self, z0: np.ndarray, v: np.ndarray | None = None) -> tuple[float, dict]:
+        """First move and solver data from the scaled reduced state ``z0`` and the previewed road
+        velocities ``v`` [m/s] over the horizon (default none)."""
         N = self.settings.horizon
-        args = dict(self._bounds, p=np.r_[z0, np.zeros(N)])
+        v = np.zeros(N) if v is None else np.asarray(v, float)
+        args = dict(self._bounds, p=np.r_[z0, v])
         args["lbx"], args["ubx"] = args["lbx"].copy(), args["ubx"].copy()
         args["lbx"][:7] = args["ubx"][:7] = z0
         # initial guess: the previous plan's moves shifted by one interval (zero without one), with the
@@ -254,7 +272,7 @@ class NonlinearMPC:
         guess, zk = [], np.asarray(z0, float)
         for k in range(N):
             guess += [zk, [useq[k], 0.0]]
-            zk = np.asarray(self._F(zk, useq[k], 0.0)).ravel()
+            zk = np.asarray(self._F(zk, useq[k], v[k])).ravel()
         guess.append(zk)
         args["x0"] = np.concatenate(guess)
         t0 = time.perf_counter()
@@ -270,7 +288,7 @@ class NonlinearMPC:
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         if self._k % self.every == 0:
             z0 = self._z0(m)
-            u, st = self.solve(z0)
+            u, st = self.solve(z0, self._preview(t))
             self.info["solves"] += 1
             self.info["solve_times"].append(st["time"])
             self.info["iterations"].append(st["iter"])
