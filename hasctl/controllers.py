@@ -26,7 +26,29 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "LinearController", "ConstantController"]
+__all__ = ["Controller", "LinearController", "ConstantController", "SupplyLatch"]
+
+
+@dataclass
+class SupplyLatch:
+    """Latches once a pressure stays below ``threshold`` [Pa] for ``confirm`` consecutive samples
+    (the supply monitor of :mod:`hasctl.faults`; the fused loop and the C export do the same)."""
+
+    threshold: float
+    confirm: int
+    below: int = 0
+    tripped_at: float | None = None
+
+    def reset(self) -> None:
+        self.below, self.tripped_at = 0, None
+
+    def update(self, t: float, pressure: float) -> bool:
+        """Count this sample; True once tripped (and from then on)."""
+        if self.tripped_at is None:
+            self.below = self.below + 1 if pressure < self.threshold else 0
+            if self.below >= self.confirm:
+                self.tripped_at = float(t)
+        return self.tripped_at is not None
 
 
 @runtime_checkable
@@ -106,7 +128,7 @@ class LinearController:
 
     def reset(self) -> None:
         self._xi = np.zeros(self.nstates)
-        self._below, self._tripped = 0, False
+        self._latch = SupplyLatch(self.monitor[1], self.monitor[2]) if self.monitor is not None else None
         if self.monitor is not None:
             self.info["tripped_at"] = None
 
@@ -115,15 +137,9 @@ class LinearController:
         dm = m - self.m0
         u = np.clip(self.u0 + self.C @ self._xi + self.D @ dm, self.lower, self.upper)
         self._xi = self.A @ self._xi + self.B @ dm + self.E @ (u - self.u0)
-        if self.monitor is not None:
-            i, threshold, confirm, safe = self.monitor
-            if not self._tripped:
-                self._below = self._below + 1 if m[i] < threshold else 0
-                if self._below >= confirm:
-                    self._tripped = True
-                    self.info["tripped_at"] = float(t)
-            if self._tripped:
-                return np.full_like(u, safe)
+        if self._latch is not None and self._latch.update(t, m[self.monitor[0]]):
+            self.info["tripped_at"] = self._latch.tripped_at
+            return np.full_like(u, self.monitor[3])
         return u
 
 

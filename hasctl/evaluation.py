@@ -80,12 +80,11 @@ def robustness(params: Parameters, *, design: str = "hinf-ls", scenario: str = "
     road = scenario_road(scenario)
     _, ctrl = registry.build(design, params, dt=dt)
     noise = dict(getattr(ctrl, "info", {}).get("sensor_noise", {}))
-    kind = registry.get(design).plant
     out = {}
     for case, mult in ROBUSTNESS_CASES.items():
         p = dataclasses.replace(params, **{k: getattr(params, k) * m for k, m in mult.items()}) if mult else params
-        plant = registry._PLANTS[kind](p)
-        pas = simulate(registry._PLANTS["passive"](p), None, road)
+        plant = registry.plant(design, p)
+        pas = simulate(registry.plant("passive", p), None, road)
         res = simulate(plant, ctrl, road, noise=noise, name=design)
         tr, tr0 = res.output("susp_travel"), pas.output("susp_travel")
         out[case] = {"body_acc_rms": res.metrics["body_acc_rms"] / pas.metrics["body_acc_rms"],

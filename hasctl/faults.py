@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .controllers import SupplyLatch
+
 __all__ = ["Fault", "FAULT_KINDS", "PLANT_FAULTS", "parse_fault", "SupplyMonitor", "add_supply_monitor",
            "MONITOR_THRESHOLD", "MONITOR_CONFIRM", "fault_study", "STUDY_FAULTS"]
 
@@ -153,9 +155,8 @@ class SupplyMonitor:
         self.inner.info.update(supply_monitor={"threshold": self.threshold, "confirm_s": self.confirm,
                                                "safe_command": self.safe_command})
         self.u0 = getattr(self.inner, "u0", np.zeros(len(self.commands)))
-        for key in ("wants_road",):
-            if hasattr(self.inner, key):
-                setattr(self, key, getattr(self.inner, key))
+        self._latch = SupplyLatch(self.return_pressure + self.threshold * self.relief_pressure,
+                                  max(1, int(round(self.confirm / self.dt))))
         self.reset()
 
     @property
@@ -175,23 +176,16 @@ class SupplyMonitor:
 
     def reset(self) -> None:
         self.inner.reset()
-        self._below = 0.0
-        self._tripped = False
+        self._latch.reset()
         self.info["tripped_at"] = None
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         m = np.asarray(m, float)
-        if not self._tripped:
-            low = m[self._ip] - self.return_pressure < self.threshold * self.relief_pressure
-            self._below = self._below + self.dt if low else 0.0
-            if self._below >= self.confirm - 1e-12:
-                self._tripped = True
-                self.info["tripped_at"] = float(t)
+        tripped = self._latch.update(t, m[self._ip])
+        self.info["tripped_at"] = self._latch.tripped_at
         inner_m = m[:-1] if self._extra else m
         u = np.asarray(self.inner.step(t, inner_m), float)   # keeps the inner state consistent
-        if self._tripped:
-            return np.full_like(u, self.safe_command)
-        return u
+        return np.full_like(u, self.safe_command) if tripped else u
 
 
 def add_supply_monitor(controller, plant, *, threshold: float = MONITOR_THRESHOLD, confirm: float = MONITOR_CONFIRM,

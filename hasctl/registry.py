@@ -25,7 +25,7 @@ from .controllers import ConstantController
 from .parameters import Parameters
 from .plant import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
 
-__all__ = ["Design", "register", "names", "get", "build", "DESIGNS"]
+__all__ = ["Design", "register", "names", "get", "build", "plant", "DESIGNS"]
 
 
 @dataclass(frozen=True)
@@ -76,16 +76,22 @@ def get(name: str) -> Design:
         raise ValueError(f"unknown design {name!r}; designs: {', '.join(DESIGNS)}") from None
 
 
+def plant(name: str, params: Parameters, *, tyre_contact: str = "unilateral"):
+    """The plant the design ``name`` runs on, built for ``params`` (e.g. a perturbed car for a
+    controller designed on the nominal one)."""
+    return _PLANTS[get(name).plant](params, tyre_contact=tyre_contact)
+
+
 def build(name: str, params: Parameters, *, dt: float = 1e-3, tyre_contact: str = "unilateral"):
     """``(plant, controller)`` for the design ``name`` on ``params``."""
     design = get(name)
-    plant = _PLANTS[design.plant](params, tyre_contact=tyre_contact)
-    ctrl = design.factory(plant, dt=dt)
+    plant_ = plant(name, params, tyre_contact=tyre_contact)
+    ctrl = design.factory(plant_, dt=dt)
     if ctrl is not None and "valve_command" in ctrl.commands and not isinstance(ctrl, ConstantController):
         from .faults import add_supply_monitor      # every shipped valve design falls back safely (issue 9)
 
-        ctrl = add_supply_monitor(ctrl, plant)
-    return plant, ctrl
+        ctrl = add_supply_monitor(ctrl, plant_)
+    return plant_, ctrl
 
 
 @register("passive", summary="the seed's spring and damper, no actuator (seed 5.2)", plant="passive")

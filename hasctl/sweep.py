@@ -170,9 +170,8 @@ def _run_case(case: dict, spec: SweepSpec) -> dict:
         ctrl = _CACHE[key]
         mult = {k: v for k, v in case.items() if k in spec.vary}
         p = dataclasses.replace(params, **{k: getattr(params, k) * m for k, m in mult.items()})
-        kind = registry.get(case["design"]).plant
-        plant = registry._PLANTS[kind](p)
-        pas = registry._PLANTS["passive"](p)
+        plant = registry.plant(case["design"], p)
+        pas = registry.plant("passive", p)
         road = iso8608(case["road_class"], speed=case["speed_kmh"] / 3.6, duration=spec.duration,
                        seed=case["road_seed"])
         noise = (getattr(ctrl, "info", None) or {}).get("sensor_noise")

@@ -82,10 +82,10 @@ def test_healthy_runs_unchanged_by_monitor_and_bypass():
 
     params = named("thesis")                         # the hardware whose supply dips lowest
     plant, ctrl = registry.build("lqr", params)
-    bare_plant = registry.get("lqr").factory(registry._PLANTS["hydraulic"](dataclasses.replace(params, bypass_area=0.0)),
-                                            dt=1e-3)
+    bare = registry.plant("lqr", dataclasses.replace(params, bypass_area=0.0))
+    bare_ctrl = registry.get("lqr").factory(bare, dt=1e-3)          # no supply monitor
     a = simulate(plant, ctrl, ROAD)
-    b = simulate(registry._PLANTS["hydraulic"](dataclasses.replace(params, bypass_area=0.0)), bare_plant, ROAD)
+    b = simulate(bare, bare_ctrl, ROAD)
     assert a.info["supply_monitor_tripped_at"] is None
     assert a.metrics == b.metrics
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import os
 import sys
 import tempfile
@@ -68,12 +69,19 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _design_page(name: str, params: Parameters, out: Path, designs, has_faults: bool) -> tuple[dict, str]:
-    """One design's page (run in a worker process); returns its index row and path."""
+@functools.lru_cache(maxsize=2)
+def _passive_reference(params: Parameters):
+    """The scenario roads, the passive car's runs on them and its frequency responses: once per
+    process and parameter set, shared by every page that process builds."""
     roads = {sc: scenario_road(sc) for sc in _SCEN}
     passive_plant, _ = registry.build("passive", params)
-    passive_runs = {sc: simulate(passive_plant, None, r, name="passive") for sc, r in roads.items()}
-    fr_passive = frequency_responses(passive_plant.linearize(), omega=_OMEGA)
+    runs = {sc: simulate(passive_plant, None, r, name="passive") for sc, r in roads.items()}
+    return roads, runs, frequency_responses(passive_plant.linearize(), omega=_OMEGA)
+
+
+def _design_page(name: str, params: Parameters, out: Path, designs, has_faults: bool) -> tuple[dict, str]:
+    """One design's page (run in a worker process); returns its index row and path."""
+    roads, passive_runs, fr_passive = _passive_reference(params)
     plant, ctrl = registry.build(name, params)
     noise = dict(getattr(ctrl, "info", {}).get("sensor_noise", {})) if ctrl is not None else {}
     runs = {sc: simulate(plant, ctrl, r, noise=noise, name=name) for sc, r in roads.items()}

@@ -37,7 +37,31 @@ import scipy.linalg
 from ..plant.base import Plant
 from .lqr import dlqr, lq_design
 
-__all__ = ["MPCSettings", "LinearMPC", "kkt_residual"]
+__all__ = ["MPCSettings", "LinearMPC", "kkt_residual", "samples_per_move", "previewed_road", "checked_preview_road"]
+
+
+def samples_per_move(ts: float, dt: float, what: str) -> int:
+    """Loop samples per controller move: ``ts / dt``, which must be a positive integer."""
+    every = ts / dt
+    if abs(every - round(every)) > 1e-9 or round(every) < 1:
+        raise ValueError(f"{what} sample time {ts:g} s must be a multiple of the loop's dt {dt:g} s")
+    return int(round(every))
+
+
+def checked_preview_road(road, dt: float, what: str):
+    """The road a preview controller is given, on the loop's grid."""
+    if not np.isclose(road.dt, dt):
+        raise ValueError(f"road sample time {road.dt:g} s differs from the {what}'s loop dt {dt:g} s")
+    return road
+
+
+def previewed_road(road, t: float, dt: float, moves: int, every: int) -> np.ndarray:
+    """Road velocities a preview sensor sees from ``t``, averaged over each of ``moves`` intervals of
+    ``every`` loop samples (zeros without a road)."""
+    if road is None:
+        return np.zeros(moves)
+    k = int(round(t / dt))
+    return road.preview(k, moves * every).reshape(moves, every).mean(axis=1)
 
 
 @dataclass(frozen=True)
@@ -121,10 +145,7 @@ class LinearMPC:
 
     def __post_init__(self):
         s = self.settings
-        every = s.ts / self.dt
-        if abs(every - round(every)) > 1e-9 or round(every) < 1:
-            raise ValueError(f"MPC sample time {s.ts:g} s must be a multiple of the loop's dt {self.dt:g} s")
-        self.every = int(round(every))
+        self.every = samples_per_move(s.ts, self.dt, "MPC")
         plant = self.plant
         op = plant.reference
         d = lq_design(plant, dt=s.ts, limits=self.limits, command_limit=self.command_limit, op=op)
@@ -250,18 +271,12 @@ class LinearMPC:
 
     def set_road(self, road) -> None:
         """The road a preview sensor sees (``mpc-preview``); the engine calls it before the run."""
-        if not np.isclose(road.dt, self.dt):
-            raise ValueError(f"road sample time {road.dt:g} s differs from the MPC's loop dt {self.dt:g} s")
-        self._road = road
+        self._road = checked_preview_road(road, self.dt, "MPC")
 
     def _preview(self, t: float) -> np.ndarray:
         """Previewed (scaled) road velocities over the horizon and its tail, one per MPC interval."""
         N = self.settings.horizon + self._tail.shape[1]
-        if not self.preview or self._road is None:
-            return np.zeros(N)
-        k = int(round(t / self.dt))
-        v = self._road.preview(k, N * self.every).reshape(N, self.every).mean(axis=1)
-        return v / self._sv
+        return previewed_road(self._road if self.preview else None, t, self.dt, N, self.every) / self._sv
 
     def solve(self, x0: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
         """First move (scaled) and solver data for the scaled design state ``x0`` and previewed

@@ -41,7 +41,7 @@ from ..plant.elements import laminar_flow, node_pressure_rate, orifice_flow, smo
 from ..plant.hydraulic import HydraulicSuspension
 from ..plant.quarter_car import QuarterCar
 from .lqr import dlqr
-from .mpc import _quiet_stdout
+from .mpc import _quiet_stdout, checked_preview_road, previewed_road, samples_per_move
 
 __all__ = ["NMPCSettings", "NonlinearMPC", "reduced_model", "REDUCED_STATES"]
 
@@ -128,7 +128,7 @@ def reduced_model(plant: HydraulicSuspension, *, edge_smoothing: float | None = 
     spool_dot = (ca.fmin(ca.fmax(u, -1.0), 1.0) - spool) / p.spool_time_constant
     xdot = ca.vertcat(mech["xdot"], spool_dot, pa_dot, pb_dot)
     sig = mech["signals"]
-    y = ca.vertcat(sig["body_acc"] - float(plant.reference.output("body_acc")) * 0.0,
+    y = ca.vertcat(sig["body_acc"],                       # zero at the reference: gravity balanced
                    s_ext - op.state("spring_ext"),
                    sig["tyre_force"] - (-p.tyre_stiffness * op.state("tyre_ext")))
     return ca.Function("reduced", [x, u, v], [xdot, y], ["x", "u", "v"], ["xdot", "y"])
@@ -149,10 +149,7 @@ class NonlinearMPC:
 
     def __post_init__(self):
         s = self.settings
-        every = s.ts / self.dt
-        if abs(every - round(every)) > 1e-9 or round(every) < 1:
-            raise ValueError(f"NMPC sample time {s.ts:g} s must be a multiple of the loop's dt {self.dt:g} s")
-        self.every = int(round(every))
+        self.every = samples_per_move(s.ts, self.dt, "NMPC")
         plant, op = self.plant, self.plant.reference
         for k in self.limits:
             if k not in ("body_acc", "susp_travel", "tyre_force_dyn"):
@@ -244,16 +241,11 @@ class NonlinearMPC:
 
     def set_road(self, road) -> None:
         """The road a preview sensor sees (``preview=True``); the engine calls it before the run."""
-        if not np.isclose(road.dt, self.dt):
-            raise ValueError(f"road sample time {road.dt:g} s differs from the NMPC's loop dt {self.dt:g} s")
-        self._road = road
+        self._road = checked_preview_road(road, self.dt, "NMPC")
 
     def _preview(self, t: float) -> np.ndarray:
-        N = self.settings.horizon
-        if not self.preview or getattr(self, "_road", None) is None:
-            return np.zeros(N)
-        k = int(round(t / self.dt))
-        return self._road.preview(k, N * self.every).reshape(N, self.every).mean(axis=1)
+        road = getattr(self, "_road", None) if self.preview else None
+        return previewed_road(road, t, self.dt, self.settings.horizon, self.every)
 
     def _z0(self, m):
         return (np.asarray(m, float)[self._idx] - self._xref) / self._sx
