@@ -37,10 +37,22 @@ def test_w_plane_round_trip_is_exact():
 
 
 def test_w_plane_margin_is_the_sampled_loops_margin(design):
-    """The bilinear map keeps the H-infinity norm: eps of the shaped w-plane loop equals the sampled one."""
+    """The bilinear map keeps the H-infinity norm: the shaped loop mapped back to 1 kHz by Tustin has
+    ||[I; Ks](I - Gs Ks)^-1 [I, Gs]||_inf = 1 / eps, as in the w-plane."""
+    from hasctl.synthesis.loopshaping import loop_norm
+
     _, K = design
-    f = K.info["loop"]["f"]
-    assert f[-1] < 500.0 and np.all(np.isfinite(K.info["loop"]["L"]))
+    Gs, Ks = K.info["Gs"], K.info["Ks"]
+    Tc = loop_norm(Gs, Ks)
+    Td = loop_norm(control.c2d(Gs, 1e-3, "tustin"), control.c2d(Ks, 1e-3, "tustin"))
+    assert np.max(np.abs(Td.poles())) < 1.0
+    f = np.logspace(-2, np.log10(499.0), 3000)
+    peak = lambda T, pts: max(np.linalg.svd(np.atleast_2d(T(p)), compute_uv=False)[0] for p in pts)  # noqa: E731
+    on_circle = peak(Td, np.exp(2j * np.pi * f * 1e-3))
+    assert on_circle == pytest.approx(peak(Tc, 1j * 2e3 * np.tan(np.pi * f * 1e-3)), rel=1e-8)   # same map
+    assert on_circle == pytest.approx(1.0 / K.info["eps"], rel=1e-3)                          # grid peak
+    # (python-control's linfnorm returns 1.22 for this discrete loop, the grid and the w-plane say 2.00:
+    # hasctl computes eps in the w-plane)
 
 
 def test_stable_on_the_full_sampled_linear_plant(design):
@@ -77,5 +89,5 @@ def test_robust_to_mass_and_entrained_air():
 def test_ncfmargin_of_the_shaped_loop_matches(design):
     """eps reported is ncfmargin(Gs, Ks) of the reduced controller, recomputed here from the pieces."""
     _, K = design
-    assert 0.25 <= K.info["eps"] <= 1.0
-    assert np.isfinite(ncfmargin(control.tf(1, [1, 1]), -1.0))
+    assert ncfmargin(K.info["Gs"], K.info["Ks"]) == pytest.approx(K.info["eps"], rel=1e-9)
+    assert K.info["Ks"].nstates + 4 == K.info["order"]     # K_ls = W1 Ks W2: W1 order 1, W2 order 2 + 1

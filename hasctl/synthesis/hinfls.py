@@ -183,6 +183,7 @@ def hinf_ls(plant: Plant, *, dt: float, settings: HinfLSSettings | None = None, 
         return np.array([np.linalg.svd(np.atleast_2d(sys(x)), compute_uv=False)[0] for x in jw])
     ctrl.info = {"settings": s, "gamma_min": info["gamma_min"], "emax": info["emax"], "gamma": gamma,
                  "eps_full": eps_full, "eps": eps_used, "order_full": Kfull.nstates, "order": Kls.nstates,
+                 "Gs": Gs, "Ks": Ks_used,
                  "input_margins": margins,
                  "inner_gain": row, "loop": {"f": f, "G": mag(G), "Gs": mag(Gs), "L": mag(Gs * Ks_used)},
                  "limits": dict(s.inner_limits), "command_limit": s.inner_command_limit}
