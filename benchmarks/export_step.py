@@ -1,7 +1,14 @@
 """Time one step of the exported C controllers: python benchmarks/export_step.py
 
-Exports lqr, lqg, skyhook and hinf-ls (upgraded set), compiles each with gcc -O2, runs the harness's
-``--bench 1000000`` five times and prints the median ns per step and the memory from the header.
+LTI designs (lqr, lqg, skyhook, hinf-ls; upgraded set): exported, compiled with gcc -O2, the harness's
+``--bench 1000000`` run five times; printed: the median ns per step and the memory from the header.
+
+MPC designs (mpc, mpc-preview): exported (CasADi code generation, DAQP), compiled with gcc -O2, and fed
+the measurements and road preview of a recorded closed loop (the 8 cm bump at 30 km/h for ``mpc``,
+where the travel budget is active, ISO class C for ``mpc-preview``).  Printed side by side, on the same
+records in one run: the C step's median time per move (median of 5 replays) and the Python
+controller's (``LinearMPC.step`` with qpOASES, the same records), and their ratio; the work memory
+from the header and the code and constant data of the compiled controller (``size``).
 """
 
 import re
@@ -9,20 +16,25 @@ import shutil
 import statistics
 import subprocess
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
-from hasctl.export import export_design  # noqa: E402
-from hasctl.parameters import upgraded  # noqa: E402
+from hasctl import registry
+from hasctl.closedloop import simulate
+from hasctl.evaluation import scenario_road
+from hasctl.export import export_design
+from hasctl.export_mpc import daqp_build_flags
+from hasctl.parameters import upgraded
+from hasctl.roads import iso8608
+from hasctl.synthesis.mpc import previewed_road
 
 
-def main():
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        print("gcc not found: nothing to time")
-        return
+def lti(gcc):
     for d in ("lqr", "lqg", "skyhook", "hinf-ls"):
         with tempfile.TemporaryDirectory() as tmp:
             files = export_design(d, upgraded(), out=tmp)
@@ -31,7 +43,58 @@ def main():
             ns = [float(subprocess.run([str(exe), "--bench", "1000000"], capture_output=True, text=True,
                                        check=True).stdout.split()[0]) for _ in range(5)]
             mem = re.search(r"Memory: ([^*]+)\.", Path(files[0]).read_text()).group(1)
-            print(f"{d:8s} {statistics.median(ns):7.1f} ns per step (median of 5 x 1e6 steps); {mem}")
+            print(f"{d:11s} {statistics.median(ns):9.1f} ns per step (median of 5 x 1e6 steps); {mem}")
+
+
+def mpc(gcc):
+    roads = {"mpc": scenario_road("bump8-30"), "mpc-preview": iso8608("C", speed=60 / 3.6, duration=3.0, seed=3)}
+    for d, road in roads.items():
+        plant, ctrl = registry.build(d, upgraded())
+        res = simulate(plant, ctrl, road)
+        M = np.column_stack([res.x[:, res.state_names.index(n)] for n in ctrl.measurements])[:-1]
+        inner = ctrl.inner
+        nv = inner.move_function().size1_in(1)
+        V = np.array([previewed_road(road if inner.preview else None, float(t), inner.dt, nv, inner.every)
+                      for t in road.t[:-1]])
+        py = []
+        for _ in range(3):
+            ctrl.reset()
+            if inner.preview:
+                inner.set_road(road)
+            t0 = time.perf_counter()
+            for t, m in zip(road.t[:-1], M):
+                ctrl.step(float(t), m)
+            py.append((time.perf_counter() - t0) / len(M) * inner.every)
+        with tempfile.TemporaryDirectory() as tmp:
+            files = export_design(d, upgraded(), out=tmp)
+            exe = Path(tmp) / "harness"
+            srcs = [f for f in files if f.endswith(".c")]
+            subprocess.run([gcc, "-std=c99", "-O2", *srcs, "-o", str(exe), *daqp_build_flags()], check=True)
+            out = subprocess.run([str(exe), "--bench", "5"], input=np.hstack([M, V]).astype("<f8").tobytes(),
+                                 capture_output=True, check=True).stdout.decode()
+            us = float(re.search(r"([\d.]+) us per move", out).group(1))
+            objs = []
+            for src in srcs:
+                if "harness" not in src:
+                    obj = src[:-2] + ".o"
+                    subprocess.run([gcc, "-std=c99", "-O2", "-c", src, "-o", obj, daqp_build_flags()[0]], check=True)
+                    objs.append(obj)
+            sz = subprocess.run(["size", "--totals", *objs], capture_output=True, text=True, check=True).stdout
+            text, data, bss = (int(x) for x in sz.strip().splitlines()[-1].split()[:3])
+            mem = re.search(r"Memory: ([^;]+);", Path(files[0]).read_text()).group(1)
+        pm = statistics.median(py) * 1e6
+        print(f"{d:11s} C (DAQP) {us:7.1f} us per move | Python LinearMPC.step (qpOASES) {pm:7.1f} us per move | "
+              f"Python / C = {pm / us:.1f}x | {len(M) // inner.every} moves, {road.name} | code {text} B, data "
+              f"{data + bss} B, work {mem}")
+
+
+def main():
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        print("gcc not found: nothing to time")
+        return
+    lti(gcc)
+    mpc(gcc)
 
 
 if __name__ == "__main__":

@@ -301,7 +301,9 @@ def _cmd_export(args) -> int:
         files = export_design(args.design, named(args.params), out=out)
     except ValueError as exc:
         raise UsageError(f"hasctl export: {exc}") from None
-    print("wrote " + ", ".join(files) + f"; build: gcc -std=c99 -O2 {out}/*.c -o harness")
+    build = (f"make -C {out}" if any(f.endswith("Makefile") for f in files)
+             else f"gcc -std=c99 -O2 {out}/*.c -o {out}/harness")
+    print("wrote " + ", ".join(files) + f"; build the harness: {build}")
     return 0
 
 
@@ -425,7 +427,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_sweep)
 
-    p = add("export", "a discrete LTI design as plain C99 (header, step function, harness)",
+    p = add("export", "a design as C99: plain C for the LTI designs, CasADi code generation with DAQP for the MPCs",
             "hasctl export --design lqr --params upgraded --out export/")
     p.add_argument("--design", required=True, help="lqr, lqg, skyhook or hinf-ls")
     p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded", help="parameter set")

@@ -13,7 +13,8 @@ their supply monitor) it writes into ``out``:
 
 One step is ``u = clip(u0 + C xi + D (m - m0))``, ``xi+ = A xi + B (m - m0) + E (u - u0)``, then the
 supply monitor (latches the safe command once the supply measurement stays below its threshold).
-The MPC designs need CasADi code generation of their QP solver; not exported yet (a clear error).
+The MPC designs (``mpc``, ``mpc-preview``) are exported by CasADi code generation with the DAQP QP
+solver: :mod:`hasctl.export_mpc`.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def export_c(ctrl: LinearController, *, out, name: str | None = None) -> list[st
     """Write ``NAME.h``, ``NAME.c`` and ``harness.c`` for ``ctrl`` into ``out``; returns the paths."""
     if not isinstance(ctrl, LinearController):
         raise ValueError(f"{getattr(ctrl, 'name', ctrl)!r} is not a linear controller: only the discrete LTI "
-                         f"designs export to plain C (MPC code generation is not implemented yet)")
+                         f"designs export to plain C (the MPC designs: hasctl.export_mpc)")
     name = (name or ctrl.name).replace("-", "_")
     if not name.isidentifier():
         raise ValueError(f"export name {name!r} is not a C identifier")
@@ -150,4 +151,13 @@ def export_design(design: str, params, *, out, dt: float = 1e-3) -> list[str]:
         raise ValueError(f"design {design!r} has no controller to export")
     if hasattr(ctrl, "as_linear"):
         ctrl = ctrl.as_linear()
+    from .synthesis.mpc import LinearMPC
+
+    if isinstance(getattr(ctrl, "inner", ctrl), LinearMPC):
+        from .export_mpc import export_mpc
+
+        return export_mpc(ctrl, out=out, name=design)
+    if not isinstance(ctrl, LinearController):
+        raise ValueError(f"design {design!r} cannot be exported: C export covers the discrete LTI designs "
+                         f"(lqr, lqg, skyhook, hinf-ls) and the linear MPCs (mpc, mpc-preview)")
     return export_c(ctrl, out=out, name=design)

@@ -9,10 +9,13 @@ import pytest
 from hasctl import registry
 from hasctl.cli import main
 from hasctl.closedloop import simulate
+from hasctl.evaluation import scenario_road
 from hasctl.export import export_design
+from hasctl.export_mpc import daqp_build_flags
 from hasctl.faults import Fault
 from hasctl.parameters import upgraded
 from hasctl.roads import iso8608
+from hasctl.synthesis.mpc import previewed_road
 
 GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc not installed")
@@ -60,7 +63,56 @@ def test_bench_and_cli(tmp_path, capsys):
     assert (tmp_path / "cli" / "lqr.h").exists()
 
 
-def test_mpc_export_is_a_clear_error(tmp_path, capsys):
-    assert main(["export", "--design", "mpc", "--out", str(tmp_path)]) == 2
+def _mpc_records(design, road):
+    """Closed-loop measurements of the Python MPC on ``road``, with the road preview the C step is given."""
+    plant, ctrl = registry.build(design, upgraded())
+    res = simulate(plant, ctrl, road)
+    M = _measurements(res, ctrl.measurements)
+    mpc = ctrl.inner
+    nv = mpc.move_function().size1_in(1)
+    V = np.array([previewed_road(road if mpc.preview else None, float(t), mpc.dt, nv, mpc.every)
+                  for t in road.t[:-1]])
+    ctrl.reset()
+    if mpc.preview:
+        mpc.set_road(road)
+    u_py = np.array([ctrl.step(float(t), m)[0] for t, m in zip(road.t[:-1], M)])
+    u_lqr = np.array([np.clip(-(mpc._K @ mpc._x0(m))[0] * mpc._su, -1, 1) for m in M[::mpc.every]])
+    return np.hstack([M, V]), u_py, float(np.max(np.abs(u_py[::mpc.every] - u_lqr))), mpc
+
+
+def _build_mpc(tmp_path, design):
+    files = export_design(design, upgraded(), out=tmp_path)
+    exe = tmp_path / "harness"
+    c_files = [f for f in files if f.endswith(".c")]
+    subprocess.run([GCC, "-std=c99", "-O2", "-Wall", *c_files, "-o", str(exe), *daqp_build_flags()], check=True)
+    return exe
+
+
+@pytest.mark.parametrize("design, road", [("mpc", scenario_road("bump8-30")),
+                                          ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3))])
+def test_c_mpc_reproduces_python(tmp_path, design, road):
+    """The generated MPC (DAQP) against the Python one (qpOASES) on recorded closed-loop measurements:
+    the same moves to the solvers' tolerance, with the travel constraint active on the bump."""
+    R, u_py, constrained, mpc = _mpc_records(design, road)
+    assert constrained > 0.05         # constraints (mpc) or the preview move it off the LQR's move
+    exe = _build_mpc(tmp_path, design)
+    run = subprocess.run([str(exe)], input=R.astype("<f8").tobytes(), capture_output=True, check=True)
+    u_c = np.frombuffer(run.stdout, dtype="<f8")
+    assert u_c.shape == u_py.shape
+    assert np.max(np.abs(u_c - u_py)) <= 1e-7
+    assert run.stderr.decode().strip() == f"fallbacks {mpc.info['fallbacks']}"
+    bench = subprocess.run([str(exe), "--bench", "3"], input=R.astype("<f8").tobytes(), capture_output=True,
+                           text=False, check=True).stdout.decode()
+    assert "us per move" in bench
+
+
+def test_mpc_export_cli(tmp_path, capsys):
+    assert main(["export", "--design", "mpc", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "mpc_move.c").exists() and (tmp_path / "Makefile").exists()
+    assert "make -C" in capsys.readouterr().out
+
+
+def test_nmpc_export_is_a_clear_error(tmp_path, capsys):
+    assert main(["export", "--design", "nmpc", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "not a linear controller" in err
+    assert len(err.splitlines()) == 1 and "cannot be exported" in err

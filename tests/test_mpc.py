@@ -121,3 +121,23 @@ def test_preview_road_must_match_the_loop(setup):
     mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True)
     with pytest.raises(ValueError, match="sample time"):
         mpc.set_road(flat(speed=10.0, duration=1.0, dt=2e-3))
+
+
+def test_symbolic_kkt_residual_matches_the_numeric_one(setup):
+    """The C export decides its fallback with the CasADi form of the KKT test: it must be the same test."""
+    import casadi as ca
+
+    from hasctl.synthesis.mpc import _kkt_symbolic
+
+    plant, c = setup
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    H, A, lbx, ubx = mpc._H, mpc._A, mpc._lbx, mpc._ubx
+    nz, na = H.shape[0], A.shape[0]
+    rng = np.random.default_rng(4)
+    z, la, lx, g, ub = (ca.MX.sym(n, k) for n, k in (("z", nz), ("la", na), ("lx", nz), ("g", nz), ("ub", na)))
+    f = ca.Function("kkt", [g, ub, z, la, lx], [_kkt_symbolic(ca.DM(H), g, ca.DM(A), ub, lbx, ubx, z, la, lx)])
+    for _ in range(20):
+        args = (rng.normal(size=nz), rng.normal(size=na), rng.normal(size=nz) * 3, rng.normal(size=na),
+                rng.normal(size=nz))
+        want = kkt_residual(H, args[0], A, -np.inf * np.ones(na), args[1], lbx, ubx, args[2], args[3], args[4])
+        assert float(f(*args)) == pytest.approx(want, rel=1e-12)

@@ -37,7 +37,7 @@ import scipy.linalg
 from ..plant.base import Plant
 from .lqr import dlqr, lq_design
 
-__all__ = ["MPCSettings", "LinearMPC", "kkt_residual", "samples_per_move", "previewed_road", "checked_preview_road"]
+__all__ = ["LinearMPC", "MPCSettings", "checked_preview_road", "kkt_residual", "previewed_road", "samples_per_move"]
 
 
 def samples_per_move(ts: float, dt: float, what: str) -> int:
@@ -130,6 +130,19 @@ def kkt_residual(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x) -> float:
     return float(max(stat, prim, comp_a.max(initial=0.0), comp_x.max(initial=0.0)))
 
 
+def _kkt_symbolic(H, g, A, uba, lbx, ubx, z, lam_a, lam_x):
+    """:func:`kkt_residual` in CasADi symbols, for ``lba = -inf`` and the constant ``lbx``, ``ubx``."""
+    az = ca.mtimes(A, z)
+    stat = ca.norm_inf(ca.mtimes(H, z) + g + ca.mtimes(A.T, lam_a) + lam_x)
+    fin_lo, fin_hi = np.isfinite(lbx), np.isfinite(ubx)
+    lo, hi = np.where(fin_lo, lbx, 0.0), np.where(fin_hi, ubx, 0.0)
+    prim = ca.fmax(ca.mmax(az - uba), ca.fmax(ca.mmax((lo - z) * fin_lo), ca.mmax((z - hi) * fin_hi)))
+    comp_a = ca.mmax(ca.fabs(ca.if_else(lam_a > 0, lam_a * (uba - az), 0)))
+    gap_hi, gap_lo = (hi - z) * fin_hi, (z - lo) * fin_lo
+    comp_x = ca.mmax(ca.fabs(ca.if_else(lam_x > 0, lam_x * gap_hi, -lam_x * gap_lo)))
+    return ca.fmax(ca.fmax(stat, ca.fmax(prim, 0.0)), ca.fmax(comp_a, comp_x))
+
+
 @dataclass
 class LinearMPC:
     """Linear MPC in the loop's protocol: ``reset()``, ``step(t, m) -> u`` (measures the full state)."""
@@ -190,7 +203,7 @@ class LinearMPC:
             for i in range(k):
                 Sv[(k - 1) * n:k * n, [i]] = Phik[k - 1 - i] @ Gr
         # state sequence x_0..x_{N-1} for the stage costs
-        Sx0 = np.vstack([Phik[k] for k in range(0, N)])
+        Sx0 = np.vstack([Phik[k] for k in range(N)])
         Su0 = np.vstack([np.zeros((n, N)), Su[:-n]])
         Sv0 = np.vstack([np.zeros((n, N)), Sv[:-n]])
         Qb = scipy.linalg.block_diag(*([Q] * N))
@@ -199,6 +212,7 @@ class LinearMPC:
         Hu = Su0.T @ Qb @ Su0 + Rb + Su0.T @ Nb + Nb.T @ Su0
         SxN, SuN = Sx[-n:], Su[-n:]
         self._SuN = SuN
+        self._Ft = SuN.T @ self._tail                                        # N x L: the tail's linear cost
         Hu += SuN.T @ P @ SuN
         self._Fu = Su0.T @ Qb @ Sx0 + Nb.T @ Sx0 + SuN.T @ P @ SxN          # g_u = Fu x0 + Fv v
         self._Fv = Su0.T @ Qb @ Sv0 + Nb.T @ Sv0 + SuN.T @ P @ Sv[-n:]
@@ -210,7 +224,7 @@ class LinearMPC:
         Ct = G.C[[out.index("susp_travel")]]
         Cf = G.C[[out.index("tyre_force_dyn")]]
         Cpa, Cpb = G.C[[out.index("p_a")]], G.C[[out.index("p_b")]]
-        blk = lambda C: np.kron(np.eye(N), C)   # noqa: E731
+        blk = lambda C: np.kron(np.eye(N), C)
         self._rows = {"travel": (blk(Ct) @ Sx, blk(Ct) @ Su), "tyre": (blk(Cf) @ Sx, blk(Cf) @ Su),
                       "pa": (blk(Cpa) @ Sx, blk(Cpa) @ Su), "pb": (blk(Cpb) @ Sx, blk(Cpb) @ Su)}
         self._vrows = {"travel": blk(Ct) @ Sv, "tyre": blk(Cf) @ Sv, "pa": blk(Cpa) @ Sv, "pb": blk(Cpb) @ Sv}
@@ -278,20 +292,30 @@ class LinearMPC:
         N = self.settings.horizon + self._tail.shape[1]
         return previewed_road(self._road if self.preview else None, t, self.dt, N, self.every) / self._sv
 
+    def _qp_vectors(self, x0, v, *, mul, vcat):
+        """The QP's ``g`` and ``uba`` (the parts that change each move) for the scaled state ``x0`` and
+        the previewed scaled road ``v`` (horizon, then tail): numpy (``mul=np.dot``) or CasADi
+        (``mul=ca.mtimes``), so that the Python controller and its C export assemble the same QP."""
+        N, L = self.settings.horizon, self._tail.shape[1]
+        vh, vt = v[:N], v[N:N + L]
+        gu = 2.0 * (mul(self._Fu, x0) + mul(self._Fv, vh))     # the QP is z'Hz/2 + g'z with H = 2 Hu
+        if L:
+            gu = gu + 2.0 * mul(self._Ft, vt)
+        b = {k: float(x) for k, x in self._bounds.items()}
+        tr, fx, pa, pb = (mul(self._rows[k][0], x0) + mul(self._vrows[k], vh) for k in ("travel", "tyre", "pa", "pb"))
+        uba = vcat([b["travel"] - tr, b["travel"] + tr, -b["tyre_low"] + fx,
+                    b["p_high"] - pa, -b["p_low"] + pa, b["p_high"] - pb, -b["p_low"] + pb])
+        return vcat([gu, self._gs[N:]]), uba
+
     def solve(self, x0: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
         """First move (scaled) and solver data for the scaled design state ``x0`` and previewed
         (scaled) road velocities ``v`` over the horizon (default none)."""
+        nv = self.settings.horizon + self._tail.shape[1]
+        v = np.zeros(nv) if v is None else np.asarray(v, float)
+        if v.size < nv:
+            v = np.concatenate([v, np.zeros(nv - v.size)])       # no road seen beyond the sensor's range
+        g, uba = self._qp_vectors(x0, v, mul=np.dot, vcat=np.concatenate)
         N = self.settings.horizon
-        v = np.zeros(N + self._tail.shape[1]) if v is None else np.asarray(v, float)
-        v, v_tail = v[:N], v[N:N + self._tail.shape[1]]
-        g = self._gs.copy()
-        g[:N] = 2.0 * (self._Fu @ x0 + self._Fv @ v)    # the QP is z'Hz/2 + g'z with H = 2 Hu
-        if v_tail.size:
-            g[:N] += 2.0 * self._SuN.T @ (self._tail[:, :v_tail.size] @ v_tail)
-        b = self._bounds
-        tr_x, fx, pa_x, pb_x = (self._rows[k][0] @ x0 + self._vrows[k] @ v for k in ("travel", "tyre", "pa", "pb"))
-        uba = np.concatenate([b["travel"] - tr_x, b["travel"] + tr_x, -b["tyre_low"] + fx,
-                              b["p_high"] - pa_x, -b["p_low"] + pa_x, b["p_high"] - pb_x, -b["p_low"] + pb_x])
         lba = -np.inf * np.ones_like(uba)
         args = {"h": self._Hdm, "g": g, "a": self._Adm, "lba": lba, "uba": uba, "lbx": self._lbx, "ubx": self._ubx}
         if self._z0 is not None:
@@ -308,6 +332,36 @@ class LinearMPC:
                            np.asarray(sol["lam_a"]).ravel(), np.asarray(sol["lam_x"]).ravel())
         ok = bool(self._solver.stats()["success"]) and np.all(np.isfinite(z))
         return z, {"time": dt, "kkt": kkt, "success": ok, "slack_travel": float(np.max(z[N:2 * N]))}
+
+    def move_function(self, *, solver: str = "daqp") -> ca.Function:
+        """One MPC move as a CasADi Function, for code generation (:mod:`hasctl.export_mpc`).
+
+        ``(m, road) -> (u, fallback, kkt)``: ``m`` the measurements (SI, :attr:`measurements`), ``road``
+        the previewed road velocity [m/s] averaged over each of the ``horizon + tail`` MPC intervals
+        ahead (``mpc``: one ignored entry); ``u`` the valve command, ``fallback`` 1 where the solution's
+        KKT residual fails the same test as :meth:`step` (then ``u`` is the LQR move), ``kkt`` the
+        residual.  The QP is assembled by the same code as :meth:`solve` and solved by ``solver``, a
+        CasADi conic plugin that supports code generation (default DAQP, Arnström et al. 2022).
+        """
+        N, L = self.settings.horizon, self._tail.shape[1]
+        nm = len(self.measurements)
+        m = ca.MX.sym("m", nm)
+        road = ca.MX.sym("road", max(N + L, 1))
+        x0 = (m[self._slow] - self._op.x[self._slow]) / self._sx
+        v = road / self._sv if self.preview else ca.DM.zeros(N + L)
+        g, uba = self._qp_vectors(x0, v, mul=ca.mtimes, vcat=lambda xs: ca.vertcat(*xs))
+        H, A = ca.DM(self._H), ca.DM(self._A)
+        with _quiet_stdout():
+            qp = ca.conic(f"{self.name.replace('-', '_')}_qp", solver, {"h": H.sparsity(), "a": A.sparsity()},
+                          {"error_on_fail": False})
+        sol = qp(h=H, g=g, a=A, lba=-ca.inf, uba=uba, lbx=self._lbx, ubx=self._ubx)
+        z, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
+        kkt = _kkt_symbolic(H, g, A, uba, self._lbx, self._ubx, z, lam_a, lam_x)
+        ok = kkt <= self.settings.kkt_tol * ca.fmax(1.0, ca.norm_inf(ca.mtimes(self._Fu, x0)))
+        u_mpc = ca.fmin(ca.fmax(z[0] * self._su, -1.0), 1.0)
+        u_lqr = ca.fmin(ca.fmax(-ca.mtimes(self._K, x0)[0] * self._su, -1.0), 1.0)
+        return ca.Function(f"{self.name.replace('-', '_')}_move", [m, road],
+                           [ca.if_else(ok, u_mpc, u_lqr), 1 - ok, kkt], ["m", "road"], ["u", "fallback", "kkt"])
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         if self._k % self.every == 0:
