@@ -1,6 +1,6 @@
 """Write the closed-loop regression baselines: python designs/make_baselines.py
 
-Runs every registered active design on both parameter sets and the regression scenarios, and stores
+Runs every registered active design on the named parameter sets and the regression scenarios, and stores
 the achieved metrics in tests/regression/baselines.json with this script's name, the date and the
 commit.  tests/regression/test_baselines.py fails when a design gets more than 2 % worse.  Rerun this
 script (and commit the JSON) when a design is improved on purpose.
@@ -19,7 +19,7 @@ from hasctl.parameters import named  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "regression" / "baselines.json"
 DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview")   # nmpc: too slow
-SETS = ("thesis", "upgraded")
+SETS = ("thesis", "upgraded", "large-accumulator")
 SCENARIOS = ("iso-c-60-short", "bump5")
 KEYS = ("body_acc_rms", "body_acc_peak", "susp_travel_rms", "susp_travel_peak", "tyre_load_rms_rel")
 
@@ -29,7 +29,7 @@ def main():
     runs = []
     for d in DESIGNS:
         for s in SETS:
-            if (d == "ideal-lqr" and s != "thesis") or (d.startswith("mpc") and s != "upgraded"):
+            if (d == "ideal-lqr" and s != "thesis") or (d.startswith("mpc") and s == "thesis"):
                 continue
             for sc in SCENARIOS:
                 r = evaluate(d, named(s), sc)

@@ -14,6 +14,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .parameters import SETS
 from .result import _plain
 
 __all__ = ["main"]
@@ -357,7 +358,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--valve-command", type=_finite_float, metavar="U",
                    help="held spool command of the operating point (-1..1, hydraulic only)")
     p.add_argument("--sprung-mass", type=_positive_float, metavar="KG", help="load (default Table 10's 290)")
-    p.add_argument("--params", choices=("thesis", "upgraded"), default="thesis", help="parameter set (default thesis)")
+    p.add_argument("--params", choices=tuple(SETS), default="thesis", help="parameter set (default thesis)")
     p.add_argument("--reduce", type=int, metavar="N",
                    help="also reduce to N states by balanced truncation and report the error bound")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -379,7 +380,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="measurement noise (repeatable; default: the design's stated sensor noise)")
     p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
     p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
-    p.add_argument("--params", choices=("thesis", "upgraded"), default="thesis", help="parameter set (default thesis)")
+    p.add_argument("--params", choices=tuple(SETS), default="thesis", help="parameter set (default thesis)")
     p.add_argument("--fault", metavar="KIND@T[:ARG]",
                    help="a fault from time T on: pump-loss@T[:fraction], supply-leak@T[:flow/pump], valve-stuck@T, "
                         "sensor-dropout@T[:measurement]; also runs the healthy car and prints the degradation")
@@ -400,7 +401,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p = add("report", "HTML report: a page per design against passive, and an index comparing them",
             "hasctl report --params upgraded --out reports/")
     p.add_argument("--designs", metavar="A,B", help="comma-separated designs (default: all registered)")
-    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded",
+    p.add_argument("--params", choices=tuple(SETS), default="upgraded",
                    help="parameter set (default upgraded: the thesis hardware cannot run an active design)")
     p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
     p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
@@ -411,7 +412,7 @@ def _build_parser() -> argparse.ArgumentParser:
             "hasctl sweep --designs lqr,hinf-ls --vary sprung_mass=0.7:1.3 --vary oil_bulk_modulus=0.5:1 "
             "--samples 20 --duration 5 --out sweeps/")
     p.add_argument("--designs", default="lqr", metavar="A,B", help="comma-separated designs (default lqr)")
-    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded", help="nominal parameter set")
+    p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="nominal parameter set")
     p.add_argument("--vary", action="append", metavar="FIELD=LO:HI|V1,V2",
                    help="multipliers of a Parameters field: a range (Monte Carlo) or a list (grid); repeatable")
     p.add_argument("--samples", type=_positive_int, default=20, metavar="N", help="Monte Carlo draws (default 20)")
@@ -430,7 +431,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p = add("export", "a design as C99: plain C for the LTI designs, CasADi code generation with DAQP for the MPCs",
             "hasctl export --design lqr --params upgraded --out export/")
     p.add_argument("--design", required=True, help="lqr, lqg, skyhook or hinf-ls")
-    p.add_argument("--params", choices=("thesis", "upgraded"), default="upgraded", help="parameter set")
+    p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="parameter set")
     p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export/)")
     p.set_defaults(func=_cmd_export)
 

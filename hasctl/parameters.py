@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Parameters", "thesis", "upgraded", "named", "UPGRADE", "field_info", "changed_fields", "derived"]
+__all__ = ["Parameters", "thesis", "upgraded", "large_accumulator", "named", "SETS", "UPGRADE", "LARGE_ACCUMULATOR", "field_info", "changed_fields", "derived"]
 
 _INF = math.inf
 _RPM = 2.0 * math.pi / 60.0
@@ -352,13 +352,34 @@ def upgraded() -> Parameters:
     return dataclasses.replace(base, name="upgraded", **changes)
 
 
+#: the accumulator of :func:`large_accumulator` [m^3 of gas] and the reason
+LARGE_ACCUMULATOR = (12e-3, "12 L of gas instead of 1 L: the smallest accumulator of designs/bump_hardware.py "
+                            "(1-16 L) with which the LQR meets issue 5's bump limit (0.6 x passive) as well as the "
+                            "ISO limits; the supply then droops by 0.3 MPa over the bump instead of 1.1 MPa")
+
+
+def large_accumulator() -> Parameters:
+    """The :func:`upgraded` car with a 12 L gas accumulator (:data:`LARGE_ACCUMULATOR`).
+
+    Issue 5's second parameter set: the smallest hardware change found with which the registry's
+    LQR meets all four acceptance limits, the bump included (``designs/bump_hardware.py``).  Twelve
+    litres per corner is not passenger-car hardware: the bump's 0.6 needs a nearly ideal supply.
+
+    Examples
+    --------
+    >>> p = large_accumulator()
+    >>> p.name, p.accumulator_volume / upgraded().accumulator_volume
+    ('large-accumulator', 12.0)
+    """
+    return dataclasses.replace(upgraded(), name="large-accumulator", accumulator_volume=LARGE_ACCUMULATOR[0])
+
+
 def named(name: str) -> Parameters:
-    """A named parameter set: ``thesis`` or ``upgraded``."""
-    builders = {"thesis": thesis, "upgraded": upgraded}
+    """A named parameter set: ``thesis``, ``upgraded`` or ``large-accumulator``."""
     try:
-        return builders[name]()
+        return SETS[name]()
     except KeyError:
-        raise ValueError(f"unknown parameter set {name!r}; sets: {', '.join(builders)}") from None
+        raise ValueError(f"unknown parameter set {name!r}; sets: {', '.join(SETS)}") from None
 
 
 def thesis() -> Parameters:
@@ -406,3 +427,7 @@ def changed_fields(params: Parameters, reference: Parameters | None = None) -> d
         if a != b:
             out[f.name] = (a, b)
     return out
+
+
+#: the named parameter sets (``--params`` on the CLI)
+SETS = {"thesis": thesis, "upgraded": upgraded, "large-accumulator": large_accumulator}

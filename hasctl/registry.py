@@ -174,10 +174,11 @@ def _mpc(plant, *, dt):
     return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc")
 
 
-@register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "
-                                 "0.1 s in the constrained prediction, 0.4 s more in the terminal cost (LQ preview)")
+@register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), moving "
+                                 "every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in the "
+                                 "terminal cost (LQ preview)")
 def _mpc_preview(plant, *, dt):
     from .synthesis.mpc import LinearMPC, MPCSettings
 
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(preview_tail=0.4), **kw),
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(ts=2e-3, preview_tail=0.46), **kw),
                              plant, dt, "mpc-preview", preview=True)

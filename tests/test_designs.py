@@ -104,6 +104,25 @@ def test_upgraded_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
     assert r["body_acc_rms"] <= 0.80 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2
 
 
+def test_large_accumulator_lqr_meets_all_of_issue_5():
+    """Issue 5 in full on its second parameter set (12 L accumulator): the ISO limits (60 s, seed 2)
+    and Alleyne's 5 cm bump at <= 0.6 x passive without a travel stop; and the mechanism: over the bump
+    the 1 L accumulator lets the supply droop by more than 1 MPa, the 12 L one by less than 0.4 MPa."""
+    from hasctl.evaluation import evaluate
+    from hasctl.parameters import large_accumulator
+
+    iso = evaluate("lqr", large_accumulator(), "iso-c-60")["ratios"]
+    assert iso["body_acc_rms"] <= 0.80 and iso["susp_travel_rms"] <= 1.0 and iso["tyre_load_rms_rel"] <= 1.2
+    bump = evaluate("lqr", large_accumulator(), "bump5")
+    assert bump["ratios"]["body_acc_peak"] <= 0.6
+    assert not any("stop" in w for w in bump["warnings"])
+    small = evaluate("lqr", upgraded(), "bump5")
+    assert small["ratios"]["body_acc_peak"] > 0.7
+    droop = {k: r["result"].output("p_supply")[0] - np.min(r["result"].output("p_supply"))
+             for k, r in (("1 L", small), ("12 L", bump))}
+    assert droop["1 L"] > 1.0e6 and droop["12 L"] < 0.4e6
+
+
 def test_thesis_hardware_cannot(capsys):
     """The thesis pump, valve and accumulator: the LQR is worse than passive (the valve saturates,
     the supply collapses); see designs/acceptance.py."""

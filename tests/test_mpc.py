@@ -97,6 +97,26 @@ def test_preview_helps(setup):
     assert b["body_acc_rms"] < 0.9 * a["body_acc_rms"]
 
 
+@pytest.mark.slow
+def test_mpc_preview_meets_issue_7_on_class_c():
+    """Issue 7: mpc-preview on ISO 8608 class C at 60 km/h (60 s, seed 2), nonlinear plant: RMS body
+    acceleration <= 0.6 x passive, travel <= passive, tyre load <= 1.2 x passive, no fallback."""
+    from hasctl.evaluation import evaluate
+
+    r = evaluate("mpc-preview", upgraded(), "iso-c-60")
+    q = r["ratios"]
+    assert q["body_acc_rms"] <= 0.6 and q["susp_travel_rms"] <= 1.0 and q["tyre_load_rms_rel"] <= 1.2
+    assert not any("fallback" in w for w in r["warnings"])
+
+
+def test_mpc_preview_moves_every_2_ms():
+    """The 5 ms hold was what limited the preview MPC (0.69 x passive); at 2 ms it reaches 0.56
+    (README).  The registry's design keeps 0.5 s of preview: 20 moves of 2 ms plus a 0.46 s tail."""
+    _, ctrl = registry.build("mpc-preview", upgraded())
+    s = ctrl.inner.settings
+    assert s.ts == 2e-3 and s.horizon == 20 and s.horizon * s.ts + s.preview_tail == pytest.approx(0.5)
+
+
 def test_preview_tail_is_exact_lq_preview(setup):
     """Horizon 20 + 0.1 s of preview in the terminal cost = horizon 40 with the road in the prediction
     (dynamic programming), when no constraint is active: first moves agree to 1e-6."""

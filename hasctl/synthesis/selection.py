@@ -5,8 +5,9 @@
 2. The ``screen`` designs with the lowest linear body acceleration within relaxed limits are run on
    the full nonlinear plant (20 s of the same road, seed 1).
 3. The winner has the lowest nonlinear body-acceleration ratio with travel <= passive and tyre load
-   <= 1.2 x passive; if none qualifies, the one that violates the limits least, marked
-   ``feasible: False``.
+   <= 1.2 x passive (and, given ``peak_road``, a peak body acceleration on that road of at most
+   ``peak_limit`` x passive: issue 5's bump); if none qualifies, the one that violates the limits
+   least, marked ``feasible: False``.
 
 Step 2 exists because the linear model is only right for small strokes: the hydraulics' nonlinear
 gap grows with amplitude (``designs/lqr_pareto.py`` prints it), so a choice on the linear model
@@ -15,7 +16,7 @@ alone is not the best on the car.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from ..closedloop import simulate
 from ..roads import iso8608
@@ -34,26 +35,39 @@ def nonlinear_ratios(plant, controller, passive_metrics: dict, road) -> dict:
             "spool_saturation_fraction": m["spool_saturation_fraction"]}
 
 
-def _violation(r: dict) -> float:
-    return max(r["susp_travel"] / LIMITS["susp_travel"], r["tyre_force_dyn"] / LIMITS["tyre_force_dyn"], 1.0) - 1.0
+def _violation(r: dict, peak_limit: float | None = None) -> float:
+    v = [r["susp_travel"] / LIMITS["susp_travel"], r["tyre_force_dyn"] / LIMITS["tyre_force_dyn"], 1.0]
+    if peak_limit is not None:
+        v.append(r["body_acc_peak"] / peak_limit)
+    return max(v) - 1.0
 
 
 def select(candidates: list[dict], build: Callable, plant, passive, *, screen: int = 40, speed: float = 60 / 3.6,
-           duration: float = 20.0, seed: int = 1) -> dict:
-    """Run the ``screen`` best linear candidates on the nonlinear plant; return the winner (with ratios)."""
+           duration: float = 20.0, seed: int = 1, peak_road=None, peak_limit: float | None = None) -> dict:
+    """Run the ``screen`` best linear candidates on the nonlinear plant; return the winner (with ratios).
+
+    With ``peak_road`` (a :class:`hasctl.roads.Road`) each candidate's peak body acceleration on it is
+    also measured (``nonlinear["body_acc_peak"]``, ratio to passive), and ``peak_limit`` bounds it.
+    """
+    if (peak_road is None) != (peak_limit is None):
+        raise ValueError("select: give peak_road and peak_limit together")
     road = iso8608("C", speed=speed, duration=duration, seed=seed)
     pm = simulate(passive, None, road).metrics
+    pk = simulate(passive, None, peak_road).metrics["body_acc_peak"] if peak_road is not None else None
     relaxed = [c for c in candidates if c["ratios"]["susp_travel"] <= 1.3 and c["ratios"]["tyre_force_dyn"] <= 1.5]
     relaxed.sort(key=lambda c: c["ratios"]["body_acc"])
     tried = []
     for c in relaxed[:screen]:
-        c = dict(c, nonlinear=nonlinear_ratios(plant, build(c), pm, road))
+        ctrl = build(c)
+        c = dict(c, nonlinear=nonlinear_ratios(plant, ctrl, pm, road))
+        if peak_road is not None:
+            c["nonlinear"]["body_acc_peak"] = simulate(plant, ctrl, peak_road).metrics["body_acc_peak"] / pk
         tried.append(c)
     if not tried:
         raise ValueError("no candidate design within the relaxed limits")
-    feasible = [c for c in tried if _violation(c["nonlinear"]) == 0.0]
+    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit) == 0.0]
     if feasible:
         best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
     else:
-        best = min(tried, key=lambda c: (_violation(c["nonlinear"]), c["nonlinear"]["body_acc"]))
+        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried))
