@@ -2,8 +2,9 @@
 
 Issue 7 asks that every MPC design simulate faster than real time including the plant.  For each
 registered MPC design (upgraded set) this runs ISO 8608 class C at 60 km/h (10 s, seed 7) three times
-and prints the median wall time, the real-time factor (simulated seconds per wall second; > 1 is
-faster than real time) and the controller's moves per second.  ``nmpc`` runs 1 s, once.
+and prints the median wall time, the real-time factor (simulated seconds per wall second; above 1 is
+faster than real time), the move interval, the solves and the fallbacks.  Compiled parts (the plant
+step, the NMPC's linearisation) come from the hasctl.jit cache once built.
 """
 
 import statistics
@@ -19,7 +20,7 @@ from hasctl.roads import iso8608  # noqa: E402
 
 
 def main():
-    for design, duration, repeats in (("mpc", 10.0, 3), ("mpc-preview", 10.0, 3), ("nmpc", 1.0, 1)):
+    for design, duration, repeats in (("mpc", 10.0, 3), ("mpc-preview", 10.0, 3), ("nmpc", 10.0, 3)):
         road = iso8608("C", speed=60 / 3.6, duration=duration, seed=7)
         plant, ctrl = registry.build(design, upgraded())
         walls = []

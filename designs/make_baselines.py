@@ -18,7 +18,7 @@ from hasctl.evaluation import evaluate  # noqa: E402
 from hasctl.parameters import named  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "regression" / "baselines.json"
-DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview")   # nmpc: too slow
+DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview", "nmpc")
 SETS = ("thesis", "upgraded", "large-accumulator")
 SCENARIOS = ("iso-c-60-short", "bump5")
 KEYS = ("body_acc_rms", "body_acc_peak", "susp_travel_rms", "susp_travel_peak", "tyre_load_rms_rel")
@@ -29,7 +29,7 @@ def main():
     runs = []
     for d in DESIGNS:
         for s in SETS:
-            if (d == "ideal-lqr" and s != "thesis") or (d.startswith("mpc") and s == "thesis"):
+            if (d == "ideal-lqr" and s != "thesis") or ("mpc" in d and s == "thesis"):
                 continue
             for sc in SCENARIOS:
                 r = evaluate(d, named(s), sc)

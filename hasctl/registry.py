@@ -158,8 +158,8 @@ def _hinf_ls(plant, *, dt):
     return ctrl
 
 
-@register("nmpc", summary="nonlinear MPC (5 ms, horizon 20, ipopt) on a reduced model that keeps the orifice law; "
-                          "the LQR's cost and a DARE terminal cost; not real time (about 50 ms per solve)")
+@register("nmpc", summary="nonlinear MPC (5 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
+                          "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move")
 def _nmpc(plant, *, dt):
     from .synthesis.nmpc import NonlinearMPC
 

@@ -49,12 +49,13 @@ def test_reduced_model_matches_the_plant_below_50_hz(setup):
             assert abs(ar - br) <= 0.10 * abs(br), (fhz, ar, br)
 
 
+@pytest.mark.parametrize("solver", ["rti", "ipopt"])
 @pytest.mark.parametrize("kick", [("v_body", 1e-3), ("p_a", 2e4), ("v_wheel", 1e-2)])
-def test_small_signal_move_is_its_lqr_move(setup, kick):
+def test_small_signal_move_is_its_lqr_move(setup, kick, solver):
     """With the DARE terminal cost and nothing active, the first move is the reduced model's LQR move."""
     plant, c = setup
     K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
-                     settings=NMPCSettings(ts=1e-3, substeps=1))
+                     settings=NMPCSettings(ts=1e-3, substeps=1, solver=solver))
     x = plant.reference.x.copy()
     x[plant.state_index(kick[0])] += kick[1]
     z0 = K._z0(x)
@@ -65,15 +66,54 @@ def test_small_signal_move_is_its_lqr_move(setup, kick):
     assert u == pytest.approx(float(lqr.step(0.0, x)[0] - lqr.u0[0]), rel=0.12)   # the full model's LQR
 
 
-def test_nmpc_keeps_the_travel_budget(setup):
+@pytest.mark.parametrize("solver", ["rti", "ipopt"])
+def test_nmpc_keeps_the_travel_budget(setup, solver):
     """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC at most 42 mm, no fallback storm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0)
-    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                     settings=NMPCSettings(solver=solver))
     res = simulate(plant, K, road)
     assert res.metrics["susp_travel_peak"] <= 0.042
     assert K.info["solves"] == 200 and K.info["fallbacks"] <= 5
     assert res.info["mpc_solves"] == 200
+
+
+def test_linear_equivalent_is_the_small_signal_move(setup):
+    """The report's Bode plots use the NMPC's small-signal law: the same move as the reduced LQR."""
+    plant, c = setup
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    x = plant.reference.x.copy()
+    x[plant.state_index("v_body")] += 1e-3
+    lin = K.linear_equivalent()
+    assert float(lin.step(0.0, x)[0] - lin.u0[0]) == pytest.approx(float(-(K._K @ K._z0(x))[0]), rel=1e-12)
+
+
+def test_rti_iterated_converges_to_the_nlp_solution(setup):
+    """Real-time iterations repeated at one state (a hard wheel kick: the travel budget and the orifice
+    law matter) converge to ipopt's solution of the same NLP: first move to 1e-4."""
+    plant, c = setup
+    kw = dict(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    rti = NonlinearMPC(**kw, settings=NMPCSettings(solver="rti"))
+    nlp = NonlinearMPC(**kw, settings=NMPCSettings(solver="ipopt", tol=1e-10, max_iter=200))
+    x = plant.reference.x.copy()
+    x[plant.state_index("v_wheel")] += 1.5
+    x[plant.state_index("spring_ext")] += 0.03
+    z0 = rti._z0(x)
+    u_nlp, st = nlp.solve(z0)
+    assert st["success"]
+    v = np.zeros(20)
+    ug, zg = np.zeros(20), [z0]
+    for k in range(20):
+        zg.append(np.asarray(rti._F(zg[-1], 0.0, 0.0)).ravel())
+    zg, first = np.array(zg), None
+    for _ in range(15):
+        out = rti._rti.solve(z0, zg, ug, v)
+        assert out["success"]
+        first = first if first is not None else out["u"][0]
+        ug, zg = out["u"], out["z"]
+    assert abs(first - u_nlp) > 1e-3               # one step is not the solution here ...
+    assert ug[0] == pytest.approx(u_nlp, abs=1e-4)  # ... the iterated steps are
 
 
 def test_time_budget_falls_back_and_is_reported(setup):

@@ -14,18 +14,22 @@ with ``substeps`` steps per interval ``ts``; stage cost the LQR's Bryson cost on
 travel and dynamic tyre load and the command; terminal cost ``x_N' P x_N`` with P from the DARE of
 the reduced model linearised and discretised at ``ts`` (so small-signal NMPC is the LQR); ``|u| <= 1``
 hard; travel within ``travel_budget`` soft (slack in mm with an exact penalty): always feasible.
-Solved by ``ipopt`` (default) or ``fatrop``, warm-started with the previous plan's moves shifted by one
-interval and the shooting nodes they give from the measured state; a solver failure or an exceeded
-time budget falls back to the LQR move and is counted in ``info["fallbacks"]``.
+Solved, by default, by one real-time iteration per move (``solver="rti"``, :mod:`hasctl.synthesis.rti`:
+a Gauss-Newton SQP step at the shifted previous plan, condensed, qpOASES), or to convergence by
+``ipopt`` or ``fatrop``, warm-started with the previous plan's moves shifted by one interval and the
+shooting nodes they give from the measured state.  A solver failure or an exceeded time budget falls
+back to the LQR move and is counted in ``info["fallbacks"]``.
 
 For the NLP the metering edges' opening and the orifice law near zero pressure drop are smoothed more
 than in the plant (:data:`NLP_EDGE_SMOOTHING`, :data:`NLP_TRANSITION_PRESSURE`): with the plant's
 near-kinks ipopt stalled (maximum iterations) whenever the spool crossed null, 31 of 200 solves on the
 8 cm bump, even with 1000 iterations.
 
-Measured (``tests/test_nmpc.py``; upgraded set, ``bump:0.08:2`` at 30 km/h): peak travel 40.05 mm
-within the 40 mm budget, about 50 ms per ipopt solve — ten times slower than the 5 ms sample time, so
-``nmpc`` does not run in real time here (``fatrop``: 21 ms, but 47 of 300 solves failed and the travel
+Measured (``tests/test_nmpc.py``, ``python benchmarks/mpc_realtime.py``; upgraded set,
+``bump:0.08:2`` at 30 km/h): peak travel 40.05 mm within the 40 mm budget with either solver, and the
+same RMS body acceleration to 0.1 %.  RTI takes about 1.8 ms per move (the linearisation compiled
+by gcc, :mod:`hasctl.jit`), so ``nmpc`` runs faster than real time; ipopt takes about 50 ms per
+solve, ten times the 5 ms sample time (``fatrop``: 21 ms, but 47 of 300 solves failed and the travel
 reached 83 mm).
 """
 
@@ -42,10 +46,16 @@ from ..plant.hydraulic import HydraulicSuspension
 from ..plant.quarter_car import QuarterCar
 from .lqr import dlqr
 from .mpc import _quiet_stdout, checked_preview_road, previewed_road, samples_per_move
+from .rti import RTISolver
 
 __all__ = ["NMPCSettings", "NonlinearMPC", "reduced_model", "REDUCED_STATES"]
 
 REDUCED_STATES = ("spring_ext", "tyre_ext", "v_body", "v_wheel", "spool", "p_a", "p_b")
+
+
+#: NLP solvers: ipopt (interior point, to convergence), fatrop, and "rti" (real-time iteration:
+#: ``max_iter`` SQP steps of CasADi's sqpmethod with qpOASES per move, warm-started from the last plan)
+SOLVERS = ("ipopt", "fatrop", "rti")
 
 
 @dataclass(frozen=True)
@@ -57,7 +67,9 @@ class NMPCSettings:
     substeps: int = 4
     travel_budget: float = 0.04
     penalty: float = 1e3
-    solver: str = "ipopt"
+    #: "rti" (default: one real-time iteration per move, :mod:`hasctl.synthesis.rti`), or "ipopt" /
+    #: "fatrop" to convergence (``max_iter``, ``tol``)
+    solver: str = "rti"
     max_iter: int = 50
     tol: float = 1e-6
     #: wall-clock budget per solve [s]; None (default) checks no time, so runs stay deterministic
@@ -72,8 +84,8 @@ class NMPCSettings:
             v = getattr(self, k)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"NMPCSettings.{k}: {v!r} must be a positive integer")
-        if self.solver not in ("fatrop", "ipopt"):
-            raise ValueError(f"NMPCSettings.solver: {self.solver!r} is not one of 'fatrop', 'ipopt'")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"NMPCSettings.solver: {self.solver!r} is not one of {', '.join(map(repr, SOLVERS))}")
         if self.time_budget is not None and not (np.isfinite(self.time_budget) and self.time_budget > 0):
             raise ValueError(f"NMPCSettings.time_budget: {self.time_budget!r} must be positive or None")
 
@@ -222,8 +234,15 @@ class NonlinearMPC:
             opts = {"print_time": False, "expand": True,
                     "ipopt": {"print_level": 0, "max_iter": s.max_iter, "tol": s.tol, "sb": "yes",
                               }}
-        with _quiet_stdout():
-            self._solver = ca.nlpsol("nmpc", s.solver, nlp, opts)
+        if s.solver == "rti":
+            r = ca.vertcat(np.sqrt(w) * y, uu / self.command_limit)          # stage cost = |r|^2
+            row = np.zeros(7)
+            row[0] = 1e3 * self._sx[0]                                       # travel [mm] of the scaled state
+            self._rti = RTISolver(F=F, resid=ca.Function("resid", [z, uu, vv], [r]), P=P, travel=row,
+                                  budget=budget, penalty=s.penalty, horizon=N)
+        else:
+            with _quiet_stdout():
+                self._solver = ca.nlpsol("nmpc", s.solver, nlp, opts)
         self._bounds = {"lbx": np.array(lbw), "ubx": np.array(ubw), "lbg": np.array(lbg), "ubg": np.array(ubg)}
         self._nw = len(lbw)
         self.info = {"limits": dict(self.limits), "command_limit": self.command_limit, "settings": s,
@@ -231,10 +250,24 @@ class NonlinearMPC:
                      "model": "reduced: 7 states, orifice law kept, supply frozen, lines quasi-static"}
         self.reset()
 
+    def linear_equivalent(self):
+        """The small-signal NMPC, for linear analysis (Bode plots): its LQR on the reduced model
+        (``tests/test_nmpc.py`` holds the first move to it), as a static state feedback at the loop
+        rate (the NMPC itself holds its move for ``ts``)."""
+        from ..controllers import LinearController
+
+        op = self.plant.reference
+        D = np.zeros((1, len(self.plant.state_names)))
+        D[0, self._idx] = -self._K[0] / self._sx
+        return LinearController.static_gain(D, dt=self.dt, measurements=self.plant.state_names,
+                                            commands=("valve_command",), m0=op.x, u0=op.u[[0]], lower=-1.0,
+                                            upper=1.0, name=f"{self.name} (small signal: its LQR)")
+
     def reset(self) -> None:
         self._k = 0
         self._u = self.u0.copy()
         self._w0 = None
+        self._plan = None
         self.info.update(fallbacks=0, solves=0, solve_times=[], iterations=[])
 
     wants_road = property(lambda self: self.preview)
@@ -255,6 +288,8 @@ class NonlinearMPC:
         velocities ``v`` [m/s] over the horizon (default none)."""
         N = self.settings.horizon
         v = np.zeros(N) if v is None else np.asarray(v, float)
+        if self.settings.solver == "rti":
+            return self._solve_rti(np.asarray(z0, float), v)
         args = dict(self._bounds, p=np.r_[z0, v])
         args["lbx"], args["ubx"] = args["lbx"].copy(), args["ubx"].copy()
         args["lbx"][:7] = args["ubx"][:7] = z0
@@ -276,6 +311,24 @@ class NonlinearMPC:
         ok = bool(st.get("success", False)) and np.all(np.isfinite(w))
         return float(w[7]), {"time": dt, "success": ok, "w": w, "iter": int(st.get("iter_count", -1)),
                              "status": st.get("return_status")}
+
+    def _solve_rti(self, z0: np.ndarray, v: np.ndarray) -> tuple[float, dict]:
+        """One real-time iteration (:mod:`hasctl.synthesis.rti`) at the shifted previous plan, or at
+        zero moves simulated from ``z0`` without one."""
+        N = self.settings.horizon
+        plan = getattr(self, "_plan", None)
+        if plan is None:
+            ug, zg = np.zeros(N), [z0]
+            for k in range(N):
+                zg.append(np.asarray(self._F(zg[-1], 0.0, v[k])).ravel())
+            zg = np.array(zg)
+        else:
+            ug = np.r_[plan["u"][1:], plan["u"][-1]]
+            zg = np.vstack([plan["z"][1:], np.asarray(self._F(plan["z"][-1], ug[-1], v[-1])).ravel()])
+        out = self._rti.solve(z0, zg, ug, v)
+        self._plan = out if out["success"] else None
+        return float(out["u"][0]), {"time": out["time"], "success": out["success"], "w": None, "iter": 1,
+                                    "status": f"RTI step, KKT {out['kkt']:.1e}"}
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         if self._k % self.every == 0:
