@@ -7,8 +7,8 @@ MPC designs (mpc, mpc-preview): exported (CasADi code generation, DAQP), compile
 the measurements and road preview of a recorded closed loop (the 8 cm bump at 30 km/h for ``mpc``,
 where the travel budget is active, ISO class C for ``mpc-preview``).  Printed side by side, on the same
 records in one run: the C step's median time per move (median of 5 replays) and the Python
-controller's (``LinearMPC.step`` with qpOASES, the same records), and their ratio; the work memory
-from the header and the code and constant data of the compiled controller (``size``).
+controller's (``LinearMPC.step`` with qpOASES, the same records), and their ratio; the state's memory
+from the header and the code and constants of the compiled controller (``size``: text + data).
 """
 
 import re
@@ -81,11 +81,11 @@ def mpc(gcc):
                     objs.append(obj)
             sz = subprocess.run(["size", "--totals", *objs], capture_output=True, text=True, check=True).stdout
             text, data, bss = (int(x) for x in sz.strip().splitlines()[-1].split()[:3])
-            mem = re.search(r"Memory: ([^;]+);", Path(files[0]).read_text()).group(1)
+            mem = re.search(r"Memory: (.+?)\. \*/", Path(files[0]).read_text()).group(1)
         pm = statistics.median(py) * 1e6
         print(f"{d:11s} C (DAQP) {us:7.1f} us per move | Python LinearMPC.step (qpOASES) {pm:7.1f} us per move | "
-              f"Python / C = {pm / us:.1f}x | {len(M) // inner.every} moves, {road.name} | code {text} B, data "
-              f"{data + bss} B, work {mem}")
+              f"Python / C = {pm / us:.1f}x | {len(M) // inner.every} moves, {road.name} | code and constants "
+              f"{text + data} B, state {mem}")
 
 
 def main():

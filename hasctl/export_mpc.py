@@ -1,24 +1,26 @@
-"""``hasctl export`` of the MPC designs: CasADi code generation of the move with DAQP (issue 11).
+"""``hasctl export`` of the MPC designs: CasADi code generation around DAQP (issue 11).
 
-:meth:`hasctl.synthesis.mpc.LinearMPC.move_function` builds one move as a CasADi Function: the
-condensed QP assembled by the same code as the Python controller, solved by DAQP (a dual active-set
-QP solver for embedded MPC, Arnström, Bemporad & Axehill, IEEE TAC 2022; CasADi generates its
-calls), the KKT-residual test of the Python controller and the LQR fallback.  This module writes
-into ``out``:
+:meth:`hasctl.synthesis.mpc.LinearMPC.qp_functions` gives the move around its QP as two CasADi
+Functions: ``prep`` assembles the QP's changing vectors from the measurements and the road ahead by
+the same code as the Python controller, ``post`` applies the Python controller's KKT-residual test
+and falls back to the LQR move.  CasADi generates both (``NAME_qp.c``).  Between them the wrapper
+calls DAQP (a dual active-set QP solver for embedded MPC: Arnström, Bemporad & Axehill, IEEE TAC
+2022) directly, set up once: the constant Hessian is factorised in ``NAME_init``, each move only
+updates the linear term and the bounds (``update_ldp``) and starts from the previous move's working
+set.  This module writes into ``out``:
 
-* ``NAME_move.c`` / ``.h``: the CasADi-generated move (C99, calls ``daqp/api.h``);
+* ``NAME_qp.c`` / ``.h``: the generated ``prep`` and ``post``;
 * ``NAME.h`` / ``NAME.c``: ``NAME_init(NAME_state *s)`` and ``NAME_step(NAME_state *s, const double
   m[NAME_NM], const double road[NAME_NV], double u[1])`` at the loop rate: a new move every
-  ``NAME_EVERY`` samples (the MPC's 5 ms), held in between, the fallback counted in
-  ``s->fallbacks``, then the supply monitor, as in Python.  ``road`` is the previewed road velocity
-  [m/s] averaged over each MPC interval ahead (``mpc-preview``; ``mpc`` ignores it);
+  ``NAME_EVERY`` samples, held in between, fallbacks counted in ``s->fallbacks``, then the supply
+  monitor, as in Python; ``road`` is the previewed road velocity [m/s] averaged over each MPC
+  interval ahead (``mpc-preview``; ``mpc`` ignores it); the QP's constants are ``static const``;
 * ``harness.c`` (stdin records of ``NM + NV`` doubles -> commands; ``--bench R`` replays the input R
   times and prints the time per loop step and per move) and a ``Makefile`` that links the DAQP
   library CasADi ships (for a target, compile DAQP's sources, MIT licence, with the same files).
 
-The work arrays are static in ``NAME_state`` (their size is in the header); DAQP's setup allocates
-its own factorisation workspace on each solve (``malloc``), which a hard real-time target would
-replace by DAQP's static-workspace build.
+``NAME_init`` allocates DAQP's workspace once (``malloc`` inside ``setup_daqp``); ``NAME_step``
+allocates nothing.
 """
 
 from __future__ import annotations
@@ -27,8 +29,12 @@ import os
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["daqp_build_flags", "export_mpc"]
+__all__ = ["PRIMAL_TOL", "daqp_build_flags", "export_mpc"]
+
+#: DAQP's primal feasibility tolerance in the export (its default is 1e-6)
+PRIMAL_TOL = 1e-9
 
 
 def daqp_build_flags() -> list[str]:
@@ -50,13 +56,18 @@ def export_mpc(ctrl, *, out, name: str) -> list[str]:
         raise ValueError(f"export name {name!r} is not a C identifier")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    f = mpc.move_function()
-    fname = f.name()
-    cg = ca.CodeGenerator(f"{fname}.c", {"with_header": True, "casadi_int": "long int"})
-    cg.add(f)
+    prep, post = mpc.qp_functions()
+    qpname = f"{name}_qp"
+    cg = ca.CodeGenerator(f"{qpname}.c", {"with_header": True, "casadi_int": "long int"})
+    cg.add(prep)
+    cg.add(post)
     cg.generate(str(out) + os.sep)
-    nm, nv = f.size1_in(0), f.size1_in(1)
-    sz_arg, sz_res, sz_iw, sz_w = f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()
+    const = mpc.qp_constants
+    H, A, lbx, ubx = const["h"], const["a"], const["lbx"], const["ubx"]
+    nz, na = H.shape[0], A.shape[0]
+    nm, nv = prep.size1_in(0), prep.size1_in(1)
+    work = {f: max(getattr(fn, f"sz_{k}")() for fn in (prep, post)) for f, k in
+            (("arg", "arg"), ("res", "res"), ("iw", "iw"), ("w", "w"))}
     N = name.upper()
     if ctrl is not mpc:                         # the supply monitor of hasctl.faults, as in SupplyMonitor.step
         mon = (ctrl.measurements.index("p_supply"), ctrl._latch.threshold, ctrl._latch.confirm, ctrl.safe_command)
@@ -65,31 +76,47 @@ def export_mpc(ctrl, *, out, name: str) -> list[str]:
     else:
         mon = None
     s = mpc.settings
+    inf = "DAQP_INF"
+    fmt = lambda x: (inf if x > 0 else "-" + inf) if not np.isfinite(x) else repr(float(x))   # noqa: E731
+    arr = lambda nm_, M: f"static const double {nm_}[{np.size(M)}] = {{{', '.join(fmt(x) for x in np.ravel(M))}}};\n"  # noqa: E731
+    doubles = nz * nz + na * nz + 2 * (nz + na) + nz + (nz + na) + nz + na
     header = f"""/* {name}: the hasctl "{mpc.name}" controller, generated by hasctl export (C99).
- * Loop sample time {mpc.dt:g} s, a move every {mpc.every} samples ({s.ts:g} s), horizon {s.horizon}, QP solver DAQP.
+ * Loop sample time {mpc.dt:g} s, a move every {mpc.every} samples ({s.ts:g} s), horizon {s.horizon}; QP: {nz} variables,
+ * {na} constraints, solved by DAQP (set up once, warm-started from the last working set).
  * Measurements (SI, in this order): {", ".join(mpc.measurements)}.
  * road[{nv}]: previewed road velocity [m/s] averaged over each MPC interval ahead{"" if mpc.preview else " (ignored: no preview)"}.
- * Memory: {sz_w} doubles and {sz_iw} integers of work in {name}_state; DAQP allocates its factorisation per solve. */
+ * Memory: {doubles + work["w"]} doubles and {nz + na + work["iw"]} ints in {name}_state, plus DAQP's workspace from {name}_init. */
 #ifndef {N}_H
 #define {N}_H
-#include "{fname}.h"
+#include <daqp/api.h>
+#include "{qpname}.h"
 #define {N}_NM {nm}
 #define {N}_NV {nv}
 #define {N}_NU 1
 #define {N}_EVERY {mpc.every}
 #define {N}_DT {mpc.dt!r}
+#define {N}_NZ {nz}
+#define {N}_NA {na}
 static const char *const {N}_MEASUREMENTS[{nm}] = {{{", ".join(f'"{m}"' for m in mpc.measurements)}}};
 typedef struct {{
     long k, fallbacks;
     double u, kkt;
-    int below, tripped, mem;
-    const casadi_real *arg[{sz_arg}];
-    casadi_real *res[{sz_res}];
-    casadi_int iw[{max(sz_iw, 1)}];
-    casadi_real w[{max(sz_w, 1)}];
+    int below, tripped, exitflag;
+    DAQPProblem qp;
+    DAQPWorkspace work;
+    DAQPSettings settings;
+    DAQPResult res;
+    double H[{nz * nz}], A[{na * nz}], f[{nz}], bu[{nz + na}], bl[{nz + na}], x[{nz}], lam[{nz + na}];
+    int sense[{nz + na}];
+    const casadi_real *arg[{work["arg"]}];
+    casadi_real *res_[{work["res"]}];
+    casadi_int iw[{max(work["iw"], 1)}];
+    casadi_real w[{max(work["w"], 1)}];
 }} {name}_state;
-/* returns 0, or -1 when the generated code has no free memory slot */
+/* once, before the loop (allocates DAQP's workspace); returns 0, or DAQP's negative setup flag */
 int {name}_init({name}_state *s);
+/* frees DAQP's workspace */
+void {name}_free({name}_state *s);
 /* one loop sample: measurements m and the road ahead -> command u; returns 1 once the supply monitor has tripped */
 int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_NV], double u[{N}_NU]);
 #endif
@@ -101,29 +128,70 @@ int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_N
         if (s->below >= {mon[2]}) s->tripped = 1;
     }}
 """
-    body = f"""#include "{name}.h"
+    body = f"""#include <string.h>
+#include <daqp/utils.h>
+#include "{name}.h"
 
+/* the QP's constants: H (column-major = row-major, symmetric), A row by row, the bounds on z */
+{arr("H_", H.T)}{arr("A_", A)}{arr("LBX", lbx)}{arr("UBX", ubx)}
 int {name}_init({name}_state *s) {{
-    s->k = 0;
-    s->fallbacks = 0;
-    s->u = 0.0;
-    s->kkt = 0.0;
-    s->below = 0;
-    s->tripped = 0;
-    {fname}_incref();
-    s->mem = {fname}_checkout();
-    return s->mem < 0 ? -1 : 0;
+    int i, flag;
+    double t;
+    memset(s, 0, sizeof *s);
+    memcpy(s->H, H_, sizeof H_);
+    memcpy(s->A, A_, sizeof A_);
+    for (i = 0; i < {nz}; ++i) {{ s->bl[i] = LBX[i]; s->bu[i] = UBX[i]; }}
+    for (i = {nz}; i < {nz + na}; ++i) {{ s->bl[i] = -DAQP_INF; s->bu[i] = 0.0; }}
+    s->qp.n = {nz};
+    s->qp.m = {nz + na};
+    s->qp.ms = {nz};
+    s->qp.H = s->H;
+    s->qp.f = s->f;
+    s->qp.A = s->A;
+    s->qp.bupper = s->bu;
+    s->qp.blower = s->bl;
+    s->qp.sense = s->sense;
+    daqp_default_settings(&s->settings);
+    s->settings.primal_tol = {PRIMAL_TOL!r};
+    s->work.settings = &s->settings;
+    flag = setup_daqp(&s->qp, &s->work, &t);
+    s->res.x = s->x;
+    s->res.lam = s->lam;
+    return flag < 0 ? flag : 0;
+}}
+
+void {name}_free({name}_state *s) {{
+    s->work.settings = NULL;             /* ours, not DAQP's to free */
+    free_daqp_ldp(&s->work);
+    free_daqp_workspace(&s->work);
 }}
 
 int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_NV], double u[{N}_NU]) {{
 {mon_code}    if (s->k % {N}_EVERY == 0) {{
-        double fallback = 0.0;
+        double fallback = 1.0, u_lqr = 0.0;
         s->arg[0] = m;
         s->arg[1] = road;
-        s->res[0] = &s->u;
-        s->res[1] = &fallback;
-        s->res[2] = &s->kkt;
-        if ({fname}(s->arg, s->res, s->iw, s->w, s->mem) != 0) fallback = 2.0;
+        s->res_[0] = s->f;
+        s->res_[1] = s->bu + {nz};
+        {prep.name()}(s->arg, s->res_, s->iw, s->w, 0);
+        update_ldp(UPDATE_v + UPDATE_d, &s->work);
+        daqp_solve(&s->res, &s->work);
+        s->exitflag = s->res.exitflag;
+        /* put the variables on their active bounds exactly: warm-started, DAQP recovers them to about
+           1e-9, which times the exact penalty's multiplier (1e3) fails the KKT test's complementarity */
+        for (int i = 0; i < {nz}; ++i) {{
+            if (s->lam[i] < 0.0) s->x[i] = s->bl[i];
+            else if (s->lam[i] > 0.0) s->x[i] = s->bu[i];
+        }}
+        s->arg[2] = s->x;
+        s->arg[3] = s->lam;
+        s->arg[4] = s->lam + {nz};
+        s->res_[0] = &s->u;
+        s->res_[1] = &fallback;
+        s->res_[2] = &s->kkt;
+        s->res_[3] = &u_lqr;
+        {post.name()}(s->arg, s->res_, s->iw, s->w, 0);
+        if (s->exitflag < 0) {{ fallback = 1.0; s->u = u_lqr; }}
         if (fallback > 0.5) s->fallbacks++;
     }}
     s->k++;
@@ -158,7 +226,8 @@ int main(int argc, char **argv) {{
         double *t = malloc((size_t)reps * sizeof(double)), acc = 0.0;
         for (long r = 0; r < reps; ++r) {{
             struct timespec t0, t1;
-            {name}_init(&s);
+            {name}_free(&s);
+            if ({name}_init(&s) != 0) return 1;
             clock_gettime(CLOCK_MONOTONIC, &t0);
             for (size_t k = 0; k < n; ++k) {{ {name}_step(&s, rec + k * {rec}, rec + k * {rec} + {nm}, u); acc += u[0]; }}
             clock_gettime(CLOCK_MONOTONIC, &t1);
@@ -180,11 +249,11 @@ int main(int argc, char **argv) {{
     flags = daqp_build_flags()
     makefile = f"""# build the {name} harness against the DAQP library shipped with casadi (hasctl export)
 CFLAGS ?= -std=c99 -O2 -Wall
-harness: harness.c {name}.c {fname}.c
-\t$(CC) $(CFLAGS) {flags[0]} harness.c {name}.c {fname}.c -o harness {" ".join(flags[1:])}
+harness: harness.c {name}.c {qpname}.c
+\t$(CC) $(CFLAGS) {flags[0]} harness.c {name}.c {qpname}.c -o harness {" ".join(flags[1:])}
 """
     paths = [out / f"{name}.h", out / f"{name}.c", out / "harness.c", out / "Makefile"]
     for p, text in zip(paths, (header, body, harness, makefile)):
         p.write_text(text)
-    return [str(paths[0]), str(out / f"{fname}.h"), str(paths[1]), str(out / f"{fname}.c"), str(paths[2]),
+    return [str(paths[0]), str(out / f"{qpname}.h"), str(paths[1]), str(out / f"{qpname}.c"), str(paths[2]),
             str(paths[3])]

@@ -108,7 +108,7 @@ def test_c_mpc_reproduces_python(tmp_path, design, road):
 
 def test_mpc_export_cli(tmp_path, capsys):
     assert main(["export", "--design", "mpc", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "mpc_move.c").exists() and (tmp_path / "Makefile").exists()
+    assert (tmp_path / "mpc_qp.c").exists() and (tmp_path / "Makefile").exists()
     assert "make -C" in capsys.readouterr().out
 
 

@@ -333,35 +333,56 @@ class LinearMPC:
         ok = bool(self._solver.stats()["success"]) and np.all(np.isfinite(z))
         return z, {"time": dt, "kkt": kkt, "success": ok, "slack_travel": float(np.max(z[N:2 * N]))}
 
-    def move_function(self, *, solver: str = "daqp") -> ca.Function:
-        """One MPC move as a CasADi Function, for code generation (:mod:`hasctl.export_mpc`).
+    def qp_functions(self) -> tuple[ca.Function, ca.Function]:
+        """The move around its QP solve, as two CasADi Functions for code generation
+        (:mod:`hasctl.export_mpc`); the QP itself is ``min z'Hz/2 + g'z``, ``A z <= uba``,
+        ``lbx <= z <= ubx`` with the constant :attr:`qp_constants`.
 
-        ``(m, road) -> (u, fallback, kkt)``: ``m`` the measurements (SI, :attr:`measurements`), ``road``
-        the previewed road velocity [m/s] averaged over each of the ``horizon + tail`` MPC intervals
-        ahead (``mpc``: one ignored entry); ``u`` the valve command, ``fallback`` 1 where the solution's
-        KKT residual fails the same test as :meth:`step` (then ``u`` is the LQR move), ``kkt`` the
-        residual.  The QP is assembled by the same code as :meth:`solve` and solved by ``solver``, a
-        CasADi conic plugin that supports code generation (default DAQP, Arnström et al. 2022).
+        * ``prep(m, road) -> (g, uba)``: ``m`` the measurements (SI, :attr:`measurements`), ``road`` the
+          previewed road velocity [m/s] averaged over each of the ``horizon + tail`` MPC intervals ahead
+          (``mpc``: ignored), assembled by the same code as :meth:`solve`;
+        * ``post(m, road, z, lam_x, lam_a) -> (u, fallback, kkt, u_lqr)``: the valve command from the
+          solution, or the LQR move ``u_lqr`` where its KKT residual fails the test of :meth:`step`
+          (``fallback`` 1); CasADi's multiplier signs.
         """
         N, L = self.settings.horizon, self._tail.shape[1]
-        nm = len(self.measurements)
-        m = ca.MX.sym("m", nm)
+        nz, na = self._H.shape[0], self._A.shape[0]
+        base = self.name.replace("-", "_")
+        m = ca.MX.sym("m", len(self.measurements))
         road = ca.MX.sym("road", max(N + L, 1))
+        z, lam_x, lam_a = ca.MX.sym("z", nz), ca.MX.sym("lam_x", nz), ca.MX.sym("lam_a", na)
         x0 = (m[self._slow] - self._op.x[self._slow]) / self._sx
         v = road / self._sv if self.preview else ca.DM.zeros(N + L)
         g, uba = self._qp_vectors(x0, v, mul=ca.mtimes, vcat=lambda xs: ca.vertcat(*xs))
+        prep = ca.Function(f"{base}_prep", [m, road], [g, uba], ["m", "road"], ["g", "uba"])
+        kkt = _kkt_symbolic(ca.DM(self._H), g, ca.DM(self._A), uba, self._lbx, self._ubx, z, lam_a, lam_x)
+        ok = kkt <= self.settings.kkt_tol * ca.fmax(1.0, ca.norm_inf(ca.mtimes(self._Fu, x0)))
+        u_mpc = ca.fmin(ca.fmax(z[0] * self._su, -1.0), 1.0)
+        u_lqr = ca.fmin(ca.fmax(-ca.mtimes(self._K, x0)[0] * self._su, -1.0), 1.0)
+        post = ca.Function(f"{base}_post", [m, road, z, lam_x, lam_a],
+                           [ca.if_else(ok, u_mpc, u_lqr), 1 - ok, kkt, u_lqr],
+                           ["m", "road", "z", "lam_x", "lam_a"], ["u", "fallback", "kkt", "u_lqr"])
+        return prep, post
+
+    @property
+    def qp_constants(self) -> dict:
+        """The QP's constant data (scaled): ``h`` (nz x nz), ``a`` (na x nz), ``lbx``, ``ubx``."""
+        return {"h": self._H, "a": self._A, "lbx": self._lbx, "ubx": self._ubx}
+
+    def move_function(self, *, solver: str = "daqp") -> ca.Function:
+        """One whole move, ``(m, road) -> (u, fallback, kkt)``: :meth:`qp_functions` around a CasADi
+        conic solver (default DAQP, Arnström et al. 2022) — the reference the C export is tested on."""
+        prep, post = self.qp_functions()
+        m, road = ca.MX.sym("m", prep.size1_in(0)), ca.MX.sym("road", prep.size1_in(1))
+        g, uba = prep(m, road)
         H, A = ca.DM(self._H), ca.DM(self._A)
         with _quiet_stdout():
             qp = ca.conic(f"{self.name.replace('-', '_')}_qp", solver, {"h": H.sparsity(), "a": A.sparsity()},
                           {"error_on_fail": False})
         sol = qp(h=H, g=g, a=A, lba=-ca.inf, uba=uba, lbx=self._lbx, ubx=self._ubx)
-        z, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
-        kkt = _kkt_symbolic(H, g, A, uba, self._lbx, self._ubx, z, lam_a, lam_x)
-        ok = kkt <= self.settings.kkt_tol * ca.fmax(1.0, ca.norm_inf(ca.mtimes(self._Fu, x0)))
-        u_mpc = ca.fmin(ca.fmax(z[0] * self._su, -1.0), 1.0)
-        u_lqr = ca.fmin(ca.fmax(-ca.mtimes(self._K, x0)[0] * self._su, -1.0), 1.0)
-        return ca.Function(f"{self.name.replace('-', '_')}_move", [m, road],
-                           [ca.if_else(ok, u_mpc, u_lqr), 1 - ok, kkt], ["m", "road"], ["u", "fallback", "kkt"])
+        u, fb, kkt, _ = post(m, road, sol["x"], sol["lam_x"], sol["lam_a"])
+        return ca.Function(f"{self.name.replace('-', '_')}_move", [m, road], [u, fb, kkt], ["m", "road"],
+                           ["u", "fallback", "kkt"])
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         if self._k % self.every == 0:
