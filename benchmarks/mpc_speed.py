@@ -186,8 +186,9 @@ def record_sequence(quick: bool = False) -> dict:
     wall = time.perf_counter() - t0
     del mpc.step
     M = np.array(states)
-    if quick:                              # the bump's first constrained steps and a few after
-        M = M[55:75]
+    if quick:                              # the bump's first constrained steps (from 0.275 s) and a few after
+        i0 = int(round(0.275 / mpc.settings.ts))
+        M = M[i0:i0 + 20]
     return {"plant": plant, "mpc": mpc, "M": M, "closed_loop": {
         "wall_s": wall, "solves": int(mpc.info["solves"]), "fallbacks": int(mpc.info["fallbacks"]),
         "kkt_max": float(mpc.info["kkt_max"]), "solve_ms": stats_ms(mpc.info["solve_times"]),

@@ -166,12 +166,18 @@ def _nmpc(plant, *, dt):
     return _with_lqr_weights(lambda p, **kw: NonlinearMPC(plant=p, **kw), plant, dt, "nmpc")
 
 
-@register("mpc", summary="linear MPC (5 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
+#: the linear MPCs' move interval [s]: at 5 ms the hold let the wheel-hop band through (mpc on ISO C 0.968 x
+#: passive, mpc-preview 0.705 on the 10 s road), at 2 ms 0.807 and 0.570 (README, "Measured figures")
+MPC_TS = 2e-3
+
+
+@register("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
                          "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
 def _mpc(plant, *, dt):
-    from .synthesis.mpc import LinearMPC
+    from .synthesis.mpc import LinearMPC, MPCSettings
 
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, **kw), plant, dt, "mpc")
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(ts=MPC_TS), **kw),
+                             plant, dt, "mpc")
 
 
 @register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), moving "
@@ -180,5 +186,6 @@ def _mpc(plant, *, dt):
 def _mpc_preview(plant, *, dt):
     from .synthesis.mpc import LinearMPC, MPCSettings
 
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(ts=2e-3, preview_tail=0.46), **kw),
+    settings = MPCSettings(ts=MPC_TS, preview_tail=0.5 - 20 * MPC_TS)
+    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=settings, **kw),
                              plant, dt, "mpc-preview", preview=True)

@@ -33,7 +33,8 @@ from . import plots
 
 __all__ = ["build_report", "DEFAULT_DESIGNS"]
 
-DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "ideal-lqr")
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
+                   "ideal-lqr")
 _ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                    autoescape=select_autoescape(["html", "j2"]))
 _SCEN = ("iso-c-60", "bump5", "step5")
@@ -184,26 +185,20 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
         raise ValueError(f"report output {str(out)!r} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     valve = [d for d in designs if registry.get(d).plant == "hydraulic" and d != "valve-closed"]
-    tasks = [("design", d) for d in designs] + ([("faults", None)] if valve else [])
-    # the slow pages first, so that two workers finish together
-    slow = {"faults": 0, "mpc-preview": 1, "mpc": 2}
-    order = sorted(range(len(tasks)), key=lambda i: slow.get(tasks[i][1] or tasks[i][0], 9))
+    # a page per design, and the fault study split by design (its page is written at the end)
+    tasks = [("design", d) for d in designs] + [("faults", d) for d in valve]
+    # the slow tasks first, so that the workers finish together
+    slow = {"mpc-preview": 0, "nmpc": 1, "mpc": 2}
+    order = sorted(range(len(tasks)), key=lambda i: (slow.get(tasks[i][1], 9), tasks[i][0] == "design"))
     workers = min(os.cpu_count() or 1, len(tasks)) if workers is None else max(1, int(workers))
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc="report", unit="page", file=sys.stderr, leave=False)
+        bar = tqdm(total=len(tasks), desc="report", unit="task", file=sys.stderr, leave=False)
     results = {}
-
-    def run(i):
-        kind, name = tasks[i]
-        if kind == "design":
-            return _design_page(name, params, out, designs, bool(valve))
-        return None, _faults_page(params, valve, designs, out)
-
     if workers == 1:
         for i in order:
-            results[i] = run(i)
+            results[i] = _task(tasks[i], params, str(out), tuple(designs), tuple(valve))
             if bar is not None:
                 bar.update(1)
     else:
@@ -219,7 +214,9 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
     if bar is not None:
         bar.close()
     rows = [results[i][0] for i in range(len(designs))]
-    pages = [results[i][1] for i in range(len(tasks))]
+    pages = [results[i][1] for i in range(len(designs))]
+    if valve:
+        pages.append(_faults_page(params, valve, designs, out, [results[i] for i in range(len(designs), len(tasks))]))
     implied = derived(params)
     index = _ENV.get_template("index.html.j2").render(
         rows=rows, params=params, tradeoff=plots.tradeoff([r for r in rows if r["name"] != "passive"]),
@@ -229,32 +226,47 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
 
 
 def _task(task, params, out, designs, valve):
-    """A worker's page (module level, so that it pickles)."""
+    """A worker's task (module level, so that it pickles): a design page ``(row, path)``, or one
+    design's part of the fault study (its rows; the time series too for the design the page plots)."""
     import warnings
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     kind, name = task
     if kind == "design":
         return _design_page(name, params, Path(out), designs, bool(valve))
-    return None, _faults_page(params, list(valve), designs, Path(out))
+    from ..faults import fault_study
+
+    study = fault_study(params, [name], duration=FAULT_RUN[0], seed=FAULT_RUN[1], tail=FAULT_RUN[2])
+    plotted = name == _fault_plotted(valve)
+    return {"rows": study["rows"], "runs": study["runs"] if plotted else None,
+            "passive": study["passive"] if plotted else None}
 
 
-def _faults_page(params, valve, designs, out) -> str:
-    """``faults.html``: :func:`hasctl.faults.fault_study` of the valve designs, time plots of the first."""
-    from ..faults import MONITOR_THRESHOLD, fault_study
+#: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.faults.fault_study)
+FAULT_RUN = (6.0, 3, 2.0)
 
-    duration, seed, tail = 6.0, 3, 2.0
-    study = fault_study(params, valve, duration=duration, seed=seed, tail=tail)
-    d0 = "lqr" if "lqr" in valve else valve[0]
-    runs = {k[1]: r for k, r in study["runs"].items() if k[0] == d0}
-    runs["passive"] = study["passive"]
+
+def _fault_plotted(valve) -> str:
+    return "lqr" if "lqr" in valve else valve[0]
+
+
+def _faults_page(params, valve, designs, out, parts) -> str:
+    """``faults.html`` from the per-design parts of :func:`hasctl.faults.fault_study`, time plots of
+    one design."""
+    from ..faults import MONITOR_THRESHOLD
+
+    duration, seed, tail = FAULT_RUN
+    d0 = _fault_plotted(valve)
+    part = next(p for p in parts if p["runs"] is not None)
+    runs = {k[1]: r for k, r in part["runs"].items() if k[0] == d0}
+    runs["passive"] = part["passive"]
     figures = [(f"{d0}: healthy and with each fault (at 2 s), and the passive car; nonlinear plant",
                 plots.time_compare(runs, [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3),
                                           ("p_supply", "supply [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                    title=f"fault at 2 s; ISO 8608 class C, 60 km/h, seed {seed}"))]
     html = _ENV.get_template("faults.html.j2").render(
-        rows=study["rows"], figures=figures, duration=duration, seed=seed, tail=tail, threshold=MONITOR_THRESHOLD,
-        designs=designs, has_faults=True, generated=_stamp(), params=params)
+        rows=[r for p in parts for r in p["rows"]], figures=figures, duration=duration, seed=seed, tail=tail,
+        threshold=MONITOR_THRESHOLD, designs=designs, has_faults=True, generated=_stamp(), params=params)
     path = out / "faults.html"
     _write(path, html)
     return str(path)

@@ -264,12 +264,13 @@ class LinearMPC:
         self.reset()
 
     def linear_equivalent(self):
-        """The unconstrained MPC is the LQR of the same weights; at the loop rate for linear analysis
-        (the MPC itself holds its move for ``ts``)."""
+        """The unconstrained MPC, for linear analysis: the LQR of the same weights at the MPC's sample
+        time ``ts`` (its move is held for ``ts``; without active constraints the move is this LQR's,
+        ``tests/test_mpc.py``).  The road preview, a feedforward, is not in it."""
         from .lqr import bryson_lqr
 
-        return bryson_lqr(self.plant, dt=self.dt, limits=self.limits, command_limit=self.command_limit,
-                          name=f"{self.name} (unconstrained: LQR)")
+        return bryson_lqr(self.plant, dt=self.settings.ts, limits=self.limits, command_limit=self.command_limit,
+                          name=f"{self.name} (unconstrained: LQR at {self.settings.ts * 1e3:g} ms)")
 
     # --- protocol ------------------------------------------------------------------------------
     def reset(self) -> None:

@@ -252,14 +252,14 @@ class NonlinearMPC:
 
     def linear_equivalent(self):
         """The small-signal NMPC, for linear analysis (Bode plots): its LQR on the reduced model
-        (``tests/test_nmpc.py`` holds the first move to it), as a static state feedback at the loop
-        rate (the NMPC itself holds its move for ``ts``)."""
+        (``tests/test_nmpc.py`` holds the first move to it), a static state feedback held for ``ts``
+        like the NMPC's move."""
         from ..controllers import LinearController
 
         op = self.plant.reference
         D = np.zeros((1, len(self.plant.state_names)))
         D[0, self._idx] = -self._K[0] / self._sx
-        return LinearController.static_gain(D, dt=self.dt, measurements=self.plant.state_names,
+        return LinearController.static_gain(D, dt=self.settings.ts, measurements=self.plant.state_names,
                                             commands=("valve_command",), m0=op.x, u0=op.u[[0]], lower=-1.0,
                                             upper=1.0, name=f"{self.name} (small signal: its LQR)")
 
