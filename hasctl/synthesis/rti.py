@@ -10,7 +10,7 @@ iteration scheme for nonlinear optimization in optimal feedback control", SIAM J
 2. condense the states out (``dz_(k+1) = A_k dz_k + B_k du_k + gap_k``, ``dz_0`` = the measured state
    minus the guess's) and build the Gauss-Newton QP in the moves and the travel slacks: the terminal
    cost ``z_N' P z_N`` exactly, ``|u| <= 1`` hard, the travel budget soft (exact penalty) as in the NLP;
-3. solve the dense QP with qpOASES (warm-started) and check its KKT residual.
+3. solve the dense QP with qpOASES and check its KKT residual (a failed check: the LQR fallback).
 
 The plan (moves and predicted states) is kept for the next move's guess.  With the same cost and
 constraints as the ipopt NLP, a converged RTI is that NLP's solution; in closed loop it does one step
