@@ -75,14 +75,11 @@ class RTISolver:
             Z[k + 1] = A[k] @ Z[k]
             Z[k + 1][:, k] += B[k]
             q[k + 1] = A[k] @ q[k] + gaps[k]
-        H = np.zeros((N, N))
-        g = np.zeros(N)
-        for k in range(N):                                      # Gauss-Newton on the stage residuals
-            G = Jz[k] @ Z[k]
-            G[:, k] += Ju[k]
-            rk = r[:, k] + Jz[k] @ q[k]
-            H += G.T @ G
-            g += G.T @ rk
+        G = np.einsum("kri,kin->krn", Jz, Z[:N])                  # Gauss-Newton on the stage residuals
+        G[np.arange(N), :, np.arange(N)] += Ju
+        rk = r.T + np.einsum("kri,ki->kr", Jz, q[:N])
+        H = np.einsum("krn,krm->nm", G, G)
+        g = np.einsum("krn,kr->n", G, rk)
         zN = zg[N] + q[N]
         H += Z[N].T @ self.P @ Z[N]
         g += Z[N].T @ self.P @ zN
@@ -91,7 +88,7 @@ class RTISolver:
         Hq[:N, :N] = 2.0 * H
         Hq[N:, N:] = 2.0 * np.eye(N - 1)                        # the NLP's slack cost: penalty s + s^2
         gq = np.concatenate([2.0 * g, self.penalty * np.ones(N - 1)])
-        T = np.vstack([self.travel @ Z[k] for k in range(1, N)])                   # travel of dz_k, k = 1..N-1
+        T = np.einsum("i,kin->kn", self.travel[0], Z[1:N])       # travel of dz_k, k = 1..N-1
         t_hat = (zg[1:N] + q[1:N]) @ self.travel[0]
         I = np.eye(N - 1)
         Aq = np.block([[T, -I], [-T, -I]])
