@@ -27,7 +27,7 @@ near-kinks ipopt stalled (maximum iterations) whenever the spool crossed null, 3
 
 Measured (``tests/test_nmpc.py``, ``python benchmarks/mpc_realtime.py``; upgraded set,
 ``bump:0.08:2`` at 30 km/h): peak travel 40.05 mm within the 40 mm budget with either solver, and the
-same RMS body acceleration to 0.1 %.  RTI takes about 1.8 ms per move (the linearisation compiled
+same RMS body acceleration to 0.1 %.  RTI takes about 1.4 ms per move (the linearisation compiled
 by gcc, :mod:`hasctl.jit`), so ``nmpc`` runs faster than real time; ipopt takes about 50 ms per
 solve, ten times the 5 ms sample time (``fatrop``: 21 ms, but 47 of 300 solves failed and the travel
 reached 83 mm).
