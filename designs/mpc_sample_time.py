@@ -41,7 +41,8 @@ def main():
         b8 = simulate(plant, K, roads["bump8-30"]).metrics
         p = pas["iso-c-60-short"]
         print(f"{K.name:11s} every {ts * 1e3:g} ms, {horizon} moves | ISO C 10 s: acc "
-              f"x{iso['body_acc_rms'] / p['body_acc_rms']:.3f} travel x{iso['susp_travel_rms'] / p['susp_travel_rms']:.3f} tyre "
+              f"x{iso['body_acc_rms'] / p['body_acc_rms']:.3f} travel "
+              f"x{iso['susp_travel_rms'] / p['susp_travel_rms']:.3f} tyre "
               f"x{iso['tyre_load_rms_rel'] / p['tyre_load_rms_rel']:.3f} | bump5 peak "
               f"x{b5['body_acc_peak'] / pas['bump5']['body_acc_peak']:.3f} | bump8 travel "
               f"{1e3 * b8['susp_travel_peak']:.1f} mm | solve {solve:.2f} ms, {rt:.2f}x real time", flush=True)
