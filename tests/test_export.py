@@ -104,6 +104,8 @@ def test_c_mpc_reproduces_python(tmp_path, design, road):
     bench = subprocess.run([str(exe), "--bench", "3"], input=R.astype("<f8").tobytes(), capture_output=True,
                            text=False, check=True).stdout.decode()
     assert "us per move" in bench
+    bad = subprocess.run([str(exe), "--bench", "0"], input=R.astype("<f8").tobytes(), capture_output=True)
+    assert bad.returncode == 2 and b"positive count" in bad.stderr
 
 
 def test_mpc_export_cli(tmp_path, capsys):
