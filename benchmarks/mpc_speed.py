@@ -219,14 +219,15 @@ def full_model_mpc(design_mpc):
 class CondensedQP:
     """LinearMPC's QP ``min z'Hz/2 + g'z, A z <= uba, lbx <= z <= ubx`` for a state x0 (no preview).
 
-    Read from the LinearMPC's arrays; :meth:`vectors` mirrors ``LinearMPC.solve`` (checked in
-    :func:`replay_controller`, whose moves must equal the ones from this QP)."""
+    From ``LinearMPC.qp`` (the QP ``LinearMPC.solve`` solves; :func:`replay_controller` checks that the
+    controller's moves equal the ones from this QP)."""
 
     def __init__(self, mpc):
         self.mpc = mpc
         self.N = mpc.settings.horizon
-        self.H, self.A = np.asarray(mpc._H, float), np.asarray(mpc._A, float)
-        self.lbx, self.ubx = np.asarray(mpc._lbx, float), np.asarray(mpc._ubx, float)
+        c = mpc.qp_constants
+        self.H, self.A = np.asarray(c["h"], float), np.asarray(c["a"], float)
+        self.lbx, self.ubx = np.asarray(c["lbx"], float), np.asarray(c["ubx"], float)
         self.nz, self.nc = self.H.shape[0], self.A.shape[0]
         self.su = float(mpc._su)
         self.kkt_tol = float(mpc.settings.kkt_tol)
@@ -235,14 +236,8 @@ class CondensedQP:
         return self.mpc._x0(m)
 
     def vectors(self, x0):
-        mpc, N = self.mpc, self.N
-        g = np.array(mpc._gs, float)
-        g[:N] = 2.0 * (mpc._Fu @ x0)
-        b = mpc._bounds
-        tr, fx, pa, pb = (mpc._rows[k][0] @ x0 for k in ("travel", "tyre", "pa", "pb"))
-        uba = np.concatenate([b["travel"] - tr, b["travel"] + tr, -b["tyre_low"] + fx,
-                              b["p_high"] - pa, -b["p_low"] + pa, b["p_high"] - pb, -b["p_low"] + pb])
-        return g, np.full(uba.shape, -np.inf), uba
+        q = self.mpc.qp(x0)
+        return q["g"], q["lba"], q["uba"]
 
     def accept_tol(self, x0):
         return self.kkt_tol * max(1.0, float(np.abs(self.mpc._Fu @ x0).max()))

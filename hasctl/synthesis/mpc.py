@@ -308,16 +308,23 @@ class LinearMPC:
                     b["p_high"] - pa, -b["p_low"] + pa, b["p_high"] - pb, -b["p_low"] + pb])
         return vcat([gu, self._gs[N:]]), uba
 
-    def solve(self, x0: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
-        """First move (scaled) and solver data for the scaled design state ``x0`` and previewed
-        (scaled) road velocities ``v`` over the horizon (default none)."""
+    def qp(self, x0: np.ndarray, v: np.ndarray | None = None) -> dict:
+        """The QP of one move, ``min z'hz/2 + g'z``, ``lba <= a z <= uba``, ``lbx <= z <= ubx`` (numpy,
+        scaled units), for the scaled design state ``x0`` and previewed scaled road ``v`` (horizon,
+        then tail; default none, zeros past its end)."""
         nv = self.settings.horizon + self._tail.shape[1]
         v = np.zeros(nv) if v is None else np.asarray(v, float)
         if v.size < nv:
             v = np.concatenate([v, np.zeros(nv - v.size)])       # no road seen beyond the sensor's range
         g, uba = self._qp_vectors(x0, v, mul=np.dot, vcat=np.concatenate)
+        return dict(self.qp_constants, g=g, uba=uba, lba=-np.inf * np.ones_like(uba))
+
+    def solve(self, x0: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+        """First move (scaled) and solver data for the scaled design state ``x0`` and previewed
+        (scaled) road velocities ``v`` over the horizon (default none)."""
+        q = self.qp(x0, v)
+        g, uba, lba = q["g"], q["uba"], q["lba"]
         N = self.settings.horizon
-        lba = -np.inf * np.ones_like(uba)
         args = {"h": self._Hdm, "g": g, "a": self._Adm, "lba": lba, "uba": uba, "lbx": self._lbx, "ubx": self._ubx}
         if self._z0 is not None:
             args["x0"] = self._z0
