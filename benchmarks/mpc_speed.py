@@ -119,18 +119,24 @@ def log(msg: str) -> None:
 
 
 @contextlib.contextmanager
-def c_stdout_to_devnull():
-    """Send file descriptor 1 to /dev/null for the block (solvers' C-level banners and logs)."""
-    sys.stdout.flush()
-    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+def _fd_to(fd: int, path: str):
+    """File descriptor ``fd`` to ``path`` for the block (solvers write banners and errors at C level)."""
+    stream = sys.stdout if fd == 1 else sys.stderr
+    stream.flush()
+    saved, target = os.dup(fd), os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
     try:
-        os.dup2(devnull, 1)
+        os.dup2(target, fd)
         yield
     finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
+        stream.flush()
+        os.dup2(saved, fd)
         os.close(saved)
-        os.close(devnull)
+        os.close(target)
+
+
+def c_stdout_to_devnull():
+    """Send file descriptor 1 to /dev/null for the block (solvers' C-level banners and logs)."""
+    return _fd_to(1, os.devnull)
 
 
 @contextlib.contextmanager
@@ -461,19 +467,9 @@ def _replay(qp, X, make, *, dual, repeats, budget, emit):
             break                                        # out of budget: fewer repeats
 
 
-@contextlib.contextmanager
 def _c_stderr_to(path):
     """File descriptor 2 to ``path`` for the block (CasADi says why a plugin does not load on stderr)."""
-    sys.stderr.flush()
-    saved, fd = os.dup(2), os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
-    try:
-        os.dup2(fd, 2)
-        yield
-    finally:
-        sys.stderr.flush()
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(fd)
+    return _fd_to(2, path)
 
 
 def _replay_child(qp, X, make, dual, repeats, budget, x_pilot, fixed_stride, err, conn):
@@ -676,22 +672,13 @@ def python_overhead(qp, X, ref) -> dict:
 def peer_problem(mpc) -> dict:
     """The MPC problem as a discrete model, stage and terminal costs and linear constraints (scaled units),
     rebuilt from the design as LinearMPC does; checked against its QP by :func:`check_peer_problem`."""
-    from hasctl.synthesis.lqr import dlqr, lq_design
+    from hasctl.synthesis.lqr import lq_design
 
     s = mpc.settings
     d = lq_design(mpc.plant, dt=s.ts, limits=mpc.limits, command_limit=mpc.command_limit, op=mpc._op)
-    sm, G = d.scaled, d.model
+    G = d.model
     Phi, Gam = np.asarray(G.A), np.asarray(G.B[:, [0]])
-    n = Phi.shape[0]
-    limits = mpc.limits
-    rows = [list(G.output_labels).index(k) for k in limits]
-    w = np.array([(sm.sy[list(sm.physical.output_labels).index(k)] / limits[k]) ** 2 for k in limits])
-    Cz, Dz = G.C[rows], G.D[rows][:, [0]]
-    Q = Cz.T @ np.diag(w) @ Cz
-    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(n)
-    R = np.array([[(mpc._su / mpc.command_limit) ** 2]]) + Dz.T @ np.diag(w) @ Dz
-    Nx = Cz.T @ np.diag(w) @ Dz
-    _, P, _ = dlqr(Phi, Gam, Q, R, Nx)
+    Q, R, Nx, P = d.Q, d.R, d.N, d.P               # the LQR design's cost and DARE solution, as LinearMPC's
     out = list(G.output_labels)
     Ct, Cf, Ca, Cb = (np.asarray(G.C[[out.index(k)]]) for k in ("susp_travel", "tyre_force_dyn", "p_a", "p_b"))
     b = mpc._bounds

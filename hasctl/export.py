@@ -28,12 +28,34 @@ from .controllers import LinearController
 __all__ = ["export_c", "export_design"]
 
 
-def _arr(name: str, M) -> str:
+def _arr(name: str, M, *, inf: str | None = None) -> str:
+    """``M`` (row-major) as a ``static const double`` array; infinite entries as ``+-inf`` (a C
+    expression, e.g. ``DAQP_INF``) where given, else refused."""
     flat = np.asarray(M, float).ravel(order="C")
     if flat.size == 0:
         return f"static const double {name}[1] = {{0.0}};  /* empty */\n"
-    body = ",\n    ".join(", ".join(f"{v:.17g}" for v in flat[i:i + 4]) for i in range(0, flat.size, 4))
+    if not np.all(np.isfinite(flat)) and (inf is None or np.any(np.isnan(flat))):
+        raise ValueError(f"C array {name}: non-finite entries")
+
+    def num(v):
+        return f"{v:.17g}" if np.isfinite(v) else (inf if v > 0 else f"-{inf}")
+
+    body = ",\n    ".join(", ".join(num(v) for v in flat[i:i + 4]) for i in range(0, flat.size, 4))
     return f"static const double {name}[{flat.size}] = {{\n    {body}\n}};\n"
+
+
+def _monitor_c(mon) -> tuple[str, str]:
+    """C for the supply monitor ``(measurement index, threshold [Pa], samples to confirm, safe command)``:
+    its constants, and the latch update of :class:`hasctl.controllers.SupplyLatch` on ``m`` and
+    ``s->below`` / ``s->tripped``."""
+    consts = (f"static const int MON_INDEX = {mon[0]}, MON_CONFIRM = {mon[2]};\n"
+              f"static const double MON_THRESHOLD = {mon[1]!r}, MON_SAFE = {mon[3]!r};\n")
+    update = """    if (!s->tripped) {
+        s->below = m[MON_INDEX] < MON_THRESHOLD ? s->below + 1 : 0;
+        if (s->below >= MON_CONFIRM) s->tripped = 1;
+    }
+"""
+    return consts, update
 
 
 def export_c(ctrl: LinearController, *, out, name: str | None = None) -> list[str]:
@@ -69,8 +91,7 @@ int {name}_step({name}_state *s, const double m[{N}_NM], double u[{N}_NU]);
             _arr("E", ctrl.E), _arr("M0", ctrl.m0), _arr("U0", ctrl.u0)]
     body.append(f"static const double LOWER = {ctrl.lower!r}, UPPER = {ctrl.upper!r};\n")
     if mon is not None:
-        body.append(f"static const int MON_INDEX = {mon[0]}, MON_CONFIRM = {mon[2]};\n"
-                    f"static const double MON_THRESHOLD = {mon[1]!r}, MON_SAFE = {mon[3]!r};\n")
+        body.append(_monitor_c(mon)[0])
     body.append(f"""
 void {name}_init({name}_state *s) {{
     for (int i = 0; i < {max(nk, 1)}; ++i) s->xi[i] = 0.0;
@@ -98,12 +119,7 @@ int {name}_step({name}_state *s, const double m[{N}_NM], double u[{N}_NU]) {{
     for (int k = 0; k < {nk}; ++k) s->xi[k] = xn[k];
 """)
     if mon is not None:
-        body.append(f"""    if (!s->tripped) {{
-        s->below = m[MON_INDEX] < MON_THRESHOLD ? s->below + 1 : 0;
-        if (s->below >= MON_CONFIRM) s->tripped = 1;
-    }}
-    if (s->tripped) for (int i = 0; i < {nu}; ++i) u[i] = MON_SAFE;
-""")
+        body.append(_monitor_c(mon)[1] + f"    if (s->tripped) for (int i = 0; i < {nu}; ++i) u[i] = MON_SAFE;\n")
     body.append("    return s->tripped;\n}\n")
     harness = f"""/* harness for {name}: stdin binary doubles, {nm} per sample -> stdout {nu} doubles per sample;
  * "harness --bench N" times N steps on a fixed input and prints ns per step. */

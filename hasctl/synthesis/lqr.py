@@ -57,6 +57,12 @@ class LQDesign:
     states: tuple                 # design state names (the slow states)
     command: str
     poles: np.ndarray
+    #: the scaled cost ``sum x'Qx + u'Ru + 2 x'Nu`` on ``model`` and the DARE solution ``P`` (the MPCs'
+    #: stage and terminal costs)
+    Q: np.ndarray = None
+    R: np.ndarray = None
+    N: np.ndarray = None
+    P: np.ndarray = None
 
 
 def lq_design(plant: Plant, *, dt: float, limits: dict[str, float], command_limit: float = 1.0,
@@ -90,9 +96,9 @@ def lq_design(plant: Plant, *, dt: float, limits: dict[str, float], command_limi
     Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(G.nstates)     # regularise the null directions
     R = np.array([[(sm.su[j] / command_limit) ** 2]]) + Dz.T @ np.diag(w) @ Dz
     N = Cz.T @ np.diag(w) @ Dz
-    Ks, _, poles = dlqr(Gd.A, Gd.B[:, [0]], Q, R, N)
+    Ks, P, poles = dlqr(Gd.A, Gd.B[:, [0]], Q, R, N)
     return LQDesign(gain=np.asarray(Ks), model=Gd, scaled=sm, states=tuple(G.state_labels), command=commands[0],
-                    poles=np.asarray(poles))
+                    poles=np.asarray(poles), Q=Q, R=R, N=N, P=np.asarray(P))
 
 
 def bryson_lqr(plant: Plant, *, dt: float, limits: dict[str, float], command_limit: float = 1.0,

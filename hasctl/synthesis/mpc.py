@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from ..plant.base import Plant
-from .lqr import dlqr, lq_design
+from .lqr import lq_design
 
 __all__ = ["LinearMPC", "MPCSettings", "checked_preview_road", "kkt_residual", "previewed_road", "samples_per_move"]
 
@@ -173,15 +173,8 @@ class LinearMPC:
         Phi, Gam, Gr = G.A, G.B[:, [0]], G.B[:, [1]]
         n, N = Phi.shape[0], s.horizon
         # stage cost from the LQR design (y = Cz x + Dz u, Bryson weights) and the DARE terminal cost
-        rows = [list(G.output_labels).index(k) for k in self.limits]
-        w = np.array([(sm.sy[list(sm.physical.output_labels).index(k)] / self.limits[k]) ** 2 for k in self.limits])
-        Cz, Dz = G.C[rows], G.D[rows][:, [0]]
-        Q = Cz.T @ np.diag(w) @ Cz
-        Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(n)
-        R = np.array([[(self._su / self.command_limit) ** 2]]) + Dz.T @ np.diag(w) @ Dz
-        Nx = Cz.T @ np.diag(w) @ Dz
-        K, P, _ = dlqr(Phi, Gam, Q, R, Nx)
-        self._K = np.asarray(K)
+        Q, R, Nx, P = d.Q, d.R, d.N, d.P
+        self._K = d.gain
         # LQ preview beyond the horizon: with the road w known there, the cost-to-go at x_N is
         # x'Px + 2 x's_N, s_N = sum_j (Ac')^(j+1) P Gr w_(N+j), Ac = Phi - Gam K
         L = int(round(s.preview_tail / s.ts)) if self.preview else 0
@@ -231,10 +224,11 @@ class LinearMPC:
         self._road = None
         p = plant.params
         static_tyre = -p.tyre_stiffness * op.state("tyre_ext")
-        self._bounds = {"travel": s.travel_budget / sy_of["susp_travel"],
-                        "tyre_low": -(1 - s.tyre_margin) * static_tyre / sy_of["tyre_force_dyn"],
-                        "p_low": (p.vapour_pressure - op.output("p_a")) / sy_of["p_a"],
-                        "p_high": (p.return_pressure + p.relief_cracking_pressure - op.output("p_a")) / sy_of["p_a"]}
+        self._bounds = {"travel": float(s.travel_budget / sy_of["susp_travel"]),       # floats: CasADi takes them too
+                        "tyre_low": float(-(1 - s.tyre_margin) * static_tyre / sy_of["tyre_force_dyn"]),
+                        "p_low": float((p.vapour_pressure - op.output("p_a")) / sy_of["p_a"]),
+                        "p_high": float((p.return_pressure + p.relief_cracking_pressure - op.output("p_a"))
+                                        / sy_of["p_a"])}
         # decision z = [u (N), s_travel (N), s_tyre (N), s_p (N)] (scaled); slacks >= 0
         ns = 3 * N
         nz = N + ns
@@ -302,7 +296,7 @@ class LinearMPC:
         gu = 2.0 * (mul(self._Fu, x0) + mul(self._Fv, vh))     # the QP is z'Hz/2 + g'z with H = 2 Hu
         if L:
             gu = gu + 2.0 * mul(self._Ft, vt)
-        b = {k: float(x) for k, x in self._bounds.items()}
+        b = self._bounds
         tr, fx, pa, pb = (mul(self._rows[k][0], x0) + mul(self._vrows[k], vh) for k in ("travel", "tyre", "pa", "pb"))
         uba = vcat([b["travel"] - tr, b["travel"] + tr, -b["tyre_low"] + fx,
                     b["p_high"] - pa, -b["p_low"] + pa, b["p_high"] - pb, -b["p_low"] + pb])

@@ -296,12 +296,8 @@ class NonlinearMPC:
         # initial guess: the previous plan's moves shifted by one interval (zero without one), with the
         # states they give from z0 by the model (consistent shooting nodes), slacks zero
         useq = np.zeros(N) if self._w0 is None else np.r_[self._w0[7::9][1:N], self._w0[7::9][N - 1]]
-        guess, zk = [], np.asarray(z0, float)
-        for k in range(N):
-            guess += [zk, [useq[k], 0.0]]
-            zk = np.asarray(self._F(zk, useq[k], v[k])).ravel()
-        guess.append(zk)
-        args["x0"] = np.concatenate(guess)
+        zs = self._rollout(z0, useq, v)
+        args["x0"] = np.concatenate([np.r_[zs[k], useq[k], 0.0] for k in range(N)] + [zs[N]])
         t0 = time.perf_counter()
         with _quiet_stdout():
             sol = self._solver(**args)
@@ -312,16 +308,21 @@ class NonlinearMPC:
         return float(w[7]), {"time": dt, "success": ok, "w": w, "iter": int(st.get("iter_count", -1)),
                              "status": st.get("return_status")}
 
+    def _rollout(self, z0: np.ndarray, useq: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The model's states ``(N + 1) x 7`` from ``z0`` under the moves ``useq`` and the road ``v``."""
+        zs = [np.asarray(z0, float)]
+        for k in range(len(useq)):
+            zs.append(np.asarray(self._F(zs[-1], useq[k], v[k])).ravel())
+        return np.array(zs)
+
     def _solve_rti(self, z0: np.ndarray, v: np.ndarray) -> tuple[float, dict]:
         """One real-time iteration (:mod:`hasctl.synthesis.rti`) at the shifted previous plan, or at
         zero moves simulated from ``z0`` without one."""
         N = self.settings.horizon
-        plan = getattr(self, "_plan", None)
+        plan = self._plan
         if plan is None:
-            ug, zg = np.zeros(N), [z0]
-            for k in range(N):
-                zg.append(np.asarray(self._F(zg[-1], 0.0, v[k])).ravel())
-            zg = np.array(zg)
+            ug = np.zeros(N)
+            zg = self._rollout(z0, ug, v)
         else:
             ug = np.r_[plan["u"][1:], plan["u"][-1]]
             zg = np.vstack([plan["z"][1:], np.asarray(self._F(plan["z"][-1], ug[-1], v[-1])).ravel()])
