@@ -1,39 +1,61 @@
 """hasctl: control design for a hydraulic active suspension (quarter car).
 
-The public API, re-exported here, follows the data flow
-``Parameters -> plant -> OperatingPoint -> control.StateSpace``.
+The public API, re-exported here, follows the data flow: ``Parameters -> plant -> OperatingPoint ->
+control.StateSpace -> Design -> evaluate -> report / sweep / export``.  The stages live in subpackages
+(``model``, ``linear``, ``synthesis``, ``simulation``, ``studies``, ``report``, ``export``) whose imports
+point one way only.
 
 Examples
 --------
 >>> import hasctl
->>> plant = hasctl.HydraulicSuspension(hasctl.parameters.thesis())
+>>> params = hasctl.parameters.upgraded()
+>>> plant = hasctl.HydraulicSuspension(params)
 >>> G = plant.linearize(plant.equilibrium())
 >>> G.nstates, G.ninputs
 (12, 2)
+>>> lqr = hasctl.registry.design("lqr", params)
+>>> ev = hasctl.evaluate(lqr, hasctl.roads.bump(0.05, speed=60 / 3.6, duration=1.0))
+>>> ev.ratios["body_acc_peak"] < 1.0
+True
 """
 
-from . import parameters
-from .operating import EquilibriumError, OperatingPoint
-from .parameters import Parameters
 from .errors import SimulationError
-from .plant import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
-from .plant.openloop import simulate_open_loop
-from .family import linear_family
-from .frequency import frequency_responses
-from .metrics import spectral_rms
-from .modes import modal_analysis
-from .reduction import reduce_model
-from .scaling import scale_model
-from .controllers import ConstantController, Controller, LinearController
-from .result import SimulationResult
-from . import metrics, registry, roads
-from .closedloop import simulate
+from .model import HydraulicSuspension, IdealForceSuspension, PassiveSuspension, faults, parameters, roads
+from .model.operating import EquilibriumError, OperatingPoint
+from .model.parameters import Parameters
+from .linear.family import linear_family
+from .linear.frequency import frequency_responses
+from .linear.modes import modal_analysis
+from .linear.reduction import reduce_model
+from .linear.scaling import scale_model
+from .linear.spectral import spectral_rms
+from .synthesis.controllers import ConstantController, Controller, LinearController
+from .synthesis.design import Design
 from .synthesis.loopshaping import ncfmargin, ncfsyn
+from . import synthesis, registry
+from .simulation import metrics
+from .simulation.closedloop import simulate
+from .simulation.openloop import simulate_open_loop
+from .simulation.result import SimulationResult
+from .studies.acceptance import ACCEPTANCE, Acceptance, Verdict
+from .studies.evaluate import SCENARIOS, Evaluation, evaluate
+from .report.sweep_page import sweep
+from .report.build import report
+from .export import export
+
+import sys as _sys
+
+# the stage modules users reach by their short names (``from hasctl.parameters import thesis``)
+for _name, _mod in (("parameters", parameters), ("roads", roads), ("metrics", metrics), ("faults", faults)):
+    _sys.modules.setdefault(f"{__name__}.{_name}", _mod)
+del _sys, _name, _mod
 
 __version__ = "0.1.0"
 
 __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "HydraulicSuspension",
            "PassiveSuspension", "IdealForceSuspension", "SimulationError", "simulate_open_loop",
            "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
-           "scale_model", "metrics", "roads", "registry", "simulate", "SimulationResult", "Controller",
-           "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "__version__"]
+           "scale_model", "metrics", "roads", "faults", "registry", "synthesis", "simulate", "SimulationResult",
+           "Controller", "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "Design", "evaluate",
+           "Evaluation", "SCENARIOS", "ACCEPTANCE", "Acceptance", "Verdict", "report", "sweep", "export",
+           "__version__"]

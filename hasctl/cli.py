@@ -14,8 +14,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .parameters import SETS
-from .result import _plain
+from .model.parameters import SETS
+from .simulation.result import _plain
 
 __all__ = ["main"]
 
@@ -52,9 +52,9 @@ def _write_atomic(path: Path, text: str) -> None:
 
 # --- commands ---------------------------------------------------------------------------------------
 def _cmd_reproduce_seed(args) -> int:
-    from .seed import format_report, plot_runs, reproduce_seed
+    from .studies.seed import format_report, plot_runs, reproduce_seed
 
-    from .roads import MAX_SAMPLES
+    from .model.roads import MAX_SAMPLES
 
     if not 1e-3 <= args.duration <= MAX_SAMPLES * 1e-3:          # the seed's 1 ms output grid
         raise UsageError(f"hasctl reproduce-seed: --duration {args.duration:g} must be between 0.001 and "
@@ -82,11 +82,11 @@ def _cmd_linearize(args) -> int:
 
     import numpy as np
 
-    from .family import PLANTS
-    from .modes import format_modes, modal_analysis
-    from .operating import EquilibriumError
-    from .parameters import named
-    from .scaling import scale_model
+    from .linear.family import PLANTS
+    from .linear.modes import format_modes, modal_analysis
+    from .model.operating import EquilibriumError
+    from .model.parameters import named
+    from .linear.scaling import scale_model
 
     params = named(args.params)
     if args.sprung_mass is not None:
@@ -113,7 +113,7 @@ def _cmd_linearize(args) -> int:
                          "A_units": scaled["units"]["cond_A_after"],
                          "A_balanced": scaled["balance"]["cond_A_after"]}}
     if args.reduce is not None:
-        from .reduction import reduce_model
+        from .linear.reduction import reduce_model
 
         if not 0 < args.reduce <= G.nstates:
             raise UsageError(f"hasctl linearize: --reduce {args.reduce} must be in 1..{G.nstates}")
@@ -142,12 +142,12 @@ def _cmd_linearize(args) -> int:
 
 
 def _cmd_designs(args) -> int:
-    from .registry import DESIGNS
+    from .registry import CATALOGUE
 
     if args.json:
-        _emit_json({"designs": [{"name": d.name, "plant": d.plant, "summary": d.summary} for d in DESIGNS.values()]})
+        _emit_json({"designs": [{"name": d.name, "plant": d.plant, "summary": d.summary} for d in CATALOGUE.values()]})
         return 0
-    for d in DESIGNS.values():
+    for d in CATALOGUE.values():
         print(f"{d.name:14s} {d.plant:10s} {d.summary}")
     return 0
 
@@ -168,25 +168,37 @@ def _parse_noise(items) -> dict:
     return out
 
 
-def _cmd_simulate(args) -> int:
+def _one_design(spec: str, params, dt: float, command: str):
+    """The one design ``spec`` names (a catalogue name or ``script.py:function``)."""
     from . import registry
-    from .closedloop import simulate
-    from .parameters import named
-    from .roads import parse_road
+
+    if ":" not in spec or not spec.rpartition(":")[0].endswith(".py"):
+        registry.get(spec)                          # validate the name before any work
+    designs = registry.load(spec, params, dt=dt)
+    if len(designs) != 1:
+        raise UsageError(f"hasctl {command}: --design {spec!r} gives {len(designs)} designs "
+                         f"({', '.join(d.name for d in designs)}); {command} takes one")
+    return designs[0]
+
+
+def _cmd_simulate(args) -> int:
+    from .simulation.closedloop import simulate
+    from .model.parameters import named
+    from .model.roads import parse_road
 
     out_dir = _out_dir(args.out)
-    registry.get(args.design)                       # validate before any work
     if args.delay > args.duration:                  # the delay line would outgrow the run (and memory)
         raise UsageError(f"hasctl simulate: --delay {args.delay:g} s is longer than --duration {args.duration:g} s")
     params = named(args.params)
     noise = _parse_noise(args.noise)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed, dt=args.dt)
-    plant, controller = registry.build(args.design, params, dt=args.dt)
-    if args.noise is None and controller is not None:
-        noise = dict(getattr(controller, "info", {}).get("sensor_noise", {}))    # the design's stated sensors
+    design = _one_design(args.design, params, args.dt, "simulate")
+    plant, controller = design.build_plant(), design.controller
+    if args.noise is None:
+        noise = dict(design.sensor_noise)           # the design's stated sensors
     fault = None
     if args.fault is not None:
-        from .faults import parse_fault
+        from .model.faults import parse_fault
 
         try:
             fault = parse_fault(args.fault)
@@ -196,7 +208,7 @@ def _cmd_simulate(args) -> int:
             raise UsageError(f"hasctl simulate: --fault at {fault.time:g} s is after the end of the run "
                              f"(--duration {args.duration:g} s)")
     run = dict(noise=noise, delay=args.delay, seed=args.seed, engine=args.engine,
-               progress=None if not args.json else sys.stderr.isatty(), name=args.design)
+               progress=None if not args.json else sys.stderr.isatty(), name=design.name)
     res = simulate(plant, controller, road, fault=fault, **run)
     summary = res.summary()
     summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh, "params": params.name})
@@ -206,13 +218,13 @@ def _cmd_simulate(args) -> int:
         summary["healthy_metrics"] = healthy
         summary["degradation"] = {k: (v / healthy[k] if isinstance(v, float) and healthy.get(k) else None)
                                   for k, v in res.metrics.items() if not isinstance(v, str)}
-    files = res.save(out_dir, stem=f"{args.design}") if out_dir is not None else []
+    files = res.save(out_dir, stem=design.name) if out_dir is not None else []
     if args.json:
         _emit_json(summary)
         return 0
-    from .metrics import METRIC_UNITS
+    from .simulation.metrics import METRIC_UNITS
 
-    print(f"{args.design} ({params.name} parameters) on {road.name} at {args.speed_kmh:g} km/h, "
+    print(f"{design.name} ({params.name} parameters) on {road.name} at {args.speed_kmh:g} km/h, "
           f"{args.duration:g} s, seed {args.seed}" + (f", sensor noise {noise}" if noise else ""))
     if healthy is not None:
         print(f"fault {fault}; columns: faulted, healthy, ratio")
@@ -234,7 +246,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import format_bench, run_bench
+    from .studies.bench import format_bench, run_bench
 
     b = run_bench(duration=args.duration, repeats=args.repeats, peer_duration=args.peer_duration,
                   peers=not args.no_peers)
@@ -245,29 +257,47 @@ def _cmd_bench(args) -> int:
     return 0
 
 
-def _cmd_report(args) -> int:
+def _designs_arg(text: str, params) -> list:
+    """``--designs A,B,script.py:fn`` -> catalogue names (validated, built later) and script designs."""
     from . import registry
-    from .parameters import named
-    from .report import DEFAULT_DESIGNS, build_report
 
-    designs = tuple(d.strip() for d in args.designs.split(",") if d.strip()) if args.designs else DEFAULT_DESIGNS
-    for d in designs:
-        registry.get(d)
-    if args.designs and "passive" not in designs:
-        designs = ("passive",) + designs
+    out = []
+    for item in (s.strip() for s in text.split(",") if s.strip()):
+        path, sep, _ = item.rpartition(":")
+        if sep and path.endswith(".py"):
+            out += registry.load(item, params)
+        else:
+            registry.get(item)
+            out.append(item)
+    if not out:
+        raise UsageError("hasctl: --designs: give at least one design")
+    return out
+
+
+def _cmd_report(args) -> int:
+    from .model.parameters import named
+    from .report import DEFAULT_DESIGNS, report
+
+    params = named(args.params)
     out = _out_dir(args.out)
-    files = build_report(designs=designs, params=named(args.params), out=out,
-                         progress=sys.stderr.isatty(), workers=args.jobs)
+    designs = _designs_arg(args.designs, params) if args.designs else list(DEFAULT_DESIGNS)
+    if args.designs and "passive" not in designs:
+        designs = ["passive"] + designs
+    files = report(designs, params=params, out=out, progress=sys.stderr.isatty(), workers=args.jobs)
     print(f"wrote {len(files)} pages; open {files[0]}")
     return 0
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import SweepSpec, parse_vary, run_sweep, summarise, write_report
+    from .model.parameters import named
+    from .registry import resolve
+    from .report.sweep_page import write_report
+    from .studies.sweep import SweepSpec, parse_vary, run_sweep, summarise
 
     try:
         vary = parse_vary(args.vary)
-        spec = SweepSpec(designs=tuple(d.strip() for d in args.designs.split(",") if d.strip()), params=args.params,
+        params = named(args.params)
+        spec = SweepSpec(designs=tuple(resolve(_designs_arg(args.designs, params), params)),
                          vary=vary, road_classes=tuple(c.strip().upper() for c in args.road_class.split(",")),
                          speeds_kmh=tuple(_finite_float(v) for v in args.speed_kmh.split(",")),
                          road_seeds=tuple(int(v) for v in args.road_seeds.split(",")), samples=args.samples,
@@ -292,14 +322,13 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from . import registry
-    from .export import export_design
-    from .parameters import named
+    from .export import export
+    from .model.parameters import named
 
-    registry.get(args.design)
     out = _out_dir(args.out)
+    design = _one_design(args.design, named(args.params), 1e-3, "export")
     try:
-        files = export_design(args.design, named(args.params), out=out)
+        files = export(design, out=out)
     except ValueError as exc:
         raise UsageError(f"hasctl export: {exc}") from None
     build = (f"make -C {out}" if any(f.endswith("Makefile") for f in files)
@@ -311,7 +340,7 @@ def _cmd_export(args) -> int:
 def _cmd_params(args) -> int:
     import dataclasses
 
-    from .parameters import derived, field_info, thesis
+    from .model.parameters import derived, field_info, thesis
 
     p = thesis()
     implied = {k: {"value": v, "unit": u, "formula": f} for k, (v, u, f) in derived(p).items()}
@@ -370,7 +399,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = add("simulate", "closed loop on the full nonlinear plant over a road, with metrics",
             "hasctl simulate --design passive --road iso8608:C --speed-kmh 60 --duration 20 --seed 1 --json")
-    p.add_argument("--design", required=True, help="a name from 'hasctl designs'")
+    p.add_argument("--design", required=True, help="a name from 'hasctl designs', or script.py:function")
     p.add_argument("--road", default="iso8608:C", help=f"road spec: {ROAD_HELP} (default iso8608:C)")
     p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V", help="vehicle speed (default 60)")
     p.add_argument("--duration", type=_positive_float, default=20.0, metavar="T", help="simulated time [s] (default 20)")
@@ -400,7 +429,8 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = add("report", "HTML report: a page per design against passive, and an index comparing them",
             "hasctl report --params upgraded --out reports/")
-    p.add_argument("--designs", metavar="A,B", help="comma-separated designs (default: all registered)")
+    p.add_argument("--designs", metavar="A,B", help="comma-separated designs: catalogue names and script.py:function "
+                                                    "(a function returning designs); default: the catalogue")
     p.add_argument("--params", choices=tuple(SETS), default="upgraded",
                    help="parameter set (default upgraded: the thesis hardware cannot run an active design)")
     p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
@@ -411,7 +441,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p = add("sweep", "robustness sweep: many nonlinear closed-loop runs over parameter spread x designs",
             "hasctl sweep --designs lqr,hinf-ls --vary sprung_mass=0.7:1.3 --vary oil_bulk_modulus=0.5:1 "
             "--samples 20 --duration 5 --out sweeps/")
-    p.add_argument("--designs", default="lqr", metavar="A,B", help="comma-separated designs (default lqr)")
+    p.add_argument("--designs", default="lqr", metavar="A,B",
+                   help="comma-separated designs: catalogue names and script.py:function (default lqr)")
     p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="nominal parameter set")
     p.add_argument("--vary", action="append", metavar="FIELD=LO:HI|V1,V2",
                    help="multipliers of a Parameters field: a range (Monte Carlo) or a list (grid); repeatable")
@@ -430,7 +461,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = add("export", "a design as C99: plain C for the LTI designs, CasADi code generation with DAQP for the MPCs",
             "hasctl export --design lqr --params upgraded --out export/")
-    p.add_argument("--design", required=True, help="lqr, lqg, skyhook or hinf-ls")
+    p.add_argument("--design", required=True, help="lqr, lqg, skyhook, hinf-ls, mpc, mpc-preview, or script.py:function")
     p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="parameter set")
     p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export/)")
     p.set_defaults(func=_cmd_export)
@@ -487,7 +518,7 @@ def _positive_float(text: str) -> float:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hasctl`` console script; returns the exit code."""
     from .errors import SimulationError
-    from .operating import EquilibriumError
+    from .model.operating import EquilibriumError
 
     parser = _build_parser()
     try:

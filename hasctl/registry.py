@@ -1,191 +1,293 @@
-"""The design registry: each design builds its plant and controller from parameters, by name.
+"""The design catalogue: named factories over the synthesis procedures, with the weights chosen for each
+named parameter set.
 
-The CLI, the ``designs/`` scripts, the report and the tests call :func:`build` with the same names.
+``design(name, params)`` returns the :class:`~hasctl.synthesis.design.Design` the catalogue holds for
+that name, built for ``params``.  Weights come from ``hasctl/data/designs.json`` (LQR family and skyhook,
+chosen by ``tools/lqr_pareto.py``) and ``hasctl/data/hinf_ls.json`` (``tools/hinf_ls.py``), keyed by the
+parameter set they were chosen for.  A car the catalogue holds no weights for (a set it has not seen, or
+a named set with fields changed) gets a one-line error saying how to choose them: weights chosen for
+another car are never used silently.
 
 Examples
 --------
 >>> from hasctl.parameters import thesis
->>> plant, controller = build("passive", thesis())
->>> plant.name, controller is None
+>>> d = design("passive", thesis())
+>>> d.plant, d.controller is None
 ('passive', True)
+>>> import dataclasses
+>>> try:
+...     design("lqr", dataclasses.replace(thesis(), name="my-car"))
+... except ValueError as e:
+...     print(str(e)[:58])
+no lqr weights for the parameter set 'my-car' in the catal
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
-
-import numpy as np
-
+import dataclasses
 import functools
 import json
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
-from .controllers import ConstantController
-from .parameters import Parameters
-from .plant import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
+from .model.parameters import SETS, Parameters
+from .synthesis import designs as syn
+from .synthesis.design import Design, ParetoSweep
 
-__all__ = ["Design", "register", "names", "get", "build", "plant", "DESIGNS"]
+__all__ = ["design", "names", "get", "register", "Entry", "CATALOGUE", "choices", "has_weights", "resolve", "load",
+           "load_script", "WeightsMissing"]
+
+DATA = Path(__file__).with_name("data") / "designs.json"
 
 
 @dataclass(frozen=True)
-class Design:
-    """A named design: its plant kind and a factory ``controller(plant, *, dt)``."""
+class Entry:
+    """A catalogue entry: ``factory(params, dt) -> Design`` and a one-line summary."""
 
     name: str
     summary: str
-    plant: str
     factory: Callable
+    plant: str = "hydraulic"
 
 
-DESIGNS: dict[str, Design] = {}
-_PLANTS = {"hydraulic": HydraulicSuspension, "passive": PassiveSuspension, "ideal-force": IdealForceSuspension}
-DATA = Path(__file__).with_name("data") / "designs.json"
+CATALOGUE: dict[str, Entry] = {}
 
 
 @functools.lru_cache(maxsize=1)
 def choices() -> dict:
-    """The weights chosen by ``designs/lqr_pareto.py`` (``hasctl/data/designs.json``)."""
+    """The weights chosen by ``tools/lqr_pareto.py`` (``hasctl/data/designs.json``)."""
     return json.loads(DATA.read_text())
 
 
-def _choice(params: Parameters, design: str) -> tuple[dict, str]:
-    sets = choices()["sets"]
-    name = params.name if params.name in sets else "thesis"
-    return sets[name][design], name
+@functools.lru_cache(maxsize=1)
+def hinf_choice() -> dict:
+    """The loop-shaping weights chosen by ``tools/hinf_ls.py`` (``hasctl/data/hinf_ls.json``)."""
+    return json.loads(DATA.with_name("hinf_ls.json").read_text())
+
+
+def _is_named_set(params: Parameters, set_name: str) -> bool:
+    """True when ``params`` is exactly the named set ``set_name`` (no field changed)."""
+    return set_name in SETS and params == SETS[set_name]()
+
+
+def has_weights(name: str, params: Parameters) -> bool:
+    """True when the catalogue holds weights for design ``name`` on exactly this car."""
+    try:
+        design(name, params)
+    except WeightsMissing:
+        return False
+    return True
+
+
+class WeightsMissing(ValueError):
+    """The catalogue holds no weights for this design on this car."""
+
+
+def _weights(params: Parameters, design_name: str, key: str, tool: str, procedure: str) -> dict:
+    sets = choices()["sets"] if key != "hinf" else {s: {"hinf": hinf_choice()["choice"]} for s in
+                                                     hinf_choice().get("sets", ["upgraded"])}
+    if params.name in sets and _is_named_set(params, params.name) and key in sets[params.name]:
+        return sets[params.name][key]
+    why = ("in the catalogue" if params.name not in sets or key not in sets.get(params.name, {})
+           else "(its fields differ from the named set's)")
+    raise WeightsMissing(f"no {design_name} weights for the parameter set {params.name!r} {why}; choose them with "
+                         f"`python {tool} --params SET` or design with {procedure}")
 
 
 def register(name: str, *, summary: str, plant: str = "hydraulic"):
-    """Decorator registering ``factory(plant, *, dt) -> Controller | None`` under ``name``."""
+    """Decorator registering ``factory(params, dt) -> Design`` under ``name``."""
     def deco(factory):
-        DESIGNS[name] = Design(name=name, summary=summary, plant=plant, factory=factory)
+        CATALOGUE[name] = Entry(name=name, summary=summary, factory=factory, plant=plant)
         return factory
     return deco
 
 
 def names() -> tuple[str, ...]:
-    """Registered design names, in registration order."""
-    return tuple(DESIGNS)
+    """Catalogue names, in registration order."""
+    return tuple(CATALOGUE)
 
 
-def get(name: str) -> Design:
-    """The design called ``name``."""
+def get(name: str) -> Entry:
+    """The catalogue entry ``name``; ValueError listing the names otherwise."""
     try:
-        return DESIGNS[name]
-    except KeyError:
-        raise ValueError(f"unknown design {name!r}; designs: {', '.join(DESIGNS)}") from None
+        return CATALOGUE[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown design {name!r}; designs: {', '.join(CATALOGUE)}") from None
 
 
-def plant(name: str, params: Parameters, *, tyre_contact: str = "unilateral"):
-    """The plant the design ``name`` runs on, built for ``params`` (e.g. a perturbed car for a
-    controller designed on the nominal one)."""
-    return _PLANTS[get(name).plant](params, tyre_contact=tyre_contact)
+def design(name: str, params: Parameters, *, dt: float = 1e-3) -> Design:
+    """The catalogue design ``name`` built for ``params`` (controller sample time ``dt``), as a Design."""
+    entry = get(name)
+    if not isinstance(params, Parameters):
+        raise ValueError(f"params must be hasctl.Parameters, not {type(params).__name__}")
+    d = entry.factory(params, dt)
+    return dataclasses.replace(d, rebuild=(_rebuild, (name, params, dt)))
 
 
-def build(name: str, params: Parameters, *, dt: float = 1e-3, tyre_contact: str = "unilateral"):
-    """``(plant, controller)`` for the design ``name`` on ``params``."""
-    design = get(name)
-    plant_ = plant(name, params, tyre_contact=tyre_contact)
-    ctrl = design.factory(plant_, dt=dt)
-    if ctrl is not None and "valve_command" in ctrl.commands and not isinstance(ctrl, ConstantController):
-        from .faults import add_supply_monitor      # every shipped valve design falls back safely (issue 9)
+def _rebuild(name: str, params: Parameters, dt: float) -> Design:
+    return design(name, params, dt=dt)
 
-        ctrl = add_supply_monitor(ctrl, plant_)
-    return plant_, ctrl
+
+def resolve(designs, params: Parameters | None) -> list[Design]:
+    """Names and Design values mixed -> Designs (names built for ``params``)."""
+    out = []
+    for d in ([designs] if isinstance(designs, (str, Design)) else list(designs)):
+        if isinstance(d, Design):
+            out.append(d)
+        elif isinstance(d, str):
+            if params is None:
+                raise ValueError(f"design {d!r} is a catalogue name: give params= to build it for a car")
+            out.append(design(d, params))
+        else:
+            raise ValueError(f"a design is a catalogue name or a hasctl.Design, not {type(d).__name__}")
+    seen = set()
+    for d in out:
+        if d.name in seen:
+            raise ValueError(f"two designs are called {d.name!r}: give each a distinct name")
+        seen.add(d.name)
+    return out
+
+
+# --- the catalogue --------------------------------------------------------------------------------
+
+def _lqr_weights(params, name):
+    c = _weights(params, name, "lqr", "tools/lqr_pareto.py",
+                 "hasctl.synthesis.lqr(params, limits={...}) and weights of your own")
+    return {"limits": c["limits"], "command_limit": c["command_limit"]}
 
 
 @register("passive", summary="the seed's spring and damper, no actuator (seed 5.2)", plant="passive")
-def _passive(plant, *, dt):
-    return None
+def _passive(params, dt):
+    return syn.passive(params)
 
 
 @register("valve-closed", summary="hydraulic plant with the valve held centred: a hydraulic lock, open loop")
-def _valve_closed(plant, *, dt):
-    return ConstantController(u0=np.zeros(1), dt=dt, commands=("valve_command",), name="valve-closed")
+def _valve_closed(params, dt):
+    return syn.valve_closed(params, dt=dt)
 
 
 @register("skyhook", summary="skyhook damping to the sky through the valve: force loop and flow feed-forward "
                              "(Karnopp 1974), gains from a Pareto sweep")
-def _skyhook(plant, *, dt):
-    from .synthesis.skyhook import skyhook
-
-    c, used = _choice(plant.params, "skyhook")
-    ctrl = skyhook(plant, dt=dt, c_sky=c["c_sky"], force_gain=c["force_gain"], name="skyhook")
-    ctrl.info["weights_from"] = used
-    return ctrl
-
-
-def _with_lqr_weights(build, plant, dt, name, **kw):
-    """A design built from the LQR's chosen weights (for the plant's parameter set)."""
-    c, used = _choice(plant.params, "lqr")
-    ctrl = build(plant, dt=dt, limits=c["limits"], command_limit=c["command_limit"], name=name, **kw)
-    ctrl.info["weights_from"] = used
-    return ctrl
+def _skyhook(params, dt):
+    c = _weights(params, "skyhook", "skyhook", "tools/lqr_pareto.py",
+                 "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)")
+    return syn.skyhook(params, dt=dt, c_sky=c["c_sky"], force_gain=c["force_gain"], name="skyhook",
+                       summary=CATALOGUE["skyhook"].summary)
 
 
 @register("lqr", summary="full-state discrete LQR on the residualised hydraulic model, Bryson weights chosen "
                          "by a Pareto sweep checked on the nonlinear plant")
-def _lqr(plant, *, dt):
-    from .synthesis import bryson_lqr
-
-    return _with_lqr_weights(bryson_lqr, plant, dt, "lqr")
+def _lqr(params, dt):
+    w = _lqr_weights(params, "lqr")
+    c = choices()["sets"][params.name]
+    pareto = ParetoSweep(points=tuple(c["lqr_sweep"]), chosen=c["lqr"],
+                         title=f"{len(c['lqr_sweep'])} Bryson designs, ISO 8608 C, 60 km/h")
+    return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=(pareto,))
 
 
 @register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position")
-def _lqg(plant, *, dt):
-    from .synthesis.lqg import lqg
-
-    return _with_lqr_weights(lqg, plant, dt, "lqg")
+def _lqg(params, dt):
+    return syn.lqg(params, dt=dt, **_lqr_weights(params, "lqg"), name="lqg", summary=CATALOGUE["lqg"].summary)
 
 
 @register("ideal-lqr", summary="ideal-force LQ bound: full-state LQR on the seed 5.3 car with an ideal actuator",
           plant="ideal-force")
-def _ideal_lqr(plant, *, dt):
-    from .synthesis import bryson_lqr
-
+def _ideal_lqr(params, dt):
     b = choices()["ideal"]["bound"]
-    return bryson_lqr(plant, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr")
+    return syn.ideal_lqr(params, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr",
+                         summary=CATALOGUE["ideal-lqr"].summary)
 
 
-@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of body acceleration and travel (w-plane, 1 kHz) "
-                             "around an inner road-holding LQR; eps >= 0.25")
-def _hinf_ls(plant, *, dt):
-    from .synthesis.hinfls import HinfLSSettings, hinf_ls
+@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of body acceleration and travel (w-plane, "
+                             "1 kHz) around an inner road-holding LQR; eps >= 0.25")
+def _hinf_ls(params, dt):
+    from .synthesis.hinfls import HinfLSSettings
 
-    c = json.loads(DATA.with_name("hinf_ls.json").read_text())["choice"]["settings"]   # designs/hinf_ls.py
-    ctrl = hinf_ls(plant, dt=dt, settings=HinfLSSettings(**c), name="hinf-ls")
-    ctrl.info["weights_from"] = "designs/hinf_ls.py (upgraded set)"
-    return ctrl
+    c = _weights(params, "hinf-ls", "hinf", "tools/hinf_ls.py",
+                 "hasctl.synthesis.hinf_ls(params, settings=HinfLSSettings(...))")
+    return syn.hinf_ls(params, dt=dt, settings=HinfLSSettings(**c["settings"]), name="hinf-ls",
+                       summary=CATALOGUE["hinf-ls"].summary)
 
 
 @register("nmpc", summary="nonlinear MPC (5 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
                           "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move")
-def _nmpc(plant, *, dt):
-    from .synthesis.nmpc import NonlinearMPC
-
-    return _with_lqr_weights(lambda p, **kw: NonlinearMPC(plant=p, **kw), plant, dt, "nmpc")
-
-
-#: the linear MPCs' move interval [s]: at 5 ms the hold let the wheel-hop band through (mpc on ISO C 0.968 x
-#: passive, mpc-preview 0.705 on the 10 s road), at 2 ms 0.807 and 0.570 (README, "Measured figures")
-MPC_TS = 2e-3
+def _nmpc(params, dt):
+    return syn.nmpc(params, dt=dt, **_lqr_weights(params, "nmpc"), name="nmpc", summary=CATALOGUE["nmpc"].summary)
 
 
 @register("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
                          "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
-def _mpc(plant, *, dt):
-    from .synthesis.mpc import LinearMPC, MPCSettings
-
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=MPCSettings(ts=MPC_TS), **kw),
-                             plant, dt, "mpc")
+def _mpc(params, dt):
+    return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc"), name="mpc", summary=CATALOGUE["mpc"].summary)
 
 
 @register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), moving "
                                  "every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in the "
                                  "terminal cost (LQ preview)")
-def _mpc_preview(plant, *, dt):
-    from .synthesis.mpc import LinearMPC, MPCSettings
+def _mpc_preview(params, dt):
+    return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc-preview"), preview=0.5, name="mpc-preview",
+                   summary=CATALOGUE["mpc-preview"].summary)
 
-    settings = MPCSettings(ts=MPC_TS, preview_tail=0.5 - 20 * MPC_TS)
-    return _with_lqr_weights(lambda p, **kw: LinearMPC(plant=p, settings=settings, **kw),
-                             plant, dt, "mpc-preview", preview=True)
+
+# --- designs from a user's script -----------------------------------------------------------------
+
+def load_script(path: str, function: str, params: Parameters) -> list[Design]:
+    """The designs ``function(params)`` in the Python file ``path`` returns (one Design or an iterable of
+    them; a function without parameters is called without).  Each design remembers how to rebuild
+    itself, so report and sweep workers in other processes get the same design."""
+    import importlib.util
+    import inspect
+    import sys
+
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"design script {path!r} does not exist")
+    mod_name = "hasctl_script_" + "".join(c if c.isalnum() else "_" for c in str(file.resolve()))
+    module = sys.modules.get(mod_name)
+    if module is None:
+        spec = importlib.util.spec_from_file_location(mod_name, file)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[mod_name] = module          # classes defined there pickle by this name in this process
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:
+            del sys.modules[mod_name]
+            raise ValueError(f"design script {path!r} failed to load: {type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
+    fn = getattr(module, function, None)
+    if not callable(fn):
+        raise ValueError(f"design script {path!r} has no function {function!r}")
+    takes = len(inspect.signature(fn).parameters) > 0
+    got = fn(params) if takes else fn()
+    got = [got] if isinstance(got, Design) else list(got or ())
+    if not got or not all(isinstance(d, Design) for d in got):
+        raise ValueError(f"{path}:{function} must return a hasctl.Design or a list of them")
+    return [dataclasses.replace(d, rebuild=(_script_design, (str(file.resolve()), function, d.name, params)))
+            for d in got]
+
+
+def _script_design(path: str, function: str, name: str, params: Parameters) -> Design:
+    for d in load_script(path, function, params):
+        if d.name == name:
+            return d
+    raise ValueError(f"{path}:{function} no longer returns a design called {name!r}")
+
+
+def load(spec: str, params: Parameters, *, dt: float = 1e-3) -> list[Design]:
+    """``"lqr,designs/groundhook.py:make_designs"`` -> Designs: catalogue names built for ``params`` and the
+    designs script functions return, in order."""
+    out = []
+    for item in (s.strip() for s in str(spec).split(",")):
+        if not item:
+            continue
+        path, sep, fn = item.rpartition(":")
+        if sep and path.endswith(".py"):
+            out += load_script(path, fn, params)
+        elif item.endswith(".py"):
+            raise ValueError(f"design {item!r}: name the function too, e.g. {item}:make_designs")
+        else:
+            out.append(design(item, params, dt=dt))
+    if not out:
+        raise ValueError("no designs given")
+    return resolve(out, None)

@@ -1,44 +1,50 @@
 """``hasctl report``: an HTML page per design and an index comparing them, all self-contained.
 
-Each page: the parameter table (from the Parameters metadata), the plant's operating point and modes,
-Bode plots of the road responses (design against passive, the invariant point marked), time
-responses on Alleyne's bump and an ISO 8608 road against passive, the metrics with their ratios to
-passive and the ISO 2631 comfort class, the hydraulic power, warnings, and the design's own figure
-(the LQR's Pareto sweep).  Figures are inline SVG; templates are jinja2; there are no external URLs.
+A page draws what the design carries, whatever its name: the parameter table (from the Parameters
+metadata), the plant's operating point and modes, Bode plots of the road responses of its linear
+equivalent closed around the plant (design against passive, the invariant point marked) when it has one,
+time responses on Alleyne's bump, the seed's step and an ISO 8608 road against passive, the hydraulics,
+the metrics with their ratios to passive and the ISO 2631 comfort class, warnings, and the figures of its
+design data (:class:`~hasctl.synthesis.design.ParetoSweep`, :class:`~hasctl.synthesis.design.LoopShapes`,
+:class:`~hasctl.synthesis.design.ConstraintUse`, :class:`~hasctl.synthesis.design.RobustnessCheck`).
+Every run is an :func:`~hasctl.studies.evaluate.evaluate`.  Figures are inline SVG; templates are
+jinja2; there are no external URLs.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import functools
 import os
 import sys
-import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
-from jinja2 import Environment, FileSystemLoader, select_autoescape
 
-from .. import registry
-from ..closedloop import simulate
-from ..controllers import LinearController
-from ..evaluation import SCENARIOS, robustness, scenario_road
-from ..frequency import frequency_responses, invariant_point
-from ..metrics import METRIC_UNITS
-from ..modes import modal_analysis
-from ..parameters import Parameters, changed_fields, derived, field_info
+from ..linear.frequency import frequency_responses, invariant_point
+from ..linear.modes import modal_analysis
+from ..model.parameters import Parameters, changed_fields, derived, field_info
+from ..registry import WeightsMissing, resolve
+from ..simulation.metrics import METRIC_UNITS
+from ..studies.acceptance import ACCEPTANCE
+from ..studies.evaluate import SCENARIOS, evaluate, passive_run, scenario_road
+from ..studies.faults import fault_study
+from ..studies.robustness import robustness
 from ..synthesis import closed_loop
+from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
+from ..synthesis.monitor import MONITOR_THRESHOLD
 from . import plots
+from .pages import ENV, page_file, stamp, write_atomic
 
-__all__ = ["build_report", "DEFAULT_DESIGNS"]
+__all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
 
 DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
                    "ideal-lqr")
-_ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
-                   autoescape=select_autoescape(["html", "j2"]))
 _SCEN = ("iso-c-60", "bump5", "step5")
 _OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
+#: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.studies.faults.fault_study)
+FAULT_RUN = (6.0, 3, 2.0)
 
 
 def _param_rows(params: Parameters):
@@ -53,44 +59,42 @@ def _param_rows(params: Parameters):
     return rows
 
 
-def _linear(plant, ctrl):
-    if ctrl is None:
+def _linear(design: Design, plant):
+    """The linear closed loop road -> outputs, or None when the design has no linear equivalent."""
+    if design.controller is None:
         return plant.linearize()
-    if isinstance(ctrl, LinearController):
-        return closed_loop(plant, ctrl)
-    if hasattr(ctrl, "linear_equivalent"):         # MPC: the unconstrained law
-        return closed_loop(plant, ctrl.linear_equivalent())
-    return closed_loop(plant, ctrl.as_linear())
+    if design.linear_equivalent is None:
+        return None
+    return closed_loop(plant, design.linear_equivalent)
 
 
-def _write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".html")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
-@functools.lru_cache(maxsize=2)
+@functools.lru_cache(maxsize=4)
 def _passive_reference(params: Parameters):
-    """The scenario roads, the passive car's runs on them and its frequency responses: once per
-    process and parameter set, shared by every page that process builds."""
+    """The scenario roads, the passive car's runs on them and its frequency responses: once per process
+    and parameter set, shared by every page that process builds."""
     roads = {sc: scenario_road(sc) for sc in _SCEN}
-    passive_plant, _ = registry.build("passive", params)
-    runs = {sc: simulate(passive_plant, None, r, name="passive") for sc, r in roads.items()}
-    return roads, runs, frequency_responses(passive_plant.linearize(), omega=_OMEGA)
+    runs = {sc: passive_run(params, r) for sc, r in roads.items()}
+    from ..synthesis.designs import passive
+
+    return roads, runs, frequency_responses(passive(params).build_plant().linearize(), omega=_OMEGA)
 
 
-def _design_page(name: str, params: Parameters, out: Path, designs, has_faults: bool) -> tuple[dict, str]:
+def _row(design: Design, evs: dict) -> dict:
+    iso, bump = evs["iso-c-60"], evs["bump5"]
+    r = iso.ratios
+    return {"name": design.name, "file": page_file(design.name), "summary": design.summary,
+            "params": design.params.name, "acc": r["body_acc_rms"], "travel": r["susp_travel_rms"],
+            "tyre": r["tyre_load_rms_rel"], "bump": bump.ratios["body_acc_peak"], "comfort": iso.metrics["comfort"],
+            "power": iso.metrics["hydraulic_power_mean"], "warnings": sum(len(e.warnings) for e in evs.values())}
+
+
+def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict, str]:
     """One design's page (run in a worker process); returns its index row and path."""
+    params = design.params
     roads, passive_runs, fr_passive = _passive_reference(params)
-    plant, ctrl = registry.build(name, params)
-    noise = dict(getattr(ctrl, "info", {}).get("sensor_noise", {})) if ctrl is not None else {}
-    runs = {sc: simulate(plant, ctrl, r, noise=noise, name=name) for sc, r in roads.items()}
-    G = _linear(plant, ctrl)
-    fr = frequency_responses(G, omega=_OMEGA)
-    body_mass = plant.params.body_mass if plant.name == "hydraulic" else plant.params.sprung_mass
-    inv = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
-                          body_mass=body_mass)
+    plant = design.build_plant()
+    evs = {sc: evaluate(design, roads[sc], passive=passive_runs[sc]) for sc in _SCEN}
+    runs = {sc: e.result for sc, e in evs.items()}
     metrics = []
     for key in runs["iso-c-60"].metrics:
         if key == "comfort":
@@ -101,104 +105,134 @@ def _design_page(name: str, params: Parameters, out: Path, designs, has_faults: 
             ratio = v / p0 if isinstance(v, float) and isinstance(p0, float) and p0 and np.isfinite(p0) else None
             cells.append({"value": v, "ratio": ratio})
         metrics.append({"name": key, "unit": METRIC_UNITS.get(key, ""), "cells": cells})
-    iso = runs["iso-c-60"].metrics
-    piso = passive_runs["iso-c-60"].metrics
-    row = {"name": name, "summary": registry.get(name).summary, "acc": iso["body_acc_rms"] / piso["body_acc_rms"],
-           "travel": iso["susp_travel_rms"] / piso["susp_travel_rms"],
-           "tyre": iso["tyre_load_rms_rel"] / piso["tyre_load_rms_rel"],
-           "bump": runs["bump5"].metrics["body_acc_peak"] / passive_runs["bump5"].metrics["body_acc_peak"],
-           "comfort": iso["comfort"], "power": iso["hydraulic_power_mean"], "warnings": sum(
-               len(r.warnings) for r in runs.values())}
-    figures = [
-        ("Road responses, linear closed loop against passive",
-         plots.bode_road({name: fr, "passive": fr_passive}, invariant=inv)),
+    row = _row(design, evs)
+    name = design.name
+    figures = []
+    G = _linear(design, plant)
+    if G is not None:
+        inv = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
+                              body_mass=plant.body_mass)
+        figures.append(("Road responses, linear closed loop against passive",
+                        plots.bode_road({name: frequency_responses(G, omega=_OMEGA), "passive": fr_passive},
+                                        invariant=inv)))
+    figures += [
         ("Alleyne's 5 cm bump, nonlinear plant",
          plots.time_compare({name: runs["bump5"], "passive": passive_runs["bump5"]},
                             [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3),
-                             ("tyre_force_dyn", "dyn. tyre load [kN]", 1e-3)], title=SCENARIOS["bump5"][0],
+                             ("tyre_force_dyn", "dyn. tyre load [kN]", 1e-3)], title=SCENARIOS["bump5"].description,
                             t_max=1.5)),
         ("The seed's scenario, a 5 cm road step, nonlinear plant",
          plots.time_compare({name: runs["step5"], "passive": passive_runs["step5"]},
                             [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3)],
-                            title=SCENARIOS["step5"][0], t_max=2.0)),
+                            title=SCENARIOS["step5"].description, t_max=2.0)),
         ("ISO 8608 class C road, first 5 s, nonlinear plant",
          plots.time_compare({name: runs["iso-c-60"], "passive": passive_runs["iso-c-60"]},
                             [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3)],
-                            title=SCENARIOS["iso-c-60"][0], t_max=5.0)),
+                            title=SCENARIOS["iso-c-60"].description, t_max=5.0)),
     ]
-    if plant.name == "hydraulic":
+    if plant.has_supply:
         figures.append(("Hydraulics on the ISO road: supply and chamber pressures, spool (first 5 s)",
                         plots.time_compare({name: runs["iso-c-60"]},
                                            [("p_supply", "supply [MPa]", 1e-6), ("p_a", "p_a [MPa]", 1e-6),
                                             ("p_b", "p_b [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                            title="valve saturation and supply droop show here", t_max=5.0)))
-    if name.startswith("mpc"):
-        road8 = scenario_road("bump8-30")
-        r8 = simulate(plant, ctrl, road8, name=name)
-        lq_plant, lq = registry.build("lqr", params)
-        r8l = simulate(lq_plant, lq, road8, name="lqr")
-        budget = ctrl.settings.travel_budget
-        figures.append((f"Constraint use on {SCENARIOS['bump8-30'][0]}: travel budget ±{budget * 1e3:.0f} mm "
-                        f"(peak {r8.metrics['susp_travel_peak'] * 1e3:.1f} mm; LQR "
-                        f"{r8l.metrics['susp_travel_peak'] * 1e3:.1f} mm), valve command within ±1; "
-                        f"{ctrl.info['fallbacks']} LQR fallbacks in {ctrl.info['solves']} solves",
-                        plots.time_compare({name: r8, "lqr": r8l},
-                                           [("susp_travel", "travel [mm]", 1e3), ("spool_pos", "spool [-]", 1.0),
-                                            ("body_acc", "body acc [m/s²]", 1.0)],
-                                           title=f"dashed limits: ±{budget * 1e3:.0f} mm", t_max=2.0,
-                                           limits={"susp_travel": budget * 1e3, "spool_pos": 1.0})))
-    if name == "hinf-ls":
-        i = ctrl.info
-        figures.append((f"Loop shapes: G, Gs and the achieved loop; eps = {i['eps']:.3f} (gamma_min "
-                        f"{i['gamma_min']:.3f}), controller order {i['order']} (reduced from {i['order_full']})",
-                        plots.loop_shapes(i["loop"], eps=i["eps"])))
-        rob = robustness(params)
-        figures.append(("Robustness on the ISO road (nonlinear plant, controller designed for the nominal car): "
-                        + "; ".join(f"{k}: acc x{v['body_acc_rms']:.3f}, dyn. travel x{v['susp_travel_dyn']:.3f}, "
-                                    f"tyre x{v['tyre_load_rms_rel']:.3f}" for k, v in rob.items()),
-                        plots.robustness(rob)))
-    if name == "lqr":
-        c = registry.choices()["sets"].get(params.name, registry.choices()["sets"]["thesis"])
-        figures.append(("Weight selection: the LQR Pareto sweep",
-                        plots.pareto(c["lqr_sweep"], c["lqr"], title="210 Bryson designs, ISO 8608 C, 60 km/h")))
+    figures += _data_figures(design)
     modes = [m for m in modal_analysis(plant.linearize()) if m.imag >= 0]
-    html = _ENV.get_template("design.html.j2").render(
+    info = {k: v for k, v in (getattr(design.controller, "info", None) or {}).items()}
+    info.update(design.details)
+    html = ENV.get_template("design.html.j2").render(
         name=name, row=row, params=params, param_rows=_param_rows(params), figures=figures, metrics=metrics,
-        scenarios=[SCENARIOS[s][0] for s in _SCEN], modes=modes, op=plant.reference.as_dict(),
-        warnings={SCENARIOS[sc][0]: r.warnings for sc, r in runs.items()},
-        info=getattr(ctrl, "info", {}) if ctrl is not None else {}, designs=designs, generated=_stamp(),
-        has_faults=any(registry.get(d).plant == "hydraulic" and d != "valve-closed" for d in designs))
-    path = out / f"{name}.html"
-    _write(path, html)
+        scenarios=[SCENARIOS[s].description for s in _SCEN], modes=modes, op=plant.reference.as_dict(),
+        warnings={SCENARIOS[sc].description: r.warnings for sc, r in runs.items()}, linear=G is not None,
+        info=info, nav=nav, generated=stamp(), has_faults=has_faults)
+    path = out / page_file(name)
+    write_atomic(path, html)
     return row, str(path)
 
 
-def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: bool = True,
-                 workers: int | None = None) -> list[str]:
-    """Write ``index.html``, ``<design>.html`` and (with valve designs) ``faults.html`` under ``out``;
-    returns the written paths.  Pages are built in ``workers`` processes (default: the CPU count, at
-    most the number of pages); results are the same as in one process."""
-    for d in designs:
-        registry.get(d)
+def _data_figures(design: Design) -> list:
+    """The figures of a design's typed data."""
+    figs = []
+    name = design.name
+    cu = design.find(ConstraintUse)
+    if cu is not None:
+        e8 = evaluate(design, cu.scenario)
+        r8, r8l = e8.result, evaluate(cu.reference, cu.scenario, passive=e8.passive_result).result
+        budget = cu.travel_budget
+        fb = f"; {r8.info['mpc_fallbacks']} fallbacks in {r8.info['mpc_solves']} solves" if "mpc_solves" in r8.info else ""
+        figs.append((f"Constraint use on {SCENARIOS[cu.scenario].description}: travel budget ±{budget * 1e3:.0f} mm "
+                     f"(peak {r8.metrics['susp_travel_peak'] * 1e3:.1f} mm; {cu.reference.name} "
+                     f"{r8l.metrics['susp_travel_peak'] * 1e3:.1f} mm), valve command within ±1{fb}",
+                     plots.time_compare({name: r8, cu.reference.name: r8l},
+                                        [("susp_travel", "travel [mm]", 1e3), ("spool_pos", "spool [-]", 1.0),
+                                         ("body_acc", "body acc [m/s²]", 1.0)],
+                                        title=f"dashed limits: ±{budget * 1e3:.0f} mm", t_max=2.0,
+                                        limits={"susp_travel": budget * 1e3, "spool_pos": 1.0})))
+    ls = design.find(LoopShapes)
+    if ls is not None:
+        figs.append((f"Loop shapes: G, Gs and the achieved loop; eps = {ls.eps:.3f} (gamma_min {ls.gamma_min:.3f}), "
+                     f"controller order {ls.order} (reduced from {ls.order_full})",
+                     plots.loop_shapes(ls.loop, eps=ls.eps)))
+    rc = design.find(RobustnessCheck)
+    if rc is not None:
+        rob = robustness(design, scenario=rc.scenario)
+        figs.append(("Robustness on the ISO road (nonlinear plant, controller designed for the nominal car): "
+                     + "; ".join(f"{k}: acc x{v['body_acc_rms']:.3f}, dyn. travel x{v['susp_travel_dyn']:.3f}, "
+                                 f"tyre x{v['tyre_load_rms_rel']:.3f}" for k, v in rob.items()),
+                     plots.robustness(rob)))
+    ps = design.find(ParetoSweep)
+    if ps is not None:
+        figs.append(("Weight selection: the Pareto sweep", plots.pareto(list(ps.points), ps.chosen, title=ps.title)))
+    return figs
+
+
+def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, progress: bool = True,
+           workers: int | None = None, faults: bool = True) -> list[str]:
+    """Write the report for ``designs`` (catalogue names built for ``params``, and Design values, mixed)
+    under ``out``: ``index.html``, a page per design and (``faults=True``, with valve designs)
+    ``faults.html``.  Returns the written paths.
+
+    A catalogue name with no weights for ``params`` is left out with a note on the index (the catalogue
+    never uses another car's weights).  Pages are built in ``workers`` processes (default: the CPU
+    count, at most the number of pages); results are the same as in one process.
+    """
+    skipped, resolved = [], []
+    for d in ([designs] if isinstance(designs, (str, Design)) else list(designs)):
+        try:
+            resolved += resolve([d], params)
+        except WeightsMissing as exc:
+            skipped.append(str(exc))
+    if not resolved:
+        raise ValueError("nothing to report: " + ("; ".join(skipped) if skipped else "no designs given"))
+    resolve(resolved, None)            # distinct names
+    if params is None:
+        params = resolved[0].params
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"report output {str(out)!r} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
-    valve = [d for d in designs if registry.get(d).plant == "hydraulic" and d != "valve-closed"]
-    # a page per design, and the fault study split by design (its page is written at the end)
-    tasks = [("design", d) for d in designs] + [("faults", d) for d in valve]
-    # the slow tasks first, so that the workers finish together
-    slow = {"mpc-preview": 0, "nmpc": 1, "mpc": 2}
-    order = sorted(range(len(tasks)), key=lambda i: (slow.get(tasks[i][1], 9), tasks[i][0] == "design"))
+    valve = [d for d in resolved if d.commands_valve] if faults else []
+    nav = [{"name": d.name, "file": page_file(d.name)} for d in resolved]
+    # a page per design, and the fault study split by design (its page is written at the end); the
+    # designs that solve an optimisation every move take longest: they go first
+    tasks = [("design", d) for d in resolved] + [("faults", d) for d in valve]
+    order = sorted(range(len(tasks)), key=lambda i: (_cost_rank(tasks[i][1]), tasks[i][0] == "design"))
     workers = min(os.cpu_count() or 1, len(tasks)) if workers is None else max(1, int(workers))
+    ok, why = picklable(resolved)
+    if workers > 1 and not ok:
+        warnings.warn(f"report: {why}; building the pages in this process (define the controller class at "
+                      f"module level of an importable file to use worker processes)", stacklevel=2)
+        workers = 1
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(tasks), desc="report", unit="task", file=sys.stderr, leave=False)
     results = {}
+    plotted = valve[0].name if valve else None
+    args = (str(out), tuple(nav), bool(valve), plotted)
     if workers == 1:
         for i in order:
-            results[i] = _task(tasks[i], params, str(out), tuple(designs), tuple(valve))
+            results[i] = _task(tasks[i], *args)
             if bar is not None:
                 bar.update(1)
     else:
@@ -206,57 +240,57 @@ def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters, out, progress: 
         import multiprocessing as mp
 
         with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(_task, tasks[i], params, str(out), tuple(designs), tuple(valve)): i for i in order}
+            futures = {pool.submit(_task, tasks[i], *args): i for i in order}
             for fut in cf.as_completed(futures):
                 results[futures[fut]] = fut.result()
                 if bar is not None:
                     bar.update(1)
     if bar is not None:
         bar.close()
-    rows = [results[i][0] for i in range(len(designs))]
-    pages = [results[i][1] for i in range(len(designs))]
+    n = len(resolved)
+    rows = [results[i][0] for i in range(n)]
+    pages = [results[i][1] for i in range(n)]
     if valve:
-        pages.append(_faults_page(params, valve, designs, out, [results[i] for i in range(len(designs), len(tasks))]))
-    implied = derived(params)
-    index = _ENV.get_template("index.html.j2").render(
-        rows=rows, params=params, tradeoff=plots.tradeoff([r for r in rows if r["name"] != "passive"]),
-        derived=implied, designs=designs, generated=_stamp(), changed=changed_fields(params), has_faults=bool(valve))
-    _write(out / "index.html", index)
+        pages.append(_faults_page(params, valve, nav, out, [results[i] for i in range(n, len(tasks))]))
+    sets = ", ".join(sorted({d.params.name for d in resolved} - {params.name}))
+    lim = {lim.metric: lim.bound for a in ("iso-comfort", "bump") for lim in ACCEPTANCE[a].limits}
+    index = ENV.get_template("index.html.j2").render(
+        rows=rows, params=params, tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None]),
+        derived=derived(params), nav=nav, generated=stamp(), changed=changed_fields(params), has_faults=bool(valve),
+        lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "")
+    write_atomic(out / "index.html", index)
     return [str(out / "index.html")] + pages
 
 
-def _task(task, params, out, designs, valve):
-    """A worker's task (module level, so that it pickles): a design page ``(row, path)``, or one
-    design's part of the fault study (its rows; the time series too for the design the page plots)."""
-    import warnings
+def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters | None = None, out, progress: bool = True,
+                 workers: int | None = None) -> list[str]:
+    """:func:`report` with keyword arguments only."""
+    return report(designs, params=params, out=out, progress=progress, workers=workers)
 
+
+def _cost_rank(design: Design) -> int:
+    """0 for designs that optimise every move (slow pages), 1 for the rest."""
+    c = design.controller
+    return 0 if c is not None and (getattr(c, "info", None) or {}).get("solves") is not None else 1
+
+
+def _task(task, out, nav, has_faults, plotted):
+    """A worker's task (module level, so that it pickles): a design page ``(row, path)``, or one design's
+    part of the fault study (its rows; the time series too for the design the fault page plots)."""
     warnings.filterwarnings("ignore", category=RuntimeWarning)
-    kind, name = task
+    kind, design = task
     if kind == "design":
-        return _design_page(name, params, Path(out), designs, bool(valve))
-    from ..faults import fault_study
-
-    study = fault_study(params, [name], duration=FAULT_RUN[0], seed=FAULT_RUN[1], tail=FAULT_RUN[2])
-    plotted = name == _fault_plotted(valve)
-    return {"rows": study["rows"], "runs": study["runs"] if plotted else None,
-            "passive": study["passive"] if plotted else None}
+        return _design_page(design, Path(out), list(nav), has_faults)
+    study = fault_study([design], duration=FAULT_RUN[0], seed=FAULT_RUN[1], tail=FAULT_RUN[2])
+    keep = design.name == plotted
+    return {"rows": study["rows"], "runs": study["runs"] if keep else None,
+            "passive": study["passive"] if keep else None}
 
 
-#: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.faults.fault_study)
-FAULT_RUN = (6.0, 3, 2.0)
-
-
-def _fault_plotted(valve) -> str:
-    return "lqr" if "lqr" in valve else valve[0]
-
-
-def _faults_page(params, valve, designs, out, parts) -> str:
-    """``faults.html`` from the per-design parts of :func:`hasctl.faults.fault_study`, time plots of
-    one design."""
-    from ..faults import MONITOR_THRESHOLD
-
+def _faults_page(params, valve, nav, out, parts) -> str:
+    """``faults.html`` from the per-design parts of the fault study, time plots of the first valve design."""
     duration, seed, tail = FAULT_RUN
-    d0 = _fault_plotted(valve)
+    d0 = valve[0].name
     part = next(p for p in parts if p["runs"] is not None)
     runs = {k[1]: r for k, r in part["runs"].items() if k[0] == d0}
     runs["passive"] = part["passive"]
@@ -264,13 +298,9 @@ def _faults_page(params, valve, designs, out, parts) -> str:
                 plots.time_compare(runs, [("body_acc", "body acc [m/s²]", 1.0), ("susp_travel", "travel [mm]", 1e3),
                                           ("p_supply", "supply [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                    title=f"fault at 2 s; ISO 8608 class C, 60 km/h, seed {seed}"))]
-    html = _ENV.get_template("faults.html.j2").render(
+    html = ENV.get_template("faults.html.j2").render(
         rows=[r for p in parts for r in p["rows"]], figures=figures, duration=duration, seed=seed, tail=tail,
-        threshold=MONITOR_THRESHOLD, designs=designs, has_faults=True, generated=_stamp(), params=params)
+        threshold=MONITOR_THRESHOLD, nav=nav, has_faults=True, generated=stamp(), params=params)
     path = out / "faults.html"
-    _write(path, html)
+    write_atomic(path, html)
     return str(path)
-
-
-def _stamp() -> str:
-    return datetime.datetime.now().strftime("%Y-%m-%d %H:%M")

@@ -2,7 +2,7 @@
 
 :func:`discretize` gives the exact zero-order-hold model ``x+ = Phi x + Gamma u`` of the plant at an
 operating point (computed on the scaled realisation, returned in SI with the plant's names).
-:func:`closed_loop` closes any :class:`~hasctl.controllers.LinearController` around it, ignoring the
+:func:`closed_loop` closes any :class:`~hasctl.synthesis.controllers.LinearController` around it, ignoring the
 command's clipping, and returns the discrete closed loop from ``road_velocity`` to the plant's outputs
 and the commands.  With :func:`hasctl.metrics.spectral_rms` it evaluates a design on an ISO 8608 road in
 milliseconds, which is what the Pareto sweeps use; every design is then run on the nonlinear plant.
@@ -23,10 +23,10 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from ..controllers import LinearController
-from ..operating import OperatingPoint
-from ..plant.base import Plant
-from ..scaling import scale_model
+from .controllers import LinearController
+from ..model.operating import OperatingPoint
+from ..model.plant import Plant
+from ..linear.scaling import scale_model
 
 __all__ = ["discretize", "closed_loop", "measurement_matrix"]
 
@@ -64,7 +64,13 @@ def measurement_matrix(plant: Plant, names, G: control.StateSpace) -> tuple[np.n
 
 def closed_loop(plant: Plant, controller: LinearController | None, *, op: OperatingPoint | None = None,
                 dt: float | None = None) -> control.StateSpace:
-    """Discrete closed loop ``road_velocity -> (plant outputs, commands)`` of a linear design."""
+    """Discrete closed loop ``road_velocity -> (plant outputs, commands)`` of a linear design.
+
+    ``controller`` is a LinearController, or a discrete ``control.StateSpace`` from measured signals
+    (its input labels) to commands (its output labels), e.g. a design's ``linear_equivalent``.
+    """
+    if isinstance(controller, control.StateSpace):
+        controller = _StateSpaceLaw(controller)
     dt = controller.dt if controller is not None else dt
     if dt is None:
         raise ValueError("give dt when there is no controller")
@@ -95,3 +101,16 @@ def closed_loop(plant: Plant, controller: LinearController | None, *, op: Operat
                       states=list(Gd.state_labels) + [f"xi{i}" for i in range(nk)], inputs=["road_velocity"],
                       outputs=list(Gd.output_labels) + [controller.commands[i] for i in extra],
                       name=f"{controller.name}_cl")
+
+
+class _StateSpaceLaw:
+    """A discrete StateSpace seen as a LinearController's matrices (no applied-command feedback)."""
+
+    def __init__(self, sys: control.StateSpace):
+        if not sys.isdtime(strict=True):
+            raise ValueError("closed_loop needs a discrete controller (dt > 0); discretise it first")
+        self.A, self.B, self.C, self.D = (np.asarray(M, float) for M in (sys.A, sys.B, sys.C, sys.D))
+        self.E = np.zeros((self.A.shape[0], self.C.shape[0]))
+        self.dt = float(sys.dt)
+        self.measurements, self.commands = tuple(sys.input_labels), tuple(sys.output_labels)
+        self.name = sys.name

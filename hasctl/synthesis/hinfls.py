@@ -6,7 +6,7 @@ car rides on a rigid strut.  Loop shaping the valve directly (measured outputs b
 acceleration; several weightings tried, ``designs/hinf_ls.py`` keeps the record) gave robust but
 harsh loops, 1.2-4x the passive car's body acceleration.  So the design is a cascade:
 
-1. inner loop: a full-state discrete LQR (:func:`hasctl.synthesis.lqr.lq_design`) with Bryson limits
+1. inner loop: a full-state discrete LQR (:func:`hasctl.synthesis.lq.lq_design`) with Bryson limits
    chosen for road holding (``inner_limits``: more tyre-load and travel margin than the ``lqr``
    design), ``u = -K x + v``;
 2. outer loop: ``v = K_ls(z) [a_body, travel]``, the accelerometer shaped by ``k_acc`` times a
@@ -33,7 +33,7 @@ Examples
 --------
 >>> import hasctl
 >>> plant = hasctl.HydraulicSuspension(hasctl.parameters.upgraded())
->>> K = hinf_ls(plant, dt=1e-3)
+>>> K = hinf_ls_controller(plant, dt=1e-3)
 >>> K.info["eps"] >= 0.25, K.measurements[-2:]
 (True, ('body_acc', 'susp_travel'))
 """
@@ -45,12 +45,12 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from ..controllers import LinearController
-from ..plant.base import Plant
+from .controllers import LinearController
+from ..model.plant import Plant
 from .loopshaping import ncfmargin, ncfsyn
-from .lqr import lq_design
+from .lq import lq_design
 
-__all__ = ["HinfLSSettings", "hinf_ls", "to_w_plane"]
+__all__ = ["HinfLSSettings", "hinf_ls_controller", "to_w_plane"]
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ def _tf(num, den):
     return control.ss(control.tf(num, den))
 
 
-def hinf_ls(plant: Plant, *, dt: float, settings: HinfLSSettings | None = None, name: str = "hinf-ls",
+def hinf_ls_controller(plant: Plant, *, dt: float, settings: HinfLSSettings | None = None, name: str = "hinf-ls",
             loop_points: int = 300) -> LinearController:
     """The cascade of the module docstring as one LinearController (measures the state and ``body_acc``)."""
     s = HinfLSSettings() if settings is None else settings
@@ -165,10 +165,7 @@ def hinf_ls(plant: Plant, *, dt: float, settings: HinfLSSettings | None = None, 
     # physical units: u = u0 + su * (-K x~ + Kd a~),  x~ = (x - x0) / sx,  a~ = a / sa
     su = sm.su[plant.input_index("valve_command")]
     sa = np.array([sm.sy[list(sm.physical.output_labels).index(o)] for o in outer])
-    row = np.zeros((1, len(plant.state_names)))
-    for col, st in enumerate(d.states):
-        k = plant.state_names.index(st)
-        row[0, k] = -K[0, col] * su / sm.sx[k]
+    row = sm.gain_to_physical(-K, states=d.states, command="valve_command")
     nS = len(plant.state_names)
     B = np.hstack([np.zeros((Kd.nstates, nS)), Kd.B / sa[None, :]])
     D = np.hstack([row, Kd.D * su / sa[None, :]])

@@ -1,4 +1,4 @@
-"""Real-time iteration (RTI) for :class:`~hasctl.synthesis.nmpc.NonlinearMPC` (``solver="rti"``).
+"""Real-time iteration (RTI) for :class:`~hasctl.synthesis.nonlinear_mpc.NonlinearMPC` (``solver="rti"``).
 
 One Gauss-Newton SQP step of the multiple-shooting NLP per move (Diehl, Bock & Schlöder, "A real-time
 iteration scheme for nonlinear optimization in optimal feedback control", SIAM J. Control Optim.
@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ..jit import compiled
-from .mpc import _quiet_stdout, kkt_residual
+from .mpc_qp import kkt_residual, quiet_stdout
 
 __all__ = ["RTISolver"]
 
@@ -52,7 +52,7 @@ class RTISolver:
         nz = N + (N - 1)                                       # moves, then slacks of stages 1..N-1
         na = 2 * (N - 1)
         sp_h, sp_a = ca.Sparsity.dense(nz, nz), ca.Sparsity.dense(na, nz)
-        with _quiet_stdout():
+        with quiet_stdout():
             self._qp = ca.conic("rti_qp", "qpoases", {"h": sp_h, "a": sp_a},
                                 {"printLevel": "none", "error_on_fail": False})
 

@@ -1,6 +1,6 @@
 """Weight selection: a Pareto sweep of LQ designs evaluated by spectral RMS on an ISO 8608 road.
 
-Each candidate is a :func:`~hasctl.synthesis.lqr.bryson_lqr` design with limits ``body_acc = 1``
+Each candidate is a :func:`~hasctl.synthesis.lq.bryson_lqr` design with limits ``body_acc = 1``
 (the reference) and ``susp_travel``, ``tyre_force_dyn`` and the command limit from log grids; it is
 evaluated on the discrete linear closed loop (:func:`~hasctl.synthesis.analysis.closed_loop`) by
 :func:`hasctl.metrics.spectral_rms`, as ratios to the passive car.  :func:`choose` takes the design
@@ -16,10 +16,10 @@ import itertools
 
 import numpy as np
 
-from ..metrics import spectral_rms
-from ..plant.base import Plant
+from ..linear.spectral import spectral_rms
+from ..model.plant import Plant
 from .analysis import closed_loop
-from .lqr import bryson_lqr
+from .lq import bryson_lqr
 
 __all__ = ["GRID", "SKYHOOK_GRID", "sweep", "skyhook_sweep", "choose", "RATIO_OUTPUTS"]
 
@@ -68,13 +68,13 @@ SKYHOOK_GRID = {"c_sky": tuple(np.round(np.logspace(2.5, 4.5, 9), 1)),
 def skyhook_sweep(plant: Plant, passive: Plant, *, dt: float = 1e-3, road_class: str = "C",
                   speed: float = 60 / 3.6, grid: dict | None = None) -> list[dict]:
     """Every stable skyhook of the grid with its spectral ratios to ``passive``."""
-    from .skyhook import skyhook
+    from .sky import skyhook_controller
 
     grid = SKYHOOK_GRID if grid is None else grid
     ref = spectral_rms(passive.linearize(), road_class=road_class, speed=speed, outputs=list(RATIO_OUTPUTS))
     out = []
     for c, kf in itertools.product(grid["c_sky"], grid["force_gain"]):
-        K = skyhook(plant, dt=dt, c_sky=float(c), force_gain=float(kf))
+        K = skyhook_controller(plant, dt=dt, c_sky=float(c), force_gain=float(kf))
         try:
             r = spectral_rms(closed_loop(plant, K), road_class=road_class, speed=speed,
                              outputs=list(RATIO_OUTPUTS) + ["valve_command"])

@@ -1,0 +1,112 @@
+"""Operating points: static equilibria (CasADi Newton) and exact linearisation.
+
+An :class:`OperatingPoint` is a state and input at which ``rhs(x, u) = 0``.  :func:`equilibrium`
+solves for it with CasADi's Newton rootfinder in scaled coordinates (each state divided by the
+plant's ``state_scale``), and reports the residual as the Newton step it would still take,
+``max |J^-1 f| / scale``: the state error the residual implies, in units of each state's scale.
+:func:`linearize` returns a ``control.StateSpace`` from exact CasADi Jacobians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import control
+import numpy as np
+
+
+__all__ = ["OperatingPoint", "EquilibriumError", "equilibrium", "linearize"]
+
+
+class EquilibriumError(RuntimeError):
+    """The Newton solve for a static equilibrium did not converge."""
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A static equilibrium: state ``x``, input ``u`` and output ``y`` (numpy arrays).
+
+    ``residual`` is the implied state error ``max |J^-1 f(x, u)| / state_scale`` (round-off is
+    ~1e-12 or below).  The names say what each entry is.
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    residual: float = 0.0
+    plant: str = ""
+    info: dict = field(default_factory=dict, compare=False)
+
+    def state(self, name: str) -> float:
+        """One state by name."""
+        return float(self.x[_index(self.state_names, name, "state")])
+
+    def output(self, name: str) -> float:
+        """One output by name."""
+        return float(self.y[_index(self.output_names, name, "output")])
+
+    def as_dict(self) -> dict:
+        """Plain JSON-ready form."""
+        return {"plant": self.plant, "residual": self.residual,
+                "x": dict(zip(self.state_names, map(float, self.x))),
+                "u": dict(zip(self.input_names, map(float, self.u))),
+                "y": dict(zip(self.output_names, map(float, self.y)))}
+
+
+def _index(names, name, what):
+    try:
+        return names.index(name)
+    except ValueError:
+        raise KeyError(f"unknown {what} {name!r}; known: {', '.join(names)}") from None
+
+
+def equilibrium(plant, u: np.ndarray, x_guess: np.ndarray, *, output: bool = True,
+                tol: float = 1e-12, max_iter: int = 200) -> OperatingPoint:
+    """Solve ``plant.rhs(x, u) = 0`` for ``x`` near ``x_guess`` (CasADi Newton, scaled).
+
+    Raises :class:`EquilibriumError` when Newton does not converge to ``tol`` in scaled units.
+    """
+    n = len(plant.state_names)
+    scale = np.asarray(plant.state_scale, float)
+    rate = np.asarray(plant.rate_scale, float)
+    z = ca.SX.sym("z", n)
+    g = plant.rhs(ca.diag(scale) @ z, ca.DM(u)) / ca.DM(rate)
+    G = ca.Function("g", [z], [g])
+    solver = ca.rootfinder("equilibrium", "newton", G,
+                           {"abstol": tol * 1e-3, "abstolStep": tol, "max_iter": max_iter,
+                            "error_on_fail": False, "show_eval_warnings": False})
+    z0 = np.asarray(x_guess, float) / scale
+    zs = np.asarray(solver(z0)).ravel()
+    x = zs * scale
+    f = np.asarray(plant.rhs(x, u)).ravel()
+    J = np.asarray(plant.jac_x(x, u))
+    try:
+        step = np.linalg.solve(J, f) / scale
+    except np.linalg.LinAlgError:  # singular: the equilibrium is not isolated
+        raise EquilibriumError(f"{plant.name}: Jacobian is singular at the equilibrium") from None
+    residual = float(np.max(np.abs(step)))
+    if not (np.all(np.isfinite(x)) and residual <= 1e-8):      # a NaN residual is no equilibrium
+        raise EquilibriumError(f"{plant.name}: Newton did not converge (implied state error "
+                               f"{residual:.3g} of the state scales, u = {list(np.round(u, 6))})")
+    volumes = getattr(plant, "volumes", None)
+    if volumes is not None and min(float(v) for v in volumes(x[plant.state_names.index("spring_ext")])) <= 0:
+        raise EquilibriumError(f"{plant.name}: the only equilibrium found has the piston through its end stop "
+                               f"(a chamber volume <= 0): the load is beyond what the cylinder can carry")
+    y = np.asarray(plant.output(x, u)).ravel() if output else np.zeros(0)
+    return OperatingPoint(x=x, u=np.asarray(u, float), y=y, state_names=plant.state_names,
+                          input_names=plant.input_names, output_names=plant.output_names if output else (),
+                          residual=residual, plant=plant.name)
+
+
+def linearize(plant, op: OperatingPoint) -> control.StateSpace:
+    """Exact linear model ``(A, B, C, D)`` of ``plant`` at ``op`` as a named ``control.StateSpace``.
+
+    States, inputs and outputs are deviations from ``op`` and carry the plant's names.
+    """
+    A, B, C, D = (np.asarray(M) for M in plant.jacobians(op.x, op.u))
+    return control.ss(A, B, C, D, states=list(plant.state_names), inputs=list(plant.input_names),
+                      outputs=list(plant.output_names), name=plant.name)

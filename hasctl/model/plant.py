@@ -1,0 +1,167 @@
+"""Common machinery of the plants: CasADi Functions, reference equilibrium, outputs, power audit.
+
+A concrete plant defines its names, scales, an initial guess for the equilibrium and ``_model``,
+which returns symbolic derivatives, signals and the power terms of every source, dissipator and
+store.  Everything else (``rhs``, ``output``, ``power``, ``equilibrium``, ``linearize``) is here.
+
+Outputs are deviations from the plant's *reference* equilibrium (zero command, zero road), except
+the ones listed as absolute (pressures, spool position).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import casadi as ca
+import control
+import numpy as np
+
+from .operating import OperatingPoint, equilibrium, linearize
+from .parameters import Parameters
+from .quarter_car import TyreContact
+
+__all__ = ["Plant"]
+
+
+class Plant:
+    """Base class of the nonlinear plants (not instantiated directly)."""
+
+    name: ClassVar[str] = "plant"
+    #: what the plant has, declared (downstream asks these, not the signal names): a hydraulic supply
+    #: (pump, accumulator, relief: ``p_supply``), chambers (``p_a``, ``p_b``) and a spool valve
+    has_supply: ClassVar[bool] = False
+    has_chambers: ClassVar[bool] = False
+    has_valve: ClassVar[bool] = False
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    #: (output name, signal name, is a deviation from the reference equilibrium)
+    _outputs: ClassVar[tuple[tuple[str, str, bool], ...]]
+
+    def __init__(self, params: Parameters, *, tyre_contact: TyreContact = "unilateral", fault=None,
+                 healthy: "Plant | None" = None) -> None:
+        if not isinstance(params, Parameters):
+            raise TypeError(f"params must be hasctl.Parameters, not {type(params).__name__}")
+        self.params = params
+        self.tyre_contact = tyre_contact
+        self.fault = fault
+        if fault is not None and healthy is None:
+            raise ValueError("a faulted plant is built by Plant.faulted(fault) from its healthy plant")
+        n, m = len(self.state_names), len(self.input_names)
+        x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
+        model = self._model(x, u)
+        xdot = model["xdot"]
+        self.rhs = ca.Function("rhs", [x, u], [xdot], ["x", "u"], ["xdot"])
+        self.jac_x = ca.Function("jac_x", [x, u], [ca.jacobian(xdot, x)])
+        self.signal_names = tuple(model["signals"])
+        self.signals = ca.Function("signals", [x, u], [ca.vertcat(*model["signals"].values())],
+                                   ["x", "u"], ["s"])
+        # power audit, W and J
+        self.source_names = tuple(model["sources"])
+        self.dissipator_names = tuple(model["dissipators"])
+        self.store_names = tuple(model["stores"])
+        self.power = ca.Function(
+            "power", [x, u],
+            [ca.vertcat(*model["sources"].values()), ca.vertcat(*model["dissipators"].values()),
+             ca.vertcat(*model["stores"].values())],
+            ["x", "u"], ["sources", "dissipators", "stores"])
+        # reference equilibrium and deviation outputs (a faulted plant keeps its healthy plant's)
+        ref = healthy.reference if healthy is not None else equilibrium(
+            self, self._input_vector({}), self._initial_guess(self._input_vector({})), output=False)
+        s_ref = (healthy._s_ref if healthy is not None else np.asarray(self.signals(ref.x, ref.u)).ravel())
+        self._s_ref = s_ref
+        sig = model["signals"]
+        ys = []
+        for out, key, deviation in self._outputs:
+            ys.append(sig[key] - s_ref[self.signal_names.index(key)] if deviation else sig[key])
+        y = ca.vertcat(*ys)
+        self.output_names = tuple(o for o, _, _ in self._outputs)
+        self.output = ca.Function("output", [x, u], [y], ["x", "u"], ["y"])
+        self._jacobians = ca.Function("jacobians", [x, u],
+                                      [ca.jacobian(xdot, x), ca.jacobian(xdot, u),
+                                       ca.jacobian(y, x), ca.jacobian(y, u)])
+        self.reference = OperatingPoint(
+            x=ref.x, u=ref.u, y=np.asarray(self.output(ref.x, ref.u)).ravel(),
+            state_names=self.state_names, input_names=self.input_names,
+            output_names=self.output_names, residual=ref.residual, plant=self.name)
+
+    # --- to be provided by a plant -------------------------------------------------------------------
+    state_scale: tuple[float, ...]
+    rate_scale: tuple[float, ...]
+
+    def _model(self, x, u) -> dict:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _initial_guess(self, u: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # --- public API ---------------------------------------------------------------------------------
+    @property
+    def body_mass(self) -> float:
+        """The mass the spring carries [kg] (the sprung mass; the hydraulic car adds its piston)."""
+        return self.params.sprung_mass
+
+    def faulted(self, fault) -> "Plant":
+        """The same plant with a plant fault (:class:`hasctl.faults.Fault`) active, for all time; it
+        keeps this plant's reference and output offsets (see :mod:`hasctl.faults`)."""
+        from .faults import Fault
+
+        if not isinstance(fault, Fault) or not fault.is_plant_fault:
+            raise ValueError(f"{fault!r} is not a plant fault (pump-loss, supply-leak, valve-stuck)")
+        if self.fault is not None:
+            raise ValueError(f"the {self.name} plant already has the fault {self.fault}")
+        if not self.has_supply:
+            raise ValueError(f"the {self.name} plant has no hydraulics to fail: {fault.kind} needs the hydraulic plant")
+        return type(self)(self.params, tyre_contact=self.tyre_contact, fault=fault, healthy=self)
+
+    def _input_vector(self, values: dict) -> np.ndarray:
+        unknown = set(values) - set(self.input_names)
+        if unknown:
+            raise ValueError(f"{self.name}: unknown input {sorted(unknown)[0]!r}; "
+                             f"inputs are {', '.join(self.input_names)}")
+        u = np.array([float(values.get(k, 0.0)) for k in self.input_names])
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"{self.name}: inputs must be finite, got {values}")
+        return u
+
+    def equilibrium(self, **inputs: float) -> OperatingPoint:
+        """Static equilibrium under gravity with the given constant inputs (default zero).
+
+        The road must be still (``road_velocity = 0``): a moving road has no equilibrium.
+        """
+        if inputs.get("road_velocity", 0.0) != 0.0:
+            raise ValueError(f"{self.name}: road_velocity must be 0 at an equilibrium, "
+                             f"got {inputs['road_velocity']!r}")
+        u = self._input_vector(inputs)
+        guess = self.reference.x if not inputs else self._initial_guess(u)
+        return equilibrium(self, u, guess)
+
+    def linearize(self, op: OperatingPoint | None = None) -> control.StateSpace:
+        """Exact linear model at ``op`` (default: the reference equilibrium)."""
+        return linearize(self, self.reference if op is None else op)
+
+    def jacobians(self, x, u):
+        """Exact ``(A, B, C, D)`` at ``(x, u)`` as CasADi DMs."""
+        return self._jacobians(x, u)
+
+    def state_index(self, name: str) -> int:
+        """Index of a state by name."""
+        return _find(self.state_names, name, "state", self.name)
+
+    def output_index(self, name: str) -> int:
+        """Index of an output by name."""
+        return _find(self.output_names, name, "output", self.name)
+
+    def input_index(self, name: str) -> int:
+        """Index of an input by name."""
+        return _find(self.input_names, name, "input", self.name)
+
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(params={self.params.name!r}, states={len(self.state_names)}, "
+                f"inputs={self.input_names})")
+
+
+def _find(names, name, what, plant):
+    try:
+        return names.index(name)
+    except ValueError:
+        raise KeyError(f"{plant}: unknown {what} {name!r}; known: {', '.join(names)}") from None

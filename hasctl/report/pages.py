@@ -1,0 +1,38 @@
+"""What every report page shares: the jinja2 environment, atomic writes, page file names, the stamp."""
+
+from __future__ import annotations
+
+import datetime
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from jinja2 import Environment, FileSystemLoader, select_autoescape
+
+__all__ = ["ENV", "write_atomic", "page_file", "stamp"]
+
+ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
+                  autoescape=select_autoescape(["html", "j2"]))
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder (never half-written)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def page_file(name: str) -> str:
+    """A design's page file name: its name with anything but letters, digits, ``-``, ``_`` and ``.`` as ``_``.
+
+    >>> page_file("my lqr/2")
+    'my_lqr_2.html'
+    """
+    return re.sub(r"[^A-Za-z0-9._-]", "_", name).lstrip(".") + ".html"
+
+
+def stamp() -> str:
+    return datetime.datetime.now().strftime("%Y-%m-%d %H:%M")

@@ -1,0 +1,63 @@
+"""The simulator's caches: compiled plant steps, fused loops, output maps and faulted plants.
+
+They are keyed by what a plant *is* (its class, parameters, tyre contact and fault), not by the plant
+object, so every plant built for the same car (a Design builds a fresh one per evaluation) shares one
+compiled step.  Nothing is stored on plant objects.  The cache holds the most recently used
+``maxsize`` cars; :meth:`SimulationCache.clear` empties it.
+
+Examples
+--------
+>>> import hasctl
+>>> a = hasctl.PassiveSuspension(hasctl.parameters.thesis())
+>>> b = hasctl.PassiveSuspension(hasctl.parameters.thesis())
+>>> CACHE.entry(a) is CACHE.entry(b)
+True
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+__all__ = ["SimulationCache", "CACHE", "plant_key"]
+
+
+def plant_key(plant) -> tuple:
+    """What makes two plants the same model: class, parameters, tyre contact, fault."""
+    return (type(plant).__module__, type(plant).__qualname__, plant.params, plant.tyre_contact, plant.fault)
+
+
+class SimulationCache:
+    """Per-car dictionaries of compiled functions, least recently used car evicted beyond ``maxsize``."""
+
+    def __init__(self, maxsize: int = 32) -> None:
+        self.maxsize = int(maxsize)
+        self._cars: OrderedDict = OrderedDict()
+
+    def entry(self, plant) -> dict:
+        """The cache dictionary of ``plant``'s car (created empty on first use)."""
+        key = plant_key(plant)
+        d = self._cars.get(key)
+        if d is None:
+            d = self._cars[key] = {}
+            while len(self._cars) > self.maxsize:
+                self._cars.popitem(last=False)
+        else:
+            self._cars.move_to_end(key)
+        return d
+
+    def faulted(self, plant, fault):
+        """``plant.faulted(fault)``, built once per car and fault."""
+        d = self.entry(plant).setdefault("faulted", {})
+        if fault not in d:
+            d[fault] = plant.faulted(fault)
+        return d[fault]
+
+    def clear(self) -> None:
+        self._cars.clear()
+
+    def __len__(self) -> int:
+        return len(self._cars)
+
+
+#: the simulator's cache (:func:`hasctl.simulate` uses it)
+CACHE = SimulationCache()

@@ -1,0 +1,529 @@
+"""Sampled-data closed loop on the full nonlinear plant.
+
+At each control instant ``t_k = k dt`` the controller receives the measurements it declared (plant
+outputs or states; optional Gaussian noise; optional delay of whole samples), returns its commands,
+and the plant integrates over ``[t_k, t_k+1)`` with the commands and the road velocity held (zero-order
+hold).  Three engines share that definition:
+
+* ``"fused"`` (default for linear controllers and for none): controller, noise, delay and plant
+  step are one CasADi MX loop (``mapaccum`` over 1 s chunks) around the plant step compiled with gcc
+  (:mod:`hasctl.jit`, cached);
+* ``"python"``: any :class:`~hasctl.synthesis.controllers.Controller` (``reset``/``step``) in a Python loop
+  around the same compiled plant step;
+* ``"reference"``: the Python loop with CVODES at rtol 1e-10 per interval (slow; the accuracy
+  reference that ``tests/test_simulate.py`` holds the others to).
+
+The plant step is :func:`hasctl.simulation.integrators.rosenbrock_step` (ROS2, ``substeps`` per interval, one
+Jacobian per interval by default).
+Non-finite states stop the run with :class:`~hasctl.errors.SimulationError` (time and last good
+state); cavitation, end-stop hits, tyre lift-off and valve saturation become warnings in the result.
+
+Examples
+--------
+>>> import hasctl
+>>> from hasctl.roads import bump
+>>> plant = hasctl.PassiveSuspension(hasctl.parameters.thesis())
+>>> res = simulate(plant, None, bump(0.05, speed=10.0, duration=1.5))
+>>> 2.0 < res.metrics["body_acc_peak"] < 6.0
+True
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..synthesis.controllers import ConstantController, Controller, LinearController
+from ..errors import SimulationError
+from .cache import CACHE
+from .integrators import cvodes_step, rosenbrock_step
+from ..jit import LAST, compiled
+from .metrics import time_metrics
+from ..model.plant import Plant
+from .result import SimulationResult
+from ..model.roads import Road
+
+__all__ = ["simulate", "plant_step", "PlantStepper", "ENGINES"]
+
+ENGINES = ("auto", "fused", "python", "reference")
+CHUNK = 1000
+#: ROS2 steps per control interval; one Jacobian per interval (measured: metrics within 0.15 % of
+#: CVODES at rtol 1e-10 on an ISO 8608 class C road at 60 km/h with a saturating LQR)
+SUBSTEPS = 8
+
+
+def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_every: int | None = None,
+               reference: bool = False) -> ca.Function:
+    """The compiled one-interval plant step ``Phi(z, u) -> z+`` (scaled states), cached per car
+    (:mod:`hasctl.simulation.cache`)."""
+    jacobian_every = substeps if jacobian_every is None else jacobian_every
+    cache = CACHE.entry(plant).setdefault("step", {})
+    key = (dt, substeps, jacobian_every, reference)
+    if key not in cache:
+        if reference:
+            cache[key] = (cvodes_step(plant, dt=dt), {"compile_s": 0.0, "cache_hit": True})
+        else:
+            fun = compiled(rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every))
+            cache[key] = (fun, dict(LAST))
+    return cache[key]
+
+
+class PlantStepper:
+    """The plant in the loop's protocol: ``reset(x0)``, then ``step(u) -> x`` over one interval ``dt``.
+
+    ``u`` holds the plant's inputs in the order of ``plant.input_names`` (commands, then the road
+    velocity); the step is the compiled :func:`plant_step` (or CVODES with ``reference=True``).
+
+    Examples
+    --------
+    >>> import hasctl
+    >>> plant = hasctl.PassiveSuspension(hasctl.parameters.thesis())
+    >>> s = PlantStepper(plant, dt=1e-3)
+    >>> s.reset()
+    >>> bool(abs(s.step([0.0])[0] - plant.reference.x[0]) < 1e-12)      # at rest on a flat road
+    True
+    """
+
+    def __init__(self, plant: Plant, *, dt: float, substeps: int = SUBSTEPS, reference: bool = False) -> None:
+        self.plant, self.dt = plant, dt
+        self._step, self.info = plant_step(plant, dt=dt, substeps=substeps, reference=reference)
+        self._scale = np.asarray(plant.state_scale, float)
+        self.reset()
+
+    def reset(self, x0=None) -> None:
+        x0 = self.plant.reference.x if x0 is None else np.asarray(x0, float)
+        self._z = x0 / self._scale
+
+    def step(self, u) -> np.ndarray:
+        try:
+            self._z = np.asarray(self._step(self._z, np.asarray(u, float))).ravel()
+        except RuntimeError as exc:
+            raise SimulationError(f"integrator failed on the {self.plant.name} plant: "
+                                  f"{str(exc).splitlines()[-1][:160]}", time=float("nan"),
+                                  state=self._z * self._scale) from None
+        return self._z * self._scale
+
+
+def _measurement_function(plant: Plant, names: tuple[str, ...]) -> ca.Function:
+    x = ca.MX.sym("x", len(plant.state_names))
+    u = ca.MX.sym("u", len(plant.input_names))
+    y = plant.output(x, u)
+    parts = []
+    for n in names:
+        if n in plant.output_names:
+            parts.append(y[plant.output_names.index(n)])
+        elif n in plant.state_names:
+            parts.append(x[plant.state_names.index(n)])
+        else:
+            raise ValueError(f"controller measures {n!r}, which is neither an output nor a state of the "
+                             f"{plant.name} plant (outputs: {', '.join(plant.output_names)})")
+    return ca.Function("measure", [x, u], [ca.vertcat(*parts) if parts else ca.MX(0, 1)])
+
+
+def _check_inputs(plant: Plant, controller, road: Road, delay: float):
+    commands = tuple(n for n in plant.input_names if n != "road_velocity")
+    if controller is None:
+        if commands:
+            raise ValueError(f"the {plant.name} plant has commands {commands}: give a controller "
+                             f"(e.g. ConstantController for a fixed valve)")
+    else:
+        if tuple(controller.commands) != commands:
+            raise ValueError(f"controller {controller.name!r} commands {tuple(controller.commands)}, but the "
+                             f"{plant.name} plant's commands are {commands}")
+        if not math.isclose(controller.dt, road.dt, rel_tol=1e-9):
+            raise ValueError(f"controller dt {controller.dt:g} s differs from the road's sample time "
+                             f"{road.dt:g} s: build the road with dt = {controller.dt:g}")
+    d = delay / road.dt
+    if not (delay >= 0 and abs(d - round(d)) < 1e-9):
+        raise ValueError(f"delay {delay!r} s must be a non-negative multiple of dt = {road.dt:g} s")
+    return commands, int(round(d))
+
+
+def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None, noise: dict | None = None,
+             delay: float = 0.0, seed: int = 0, engine: str = "auto", substeps: int | None = None,
+             jacobian_every: int | None = None, progress: bool | None = None,
+             travel_limit: float | None = None, fault=None, name: str = "") -> SimulationResult:
+    """Close ``controller`` around ``plant`` on ``road``; return a :class:`~hasctl.simulation.result.SimulationResult`.
+
+    Parameters
+    ----------
+    plant : Plant
+        The nonlinear plant (``HydraulicSuspension``, ``PassiveSuspension``, ...).
+    controller : Controller or None
+        ``None`` for a plant without commands (the passive car).
+    road : Road
+        Its grid sets the control interval ``dt`` and the duration.
+    x0 : array, optional
+        Initial state (default: the plant's reference equilibrium).
+    noise : dict, optional
+        Standard deviation of white measurement noise per measured signal name (SI).
+    delay : float
+        Measurement delay [s], a multiple of ``dt``.
+    seed : int
+        Seed of the noise.
+    engine : {"auto", "fused", "python", "reference"}
+    substeps : int, optional
+        ROS2 steps per control interval (fused and python engines); default the controller's
+        ``info["substeps"]`` if it states one (the LQG does), else :data:`SUBSTEPS`.
+    jacobian_every : int, optional
+        Substeps sharing one Jacobian (default: all of an interval's).
+    progress : bool, optional
+        tqdm bar on stderr (default: when stderr is a terminal and the run is longer than 5 s).
+    travel_limit : float, optional
+        Travel [m] counted by ``time_above_travel_limit`` (default: from the equilibrium to the nearer
+        end of the cylinder's stroke).
+    fault : hasctl.faults.Fault or str, optional
+        A fault from its time on (``"pump-loss@2"``, ...; :mod:`hasctl.faults`).  Plant faults switch
+        to the faulted plant at the first sample at or after the fault time; a sensor dropout freezes
+        the named measurement there (it runs on the python engine).
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
+    if substeps is None:
+        substeps = int(getattr(controller, "info", {}).get("substeps", SUBSTEPS))
+    commands, d = _check_inputs(plant, controller, road, delay)
+    lin = controller.as_linear() if isinstance(controller, ConstantController) else controller
+    if engine == "auto":
+        engine = "fused" if (lin is None or isinstance(lin, LinearController)) else "python"
+    if engine == "fused" and not (lin is None or isinstance(lin, LinearController)):
+        raise ValueError(f"the fused engine needs a LinearController, not {type(controller).__name__}")
+    measurements = tuple(controller.measurements) if controller is not None else ()
+    fault, k_fault, plant2, dropout = _fault_setup(fault, plant, measurements, road)
+    if dropout is not None and engine == "fused":      # the frozen sensor is held in the Python loop
+        engine = "python"
+    noise = dict(noise or {})
+    for k, v in noise.items():
+        if k not in measurements:
+            raise ValueError(f"noise on {k!r}, which controller {getattr(controller, 'name', None)!r} does not "
+                             f"measure (it measures {', '.join(measurements) or 'nothing'})")
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
+    n, N = len(plant.state_names), len(road.t) - 1
+    x0 = plant.reference.x if x0 is None else np.asarray(x0, float)
+    if x0.shape != (n,):
+        raise ValueError(f"x0 must have {n} entries for the {plant.name} plant")
+    sigma = np.array([noise.get(k, 0.0) for k in measurements])
+    eta = np.zeros((N, len(measurements)))
+    noisy = np.flatnonzero(sigma > 0)      # draws for the noisy signals only: a noise-free extra
+    eta[:, noisy] = np.random.default_rng(seed).standard_normal((N, len(noisy))) * sigma[noisy]   # one changes none
+    if progress is None:
+        progress = sys.stderr.isatty() and road.duration > 5.0
+    t0 = time.perf_counter()
+    step_fun, jit_info = plant_step(plant, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
+                                    reference=engine == "reference")
+    step_key = (road.dt, substeps, jacobian_every, engine == "reference")
+    t_build = time.perf_counter() - t0
+    if plant2 is not None:
+        plant_step(plant2, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
+                   reference=engine == "reference")
+        t_build = time.perf_counter() - t0
+    if engine == "fused":
+        x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress,
+                            switch=(k_fault, plant2))
+    else:
+        meas = _measurement_function(plant, measurements)
+        steppers = [PlantStepper(p_, dt=road.dt, substeps=substeps, reference=engine == "reference")
+                    for p_ in ((plant,) if plant2 is None else (plant, plant2))]
+        x, cmd = _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress,
+                             k_fault=k_fault, dropout=dropout)
+    wall = time.perf_counter() - t0 - t_build
+    info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
+            "jacobian_every": (jacobian_every or substeps) if engine != "reference" else None,
+            "wall_s": wall, "build_s": t_build, "compile_s": jit_info.get("compile_s", 0.0),
+            "cache_hit": jit_info.get("cache_hit"), "jit": jit_info.get("path", jit_info.get("reason")),
+            "realtime_factor": road.duration / wall if wall > 0 else math.inf, "seed": seed,
+            "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed,
+            "fault": str(fault) if fault is not None else None,
+            "fault_time": float(road.t[k_fault]) if fault is not None else None}
+    if dropout is not None:
+        info["fault_target"] = measurements[dropout]
+    if controller is not None and "tripped_at" in getattr(controller, "info", {}):
+        info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
+    return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name,
+                   switch=(k_fault, plant2))
+
+
+def _fault_setup(fault, plant, measurements, road):
+    """``(fault, first faulted sample, faulted plant or None, index of the frozen measurement or None)``."""
+    if fault is None:
+        return None, len(road.t), None, None
+    from ..model.faults import Fault, parse_fault
+
+    fault = parse_fault(fault) if isinstance(fault, str) else fault
+    if not isinstance(fault, Fault):
+        raise ValueError(f"fault must be a hasctl.faults.Fault or a spelling like 'pump-loss@2', not {fault!r}")
+    if fault.time > road.duration:
+        raise ValueError(f"fault time {fault.time:g} s is after the end of the run ({road.duration:g} s)")
+    k = int(math.ceil(fault.time / road.dt - 1e-9))
+    if fault.is_plant_fault:
+        return fault, k, CACHE.faulted(plant, fault), None
+    if not measurements:
+        raise ValueError("sensor-dropout: the design measures nothing, so no sensor can drop out")
+    target = fault.target or measurements[0]
+    if target not in measurements:
+        raise ValueError(f"sensor-dropout: {target!r} is not measured by the controller "
+                         f"(it measures {', '.join(measurements)})")
+    return fault, k, None, measurements.index(target)
+
+
+def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None):
+    """The closed-loop step as one MX Function, the controller's matrices a parameter vector.
+
+    Cached per car and structure (dimensions, measured names, delay, supply-monitor input), with
+    its chunked ``mapaccum``s, so a new controller of the same shape reuses everything.  The loop state
+    is ``(z, xi, u_prev, delay line, below-count, tripped)``; the second output is the tripped flag.
+    """
+    cache = CACHE.entry(plant).setdefault("loop", {})
+    key = (step_key, measurements, nk, nu, d, monitor)
+    if key in cache:
+        return cache[key]
+    n, nm = len(plant.state_names), len(measurements)
+    meas = _measurement_function(plant, measurements)
+    scale = ca.DM(plant.state_scale)
+    z, xi, up, buf = ca.MX.sym("z", n), ca.MX.sym("xi", nk), ca.MX.sym("u_prev", nu), ca.MX.sym("buf", nm * d)
+    mon = ca.MX.sym("mon", 2)
+    v, e = ca.MX.sym("v"), ca.MX.sym("e", nm)
+    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2, 3]
+    P = ca.MX.sym("P", sum(sizes))
+    A, B, C, D, E, m0, u0, lim, mp = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
+    A, B, C, D, E = (ca.reshape(M, r, c) for M, r, c in ((A, nk, nk), (B, nk, nm), (C, nu, nk), (D, nu, nm),
+                                                         (E, nk, nu)))
+    mon_next, trip = mon, ca.MX(0)
+    if nu:
+        m_now = meas(scale * z, ca.vertcat(up, v)) + e
+        m_used, buf_next = (buf[:nm], ca.vertcat(buf[nm:], m_now)) if d else (m_now, buf)
+        dm = m_used - m0
+        u = ca.fmin(ca.fmax(u0 + ca.mtimes(C, xi) + ca.mtimes(D, dm), lim[0]), lim[1])
+        xi_next = ca.mtimes(A, xi) + ca.mtimes(B, dm) + ca.mtimes(E, u - u0)
+        if monitor is not None:           # the LinearController's supply monitor, as in its step()
+            below = ca.if_else(mon[1] > 0.5, mon[0], ca.if_else(m_used[monitor] < mp[0], mon[0] + 1, 0))
+            trip = ca.if_else(ca.logic_or(mon[1] > 0.5, below >= mp[1] - 0.5), 1, 0)
+            u = ca.if_else(trip > 0.5, mp[2] * ca.DM.ones(nu), u)
+            mon_next = ca.vertcat(below, trip)
+    else:
+        u, xi_next, buf_next = ca.MX(0, 1), xi, buf
+    z_next = step_fun(z, ca.vertcat(u, v))
+    loop = ca.Function("loop", [ca.vertcat(z, xi, up, buf, mon), v, e, P],
+                       [ca.vertcat(z_next, xi_next, u, buf_next, mon_next), ca.vertcat(u, trip)])
+    cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
+    return cache[key]
+
+
+def _pack(lin) -> np.ndarray:
+    if lin is None:
+        return np.zeros(5)
+    mp = [lin.monitor[1], lin.monitor[2], lin.monitor[3]] if getattr(lin, "monitor", None) else [0.0, 0.0, 0.0]
+    return np.concatenate([lin.A.ravel(order="F"), lin.B.ravel(order="F"), lin.C.ravel(order="F"),
+                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper],
+                           mp])
+
+
+def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch=(None, None)):
+    n, N = len(plant.state_names), len(road.t) - 1
+    measurements = tuple(lin.measurements) if lin is not None else ()
+    nm, nu = len(measurements), len(commands)
+    nk = lin.nstates if lin is not None else 0
+    monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
+    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor)
+    k_fault, plant2 = switch
+    if plant2 is not None:
+        step2, _ = plant_step(plant2, dt=step_key[0], substeps=step_key[1], jacobian_every=step_key[2],
+                              reference=step_key[3])
+        fused2 = _fused_loop(plant2, step2, step_key, measurements, nk, nu, d, monitor)
+    P = _pack(lin)
+    s = np.concatenate([x0 / np.asarray(plant.state_scale), np.zeros(nk), lin.u0 if lin is not None else [],
+                        np.zeros(nm * d), np.zeros(2)])
+    if lin is not None and d:
+        s[n + nk + nu:n + nk + nu + nm * d] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
+    X = np.empty((N + 1, n))
+    X[0] = x0
+    U = np.empty((N, nu))
+    tripped = None
+    bar = _bar(progress, N)
+    scale = np.asarray(plant.state_scale)
+    starts = sorted(set(range(0, N, CHUNK)) | ({k_fault} if plant2 is not None and k_fault < N else set()))
+    for i0, k0 in enumerate(starts):
+        L = (starts[i0 + 1] if i0 + 1 < len(starts) else N) - k0
+        loop = fused2 if plant2 is not None and k0 >= k_fault else fused
+        if L not in loop["chunks"]:
+            loop["chunks"][L] = loop["loop"].mapaccum(L)
+        S, Uc = loop["chunks"][L](s, road.velocity[None, k0:k0 + L], eta[k0:k0 + L].T if nm else np.zeros((0, L)), P)
+        S, Uc = np.asarray(S), np.asarray(Uc)
+        bad = ~np.all(np.isfinite(S), axis=0)
+        Xc = S[:n].T * scale
+        if bad.any():
+            j = int(np.argmax(bad))
+            raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k0 + j + 1]),
+                                  state=Xc[j - 1] if j else X[k0])
+        X[k0 + 1:k0 + L + 1] = Xc
+        U[k0:k0 + L] = Uc[:nu].T
+        if tripped is None and monitor is not None and np.any(Uc[nu] > 0.5):
+            tripped = float(road.t[k0 + int(np.argmax(Uc[nu] > 0.5))])
+        s = S[:, -1]
+        bar.update(L)
+    bar.close()
+    if monitor is not None:
+        lin.info["tripped_at"] = tripped
+    return X, U
+
+
+def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress, *, k_fault=None,
+                dropout=None):
+    n, N = len(plant.state_names), len(road.t) - 1
+    nu = len(commands)
+    X = np.empty((N + 1, n))
+    X[0] = x0
+    U = np.empty((N, nu))
+    u_prev = np.asarray(getattr(controller, "u0", np.zeros(nu)), float).reshape(nu)
+    if controller is not None:
+        controller.reset()
+        if getattr(controller, "wants_road", False):     # a preview controller sees the road ahead
+            controller.set_road(road)
+    line = []
+    if d:
+        m0 = np.asarray(meas(x0, np.r_[u_prev, 0.0])).ravel()
+        line = [m0.copy() for _ in range(d)]
+    stepper = steppers[0]
+    stepper.reset(x0)
+    bar = _bar(progress, N)
+    frozen = None
+    for k in range(N):
+        xk = X[k]
+        if len(steppers) > 1 and k == k_fault:
+            stepper = steppers[1]
+            stepper.reset(xk)
+        if controller is not None:
+            m_now = np.asarray(meas(xk, np.r_[u_prev, road.velocity[k]])).ravel() + eta[k]
+            if dropout is not None and k >= k_fault:
+                frozen = m_now[dropout] if frozen is None else frozen
+                m_now[dropout] = frozen
+            if d:
+                line.append(m_now)
+                m_used = line.pop(0)
+            else:
+                m_used = m_now
+            u = np.asarray(controller.step(float(road.t[k]), m_used), float).reshape(nu)
+            if not np.all(np.isfinite(u)):
+                raise SimulationError(f"controller {controller.name!r} returned a non-finite command {u.tolist()}",
+                                      time=float(road.t[k]), state=xk)
+        else:
+            u = np.zeros(0)
+        try:
+            x_next = stepper.step(np.r_[u, road.velocity[k]])
+        except SimulationError as exc:
+            raise SimulationError(str(exc).split(" (t = ")[0], time=float(road.t[k]), state=xk) from None
+        if not np.all(np.isfinite(x_next)):
+            raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]),
+                                  state=xk)
+        X[k + 1] = x_next
+        U[k] = u
+        u_prev = u
+        if k % CHUNK == CHUNK - 1:
+            bar.update(CHUNK)
+    bar.close()
+    return X, U
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def _bar(progress: bool, total: int):
+    if not progress:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", file=sys.stderr, leave=False, desc="simulate")
+
+
+def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
+            switch=(None, None)) -> SimulationResult:
+    N = len(road.t) - 1
+    U_full = np.vstack([U, U[-1:]]) if len(commands) else np.zeros((N + 1, 0))
+    u_in = np.column_stack([U_full, road.velocity])
+    k_fault, plant2 = switch
+    if plant2 is None or k_fault > N:
+        YS = np.asarray(_post_map(plant, N + 1)(X.T, u_in.T)).T
+    else:       # the faulted plant's signals (pump flow, spool, leak) from the fault on
+        k = k_fault
+        parts = [np.asarray(_post_map(plant, k)(X[:k].T, u_in[:k].T)).T] if k else []
+        parts.append(np.asarray(_post_map(plant2, N + 1 - k)(X[k:].T, u_in[k:].T)).T)
+        YS = np.vstack(parts)
+    Y, S = YS[:, :len(plant.output_names)], YS[:, len(plant.output_names):]
+    sig = {k: S[:, i] for i, k in enumerate(plant.signal_names)}
+    sig.update({k: Y[:, i] for i, k in enumerate(plant.output_names)})
+    p = plant.params
+    static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
+    if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
+        offset = plant.reference.x[plant.state_index("spring_ext")] - p.cylinder_reference_extension
+        travel_limit = 0.5 * p.stroke - abs(offset)
+    limit = travel_limit
+    info["travel_limit"] = limit
+    metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
+                           commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
+    warnings = _warnings(plant, road, sig, metrics, limit)
+    cinfo = getattr(controller, "info", None) or {}
+    if cinfo.get("solves"):                     # an optimising controller: its fallbacks are the user's business
+        info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
+                    mpc_kkt_max=float(cinfo.get("kkt_max", 0.0)))
+        times = cinfo.get("solve_times") or []
+        if times:
+            info["mpc_solve_median_s"] = float(np.median(times))
+        if cinfo.get("fallbacks"):
+            warnings.append(f"MPC fell back to the LQR move in {cinfo['fallbacks']} of {cinfo['solves']} solves "
+                            f"(solver failure, KKT residual above tolerance or time budget exceeded)")
+    if info.get("fault"):
+        trip = info.get("supply_monitor_tripped_at")
+        warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"
+                        + (f"; the supply monitor put the valve in its safe state at t = {trip:.3f} s" if trip is not None
+                           else ""))
+    return SimulationResult(t=road.t.copy(), x=X, u=u_in, y=Y, state_names=plant.state_names,
+                            input_names=plant.input_names, output_names=plant.output_names, metrics=metrics,
+                            warnings=warnings, info=info, design=name or getattr(controller, "name", plant.name),
+                            road=road, signals=sig)
+
+
+def _post_map(plant, n: int) -> ca.Function:
+    """Outputs and signals at ``n`` samples: one compiled Function, mapped, cached per car."""
+    cache = CACHE.entry(plant).setdefault("post", {})
+    if "post" not in cache:
+        x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
+        cache["post"] = compiled(ca.Function("post_" + plant.name.replace("-", "_"), [x, u],
+                                             [ca.vertcat(plant.output(x, u), plant.signals(x, u))]))
+    if n not in cache:
+        cache[n] = cache["post"].map(n)
+    return cache[n]
+
+
+def _warnings(plant, road, sig, metrics, limit) -> list[str]:
+    p = plant.params
+    out = []
+    if plant.has_chambers:
+        low = [(float(road.t[int(np.argmax(sig[k] < p.vapour_pressure))]), k)
+               for k in ("p_a", "p_b", "p_port_a", "p_port_b") if np.min(sig[k]) < p.vapour_pressure]
+        if low:
+            where = ", ".join(f"{k} at t = {t:.3f} s" for t, k in sorted(low))
+            out.append(f"cavitation: below the vapour pressure ({p.vapour_pressure / 1e3:g} kPa): {where}; "
+                       f"the model has no cavitation, results after it are not physical")
+        ps = sig["p_supply"]
+        if np.min(ps) - p.return_pressure < 0.5 * p.relief_cracking_pressure:
+            out.append(f"supply pressure fell to {np.min(ps) / 1e6:.2f} MPa (relief setting "
+                       f"{p.relief_cracking_pressure / 1e6:.2f} MPa): the pump cannot keep up")
+        if metrics["spool_saturation_fraction"] > 0.05:
+            out.append(f"valve command saturated {100 * metrics['spool_saturation_fraction']:.1f} % of the time")
+    if np.any(sig["stop_force"] != 0.0):
+        k = int(np.argmax(sig["stop_force"] != 0.0))
+        out.append(f"travel stop hit at t = {road.t[k]:.3f} s (peak stop force {np.max(np.abs(sig['stop_force'])):.0f} N)")
+    if metrics["tyre_liftoff_fraction"] > 0:
+        out.append(f"tyre lost contact {100 * metrics['tyre_liftoff_fraction']:.2f} % of the time")
+    if metrics["time_above_travel_limit"] > 0:
+        out.append(f"suspension travel above {limit * 1e3:.0f} mm for {metrics['time_above_travel_limit']:.3f} s")
+    return out

@@ -1,0 +1,72 @@
+"""Fixed-step stiff integration of a plant over one control interval, as a CasADi Function.
+
+The closed loop holds the inputs over each control interval (zero-order hold), so one interval is
+an autonomous stiff ODE.  :func:`rosenbrock_step` integrates it with ``substeps`` steps of the
+L-stable two-stage Rosenbrock method ROS2 (Verwer, Spee, Blom & Hundsdorfer, SIAM J. Sci. Comput.
+20(4), 1999), ``gamma = 1 + 1/sqrt(2)``::
+
+    (I - gamma h J) k1 = f(z)
+    (I - gamma h J) k2 = f(z + h k1) - 2 k1
+    z+ = z + h (3/2 k1 + 1/2 k2)
+
+with the exact Jacobian J from CasADi.  It is linearly implicit (no Newton iterations), second
+order, and its cost is fixed, so the loop compiles to straight-line C.  ROS2 keeps order two for any
+J (a W-method), so the substeps of one control interval can share one Jacobian and one 12x12
+factorisation (``jacobian_every``).  States are scaled (divided by the plant's ``state_scale``).
+The stiff supply node (-1.2e4 1/s) and the 610 Hz line modes are damped, not resolved, at a 0.125 ms
+substep; the metrics stay within 0.5 % of a CVODES run at rtol 1e-10 (``tests/test_simulate.py``).
+
+:func:`cvodes_step` is the reference: CVODES (BDF, variable step) over one interval at a tight
+tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from ..model.plant import Plant
+
+__all__ = ["GAMMA", "rosenbrock_step", "cvodes_step"]
+
+GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+
+def rosenbrock_step(plant: Plant, *, dt: float, substeps: int = 4, jacobian_every: int = 1) -> ca.Function:
+    """``Phi(z, u) -> z+``: ``substeps`` ROS2 steps over ``dt`` with the input ``u`` held (scaled z).
+
+    ``jacobian_every``: substeps that share one Jacobian and factorisation (ROS2 is a W-method,
+    second order for any J; reuse trades accuracy for speed).
+    """
+    if not (isinstance(substeps, int) and substeps >= 1):
+        raise ValueError(f"substeps: {substeps!r} must be a positive integer")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: {dt!r} s must be positive and finite")
+    n, m = len(plant.state_names), len(plant.input_names)
+    scale = ca.DM(plant.state_scale)
+    z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
+    f = ca.Function("f", [z, u], [plant.rhs(scale * z, u) / scale])
+    jac = ca.Function("J", [z, u], [ca.jacobian(f(z, u), z)])
+    h = dt / substeps
+    zk = z
+    eye = ca.DM.eye(n)
+    for i in range(substeps):
+        if i % jacobian_every == 0:
+            w_inv = ca.inv(eye - GAMMA * h * jac(zk, u))
+        k1 = w_inv @ f(zk, u)
+        k2 = w_inv @ (f(zk + h * k1, u) - 2.0 * k1)
+        zk = zk + h * (1.5 * k1 + 0.5 * k2)
+    return ca.Function("plant_step", [z, u], [zk], ["z", "u"], ["z_next"])
+
+
+def cvodes_step(plant: Plant, *, dt: float, rtol: float = 1e-10, atol: float = 1e-12) -> ca.Function:
+    """``Phi(z, u) -> z+`` by CVODES at a tight tolerance (the accuracy reference; scaled z)."""
+    n, m = len(plant.state_names), len(plant.input_names)
+    scale = ca.DM(plant.state_scale)
+    z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
+    F = ca.integrator("reference_step", "cvodes", {"x": z, "p": u, "ode": plant.rhs(scale * z, u) / scale},
+                      0.0, dt, {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+    zs, us = ca.MX.sym("z", n), ca.MX.sym("u", m)
+    return ca.Function("plant_step", [zs, us], [F(x0=zs, p=us)["xf"]], ["z", "u"], ["z_next"])
+

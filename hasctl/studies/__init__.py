@@ -1,0 +1,1 @@
+"""Studies over designs: evaluation against passive, acceptance, faults, sweeps, robustness, selection, bench, seed."""

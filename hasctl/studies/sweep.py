@@ -1,0 +1,362 @@
+"""Robustness sweeps: many nonlinear closed-loop runs over parameter spread x designs.
+
+A sweep is a table of cases.  Each case perturbs the car (multipliers of :class:`~hasctl.parameters.
+Parameters` fields: sprung mass, bulk modulus, piston clearance (leakage), relief pressure, ...) and the
+road (ISO 8608 class, speed, seed) and runs one design on it; the controller is the design built for
+the *nominal* parameters (a robustness sweep asks what a fixed controller does on a spread of cars).
+Each run is :func:`hasctl.evaluate` (the design and the passive car on the same perturbed car and road),
+so that every row carries the ratios the acceptance criterion uses (``acceptance``, default
+``hinf-ls`` of :data:`hasctl.ACCEPTANCE`).  Designs are :class:`~hasctl.Design` values, the catalogue's or
+a user's own; they reach the worker processes once each (pickled; a catalogue design or one loaded from a
+script is rebuilt there by name).
+
+Cases come from a grid (every ``--vary FIELD=V1,V2,..`` list crossed) or Monte Carlo (``--vary
+FIELD=LO:HI`` uniform multipliers, ``samples`` draws from ``seed``).  Execution: a local process pool
+(default), or Dask distributed when a scheduler address is given.  Every finished case is appended to
+``results.csv`` at once (failed runs with their error), so an interrupted sweep resumes where it
+stopped (``resume=True`` skips the case ids already there); ``results.npz`` holds the same table.
+Plant steps run in CasADi's VM in the workers (``HASCTL_JIT=off``): every perturbed car would
+otherwise compile its own step (2 s of gcc for a 0.4 s run).
+
+Examples
+--------
+>>> import hasctl
+>>> d = hasctl.registry.design("passive", hasctl.parameters.thesis())
+>>> spec = SweepSpec(designs=(d,), vary={"sprung_mass": (0.8, 1.2)}, samples=3, duration=1.0)
+>>> [round(c["sprung_mass"], 3) for c in cases(spec)]
+[1.055, 0.908, 0.816]
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import os
+import time
+import traceback
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..synthesis.design import Design, picklable
+from .acceptance import ACCEPTANCE
+from .evaluate import evaluate
+from .robustness import perturbed
+
+__all__ = ["SweepSpec", "cases", "run_case", "run_sweep", "parse_vary", "summarise", "num"]
+
+METRICS = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel", "body_acc_peak", "susp_travel_peak")
+ROAD_KEYS = ("road_class", "speed_kmh", "road_seed")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to sweep.  ``vary`` maps a Parameters field (or ``speed_kmh``) to a ``(lo, hi)`` range of
+    multipliers (Monte Carlo) or a list of multipliers (grid); road classes, speeds and road seeds are
+    crossed with every case (grid) or drawn (Monte Carlo)."""
+
+    designs: tuple = ()
+    vary: dict = field(default_factory=dict)
+    road_classes: tuple = ("C",)
+    speeds_kmh: tuple = (60.0,)
+    road_seeds: tuple = (1,)
+    samples: int = 20
+    seed: int = 0
+    duration: float = 10.0
+    #: the acceptance criterion a row's ``meets`` checks (:data:`hasctl.ACCEPTANCE`)
+    acceptance: str = "hinf-ls"
+
+    def __post_init__(self):
+        import dataclasses
+
+        from ..model.parameters import Parameters
+
+        object.__setattr__(self, "designs", tuple(self.designs))
+        if not self.designs:
+            raise ValueError("sweep: give at least one design")
+        for d in self.designs:
+            if not isinstance(d, (Design, _Named)):
+                raise ValueError(f"sweep: designs must be hasctl.Design values, not {type(d).__name__} "
+                                 f"(hasctl.sweep builds catalogue names)")
+        names = [d.name for d in self.designs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"sweep: two designs share a name: {', '.join(names)}")
+        if self.acceptance not in ACCEPTANCE:
+            raise ValueError(f"sweep: unknown acceptance criterion {self.acceptance!r}; "
+                             f"criteria: {', '.join(ACCEPTANCE)}")
+        fields = {f.name for f in dataclasses.fields(Parameters)}
+        for k, v in self.vary.items():
+            if k not in fields:
+                raise ValueError(f"sweep: {k!r} is not a Parameters field (e.g. sprung_mass, oil_bulk_modulus, "
+                                 f"piston_clearance, relief_cracking_pressure)")
+            vals = list(v)
+            if not vals or not all(isinstance(x, (int, float)) and math.isfinite(x) and x > 0 for x in vals):
+                raise ValueError(f"sweep: {k!r} needs positive finite multipliers, got {v!r}")
+        for c in self.road_classes:
+            if c not in "ABCDEFGH" or len(c) != 1:
+                raise ValueError(f"sweep: road class {c!r} is not one of A..H")
+        if not all(math.isfinite(s) and s > 0 for s in self.speeds_kmh):
+            raise ValueError(f"sweep: speeds {self.speeds_kmh!r} must be positive")
+        if not (isinstance(self.samples, int) and self.samples >= 1):
+            raise ValueError(f"sweep: samples {self.samples!r} must be a positive integer")
+        if not (math.isfinite(self.duration) and 0 < self.duration <= 600):
+            raise ValueError(f"sweep: duration {self.duration!r} s must be in (0, 600]")
+
+    @property
+    def limits(self) -> dict[str, float]:
+        """metric -> bound of the sweep's acceptance criterion."""
+        return {lim.metric: lim.bound for lim in ACCEPTANCE[self.acceptance].limits}
+
+    @property
+    def design_names(self) -> tuple[str, ...]:
+        return tuple(d.name for d in self.designs)
+
+    def __getstate__(self):
+        # the designs travel once per worker (run_sweep's initializer), not with every case
+        state = dict(self.__dict__)
+        state["designs"] = tuple(_Named(d.name) for d in self.designs)
+        return state
+
+    def __setstate__(self, state):
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+
+    @property
+    def monte_carlo(self) -> bool:
+        return any(isinstance(v, tuple) and len(v) == 2 for v in self.vary.values())
+
+
+def parse_vary(items) -> dict:
+    """``["sprung_mass=0.7:1.3", "oil_bulk_modulus=0.5,1"]`` -> ``{"sprung_mass": (0.7, 1.3),
+    "oil_bulk_modulus": [0.5, 1.0]}``; ValueError with the item on bad input."""
+    out = {}
+    for item in items or ():
+        name, sep, val = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--vary {item!r}: expected FIELD=LO:HI or FIELD=V1,V2,...")
+        try:
+            if ":" in val:
+                lo, hi = (float(x) for x in val.split(":"))
+                if not lo < hi:
+                    raise ValueError
+                out[name.strip()] = (lo, hi)
+            else:
+                out[name.strip()] = [float(x) for x in val.split(",")]
+        except ValueError:
+            raise ValueError(f"--vary {item!r}: {val!r} is not LO:HI (LO < HI) or a list of numbers") from None
+    return out
+
+
+def cases(spec: SweepSpec) -> list[dict]:
+    """The sweep's cases: each a dict of multipliers, road keys, ``design`` and a stable ``case`` id."""
+    rng = np.random.default_rng(spec.seed)
+    out = []
+    if spec.monte_carlo:
+        for i in range(spec.samples):
+            c = {}
+            for k, v in spec.vary.items():
+                c[k] = float(rng.uniform(*v)) if isinstance(v, tuple) and len(v) == 2 else float(rng.choice(v))
+            c["road_class"] = str(rng.choice(list(spec.road_classes)))
+            c["speed_kmh"] = float(rng.choice(list(spec.speeds_kmh)))
+            c["road_seed"] = int(rng.choice(list(spec.road_seeds)))
+            out.append(c)
+    else:
+        keys = list(spec.vary)
+        for combo in itertools.product(*(spec.vary[k] for k in keys), spec.road_classes, spec.speeds_kmh,
+                                       spec.road_seeds):
+            c = dict(zip(keys, (float(x) for x in combo[:len(keys)])))
+            c.update(road_class=combo[-3], speed_kmh=float(combo[-2]), road_seed=int(combo[-1]))
+            out.append(c)
+    rows = []
+    for i, c in enumerate(out):
+        for d in spec.design_names:
+            rows.append(dict(c, design=d, case=f"{d}/{i}"))
+    return rows
+
+
+@dataclass(frozen=True)
+class _Named:
+    """A design's place in a pickled spec: its name (the worker holds the design itself)."""
+
+    name: str
+
+
+#: the designs of the sweep running in this worker process, by name (set once by _init_worker)
+_WORKER: dict = {}
+
+
+def _init_worker(designs) -> None:
+    _WORKER.clear()
+    _WORKER.update({d.name: d for d in designs})
+
+
+def run_case(case: dict, spec: SweepSpec, designs=None) -> dict:
+    """One case: the design (built for its nominal car) on the perturbed car and road; never raises —
+    a failure is returned in ``error``."""
+    old = os.environ.get("HASCTL_JIT")
+    os.environ["HASCTL_JIT"] = "off" if old is None else old
+    try:
+        pool = {d.name: d for d in designs} if designs is not None else (
+            {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
+        return _run_case(case, spec, pool)
+    finally:
+        if old is None:
+            os.environ.pop("HASCTL_JIT", None)
+
+
+def _run_case(case: dict, spec: SweepSpec, pool: dict) -> dict:
+    from ..model.roads import iso8608
+
+    row = dict(case)
+    t0 = time.perf_counter()
+    try:
+        design = pool[case["design"]]
+        p = perturbed(design.params, {k: v for k, v in case.items() if k in spec.vary})
+        road = iso8608(case["road_class"], speed=case["speed_kmh"] / 3.6, duration=spec.duration,
+                       seed=case["road_seed"])
+        ev = evaluate(design, road, params=p)
+        ratios = ev.ratios
+        for m in METRICS + ("susp_travel_dyn",):
+            row[m] = ev.metrics[m]
+            row[m + "_ratio"] = ratios[m]
+        row["meets"] = ACCEPTANCE[spec.acceptance].check_ratios(ratios).passed
+        row["warnings"] = " | ".join(ev.warnings)
+        row["error"] = ""
+    except Exception as exc:                 # recorded, not lost: the sweep goes on
+        row["error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+        row["meets"] = False
+        row["trace"] = traceback.format_exc(limit=2)[-400:]
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+COLUMNS_TAIL = tuple(m + s for m in METRICS + ("susp_travel_dyn",) for s in ("", "_ratio")) + (
+    "meets", "warnings", "error", "wall_s")
+
+
+def _columns(spec: SweepSpec) -> list[str]:
+    return ["case", "design", *spec.vary, *ROAD_KEYS, *COLUMNS_TAIL]
+
+
+def _read_done(path: Path) -> dict:
+    if not path.exists():
+        return {}
+    with path.open() as f:
+        return {r["case"]: r for r in csv.DictReader(f)}
+
+
+def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: str | None = None,
+              resume: bool = False, progress: bool = False, dask_client=None) -> dict:
+    """Run every case (skipping those already in ``out/results.csv`` with ``resume``); returns
+    ``{"rows", "path", "ran", "skipped", "failed", "wall_s"}``.
+
+    ``workers`` local processes (default: the CPU count); ``scheduler`` a Dask address
+    (``tcp://host:port``) or ``dask_client`` a ``distributed.Client`` to run on instead.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.csv"
+    todo = cases(spec)
+    done = _read_done(path) if resume else {}
+    if not resume and path.exists():
+        path.unlink()
+    pending = [c for c in todo if c["case"] not in done]
+    cols = _columns(spec)
+    t0 = time.perf_counter()
+    new = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(pending), desc="sweep", unit="run", leave=False)
+    write_header = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        if write_header:
+            w.writeheader()
+
+        def record(row):
+            w.writerow(row)
+            f.flush()
+            new.append(row)
+            if bar is not None:
+                bar.update(1)
+
+        if dask_client is not None or scheduler is not None:
+            client = dask_client
+            if client is None:
+                from distributed import Client
+
+                client = Client(scheduler)
+            from distributed import as_completed
+
+            shared = client.scatter(list(spec.designs), broadcast=True)
+            futs = client.map(run_case, pending, spec=spec, designs=shared, pure=False)
+            for fut in as_completed(futs):
+                record(fut.result())
+            if dask_client is None:
+                client.close()
+        else:
+            n = min(os.cpu_count() or 1, len(pending) or 1) if workers is None else max(1, int(workers))
+            ok, why = picklable(spec.designs)
+            if n > 1 and not ok:
+                warnings.warn(f"sweep: {why}; running in this process", stacklevel=2)
+                n = 1
+            if n == 1:
+                for c in pending:
+                    record(run_case(c, spec, designs=spec.designs))
+            else:
+                import concurrent.futures as cf
+                import multiprocessing as mp
+
+                with cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
+                                            initializer=_init_worker, initargs=(spec.designs,)) as pool:
+                    for fut in cf.as_completed([pool.submit(run_case, c, spec) for c in pending]):
+                        record(fut.result())
+    if bar is not None:
+        bar.close()
+    rows = list(_read_done(path).values())
+    _write_npz(out / "results.npz", rows, cols)
+    return {"rows": rows, "path": str(path), "ran": len(new), "skipped": len(todo) - len(pending),
+            "failed": sum(1 for r in new if r.get("error")), "wall_s": time.perf_counter() - t0}
+
+
+def _write_npz(path: Path, rows: list[dict], cols: list[str]) -> None:
+    arrays = {}
+    for c in cols:
+        vals = [r.get(c, "") for r in rows]
+        try:
+            arrays[c] = np.array([float(v) if v not in ("", None) else np.nan for v in vals])
+        except (TypeError, ValueError):
+            arrays[c] = np.array([str(v) for v in vals])
+    np.savez_compressed(path, **arrays)
+
+
+def num(v) -> float:
+    """``float(v)``, nan when it is not a number (CSV cells)."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def summarise(rows: list[dict], spec: SweepSpec) -> dict:
+    """Per design: runs, failures, fraction meeting the acceptance criterion, and the worst case per limit."""
+    out = {}
+    for d in spec.design_names:
+        rs = [r for r in rows if r["design"] == d]
+        ok = [r for r in rs if not r.get("error")]
+        meets = [r for r in ok if str(r.get("meets")) in ("True", "true", "1")]
+        worst = {}
+        for m in spec.limits:
+            vals = [(num(r[m + "_ratio"]), r) for r in ok]
+            if vals:
+                v, r = max(vals, key=lambda t: t[0])
+                worst[m] = {"ratio": v, "case": r["case"], **{k: num(r[k]) for k in spec.vary},
+                            **{k: r[k] for k in ROAD_KEYS}}
+        out[d] = {"runs": len(rs), "failed": len(rs) - len(ok), "meets_fraction": len(meets) / len(ok) if ok else 0.0,
+                  "worst": worst}
+    return out
