@@ -409,7 +409,8 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="measurement noise (repeatable; default: the design's stated sensor noise)")
     p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
     p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
-    p.add_argument("--params", choices=tuple(SETS), default="thesis", help="parameter set (default thesis)")
+    p.add_argument("--params", choices=tuple(SETS), default="upgraded",
+                   help="parameter set (default upgraded, the car the catalogue's designs are made for)")
     p.add_argument("--fault", metavar="KIND@T[:ARG]",
                    help="a fault from time T on: pump-loss@T[:fraction], supply-leak@T[:flow/pump], valve-stuck@T, "
                         "sensor-dropout@T[:measurement]; also runs the healthy car and prints the degradation")

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from .model.parameters import SETS, Parameters
 from .synthesis import designs as syn
 from .synthesis.design import Design, ParetoSweep
@@ -72,12 +74,20 @@ def _is_named_set(params: Parameters, set_name: str) -> bool:
 
 
 def has_weights(name: str, params: Parameters) -> bool:
-    """True when the catalogue holds weights for design ``name`` on exactly this car."""
+    """True when the catalogue holds weights for design ``name`` on exactly this car (without building it)."""
+    key = _WEIGHTS.get(get(name).name)
+    if key is None:
+        return True
     try:
-        design(name, params)
+        _weights(params, name, key, "", "")
     except WeightsMissing:
         return False
     return True
+
+
+#: catalogue name -> the weights it needs (a key of hasctl/data/designs.json's sets, or "hinf")
+_WEIGHTS = {"skyhook": "skyhook", "lqr": "lqr", "lqg": "lqr", "nmpc": "lqr", "mpc": "lqr", "mpc-preview": "lqr",
+            "hinf-ls": "hinf"}
 
 
 class WeightsMissing(ValueError):
@@ -191,10 +201,27 @@ def _lqg(params, dt):
     return syn.lqg(params, dt=dt, **_lqr_weights(params, "lqg"), name="lqg", summary=CATALOGUE["lqg"].summary)
 
 
+def _ideal_weights(params, dt) -> dict:
+    """The ideal-force bound's weights: stored for the thesis car's mechanics (the same in every named set,
+    which change only the hydraulics); for another mechanical car chosen by the same procedure, the
+    linear Pareto sweep of :func:`hasctl.synthesis.tuning.sweep` (a few seconds)."""
+    from .model.parameters import thesis
+    from .synthesis import tuning
+    from .synthesis.design import PLANTS
+
+    ideal = choices()["ideal"]
+    G, G0 = PLANTS["ideal-force"](params).linearize(), PLANTS["ideal-force"](thesis()).linearize()
+    if all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip((G.A, G.B, G.C, G.D), (G0.A, G0.B, G0.C, G0.D))):
+        return ideal["bound"]
+    grid = {k: tuple(v) for k, v in ideal["grid"].items()}
+    sweep = tuning.sweep(PLANTS["ideal-force"](params), PLANTS["passive"](params), dt=dt, grid=grid)
+    return tuning.choose(sweep, travel_max=1.0, tyre_max=1.2)
+
+
 @register("ideal-lqr", summary="ideal-force LQ bound: full-state LQR on the seed 5.3 car with an ideal actuator",
           plant="ideal-force")
 def _ideal_lqr(params, dt):
-    b = choices()["ideal"]["bound"]
+    b = _ideal_weights(params, dt)
     return syn.ideal_lqr(params, dt=dt, limits=b["limits"], command_limit=b["command_limit"], name="ideal-lqr",
                          summary=CATALOGUE["ideal-lqr"].summary)
 

@@ -226,3 +226,23 @@ def test_readme_example_runs(tmp_path, monkeypatch):
     assert blocks, "README.md has no python example"
     monkeypatch.chdir(tmp_path)
     exec(compile(blocks[0], "README.md", "exec"), {"__name__": "readme"})
+
+
+@pytest.mark.slow
+def test_ideal_bound_is_chosen_again_for_another_mechanical_car():
+    p = hasctl.parameters.upgraded()
+    stored = hasctl.registry.design("ideal-lqr", p)           # the named sets share the thesis mechanics
+    assert stored.details["limits"] == hasctl.registry.choices()["ideal"]["bound"]["limits"]
+    heavy = hasctl.registry.design("ideal-lqr", dataclasses.replace(p, sprung_mass=350.0))
+    assert heavy.params.sprung_mass == 350.0
+    assert not np.allclose(heavy.controller.D, stored.controller.D)   # designed on the heavier car
+
+
+def test_custom_design_can_carry_the_supply_monitor(params):
+    d = hasctl.Design.custom("gh-monitored", Groundhook(0.3), params=params, monitor=True)
+    assert "p_supply" in d.controller.measurements and d.controller.inner.gain == 0.3
+    road = hasctl.roads.iso8608("C", speed=60 / 3.6, duration=3.0, seed=3)
+    ev = hasctl.evaluate(d, road, fault="supply-leak@0.2")
+    assert ev.result.info["supply_monitor_tripped_at"] is not None          # it saw the supply go
+    with pytest.raises(ValueError, match="needs the hydraulic plant"):
+        hasctl.Design.custom("x", Groundhook(0.3), params=params, plant="passive", monitor=True)

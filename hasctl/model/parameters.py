@@ -336,7 +336,7 @@ UPGRADE = {
 def upgraded() -> Parameters:
     """The thesis car with the hydraulic hardware an active design needs (see :data:`UPGRADE`).
 
-    Found by ``designs/hardware_study.py``: with the thesis valve, pump and accumulator every LQR
+    Found by ``tools/hardware_study.py``: with the thesis valve, pump and accumulator every LQR
     either saturates the valve and collapses the supply or is weak enough to lock the cylinder.
 
     Examples
@@ -353,16 +353,16 @@ def upgraded() -> Parameters:
 
 
 #: the accumulator of :func:`large_accumulator` [m^3 of gas] and the reason
-LARGE_ACCUMULATOR = (12e-3, "12 L of gas instead of 1 L: the smallest accumulator of designs/bump_hardware.py "
-                            "(1-16 L) with which the LQR meets issue 5's bump limit (0.6 x passive) as well as the "
+LARGE_ACCUMULATOR = (12e-3, "12 L of gas instead of 1 L: the smallest accumulator of tools/bump_hardware.py "
+                            "(1-16 L) with which the LQR meets the bump criterion (0.6 x passive) as well as the "
                             "ISO limits; the supply then droops by 0.3 MPa over the bump instead of 1.1 MPa")
 
 
 def large_accumulator() -> Parameters:
     """The :func:`upgraded` car with a 12 L gas accumulator (:data:`LARGE_ACCUMULATOR`).
 
-    Issue 5's second parameter set: the smallest hardware change found with which the registry's
-    LQR meets all four acceptance limits, the bump included (``designs/bump_hardware.py``).  Twelve
+    The second upgraded parameter set: the smallest hardware change found with which the registry's
+    LQR meets all four acceptance limits, the bump included (``tools/bump_hardware.py``).  Twelve
     litres per corner is not passenger-car hardware: the bump's 0.6 needs a nearly ideal supply.
 
     Examples

@@ -263,9 +263,9 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
 
 
 def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters | None = None, out, progress: bool = True,
-                 workers: int | None = None) -> list[str]:
+                 workers: int | None = None, faults: bool = True) -> list[str]:
     """:func:`report` with keyword arguments only."""
-    return report(designs, params=params, out=out, progress=progress, workers=workers)
+    return report(designs, params=params, out=out, progress=progress, workers=workers, faults=faults)
 
 
 def _cost_rank(design: Design) -> int:

@@ -76,8 +76,10 @@ class Acceptance:
     def scenarios(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(lim.scenario for lim in self.limits))
 
-    def check_ratios(self, ratios: Mapping[str, float], scenario: str | None = None) -> Verdict:
-        """Check ratios to passive (metric -> ratio) against the limits (those of ``scenario`` if given)."""
+    def check_ratios(self, ratios: Mapping[str, float], scenario: str | None = None, *,
+                     road: str | None = None) -> Verdict:
+        """Check ratios to passive (metric -> ratio) against the limits (those of ``scenario`` if given);
+        ``road`` names where the ratios were measured (default: the limit's scenario)."""
         fails, vals = [], []
         for lim in self.limits:
             if scenario is not None and lim.scenario != scenario:
@@ -85,14 +87,14 @@ class Acceptance:
             r = ratios.get(lim.metric, math.nan)
             vals.append((lim.metric, float(r)))
             if not (r <= lim.bound):            # nan fails
-                fails.append(f"{lim.metric} {r:.3f} > {lim.bound:g} x passive on {lim.scenario}")
+                fails.append(f"{lim.metric} {r:.3f} > {lim.bound:g} x passive on {road or lim.scenario}")
         return Verdict(passed=not fails, failures=tuple(fails), values=tuple(vals))
 
     def check(self, evaluation) -> Verdict:
         """Check one :class:`Evaluation` against every limit, or a mapping ``{scenario: Evaluation}``
         against each limit on its scenario (missing scenarios fail)."""
         if isinstance(evaluation, Evaluation):
-            return self.check_ratios(evaluation.ratios)
+            return self.check_ratios(evaluation.ratios, road=evaluation.scenario or evaluation.road.name)
         if not isinstance(evaluation, Mapping):
             raise ValueError(f"{self.name}: check takes an Evaluation or {{scenario: Evaluation}}, "
                              f"not {type(evaluation).__name__}")

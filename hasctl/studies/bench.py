@@ -28,7 +28,7 @@ import numpy as np
 
 __all__ = ["run_bench", "format_bench", "BENCH_LIMITS"]
 
-#: Bryson limits of the benchmark's LQR (until the registry's ``lqr`` design lands, issue 5)
+#: Bryson limits of the benchmark's LQR (fixed, so the benchmark does not depend on the catalogue's choice)
 BENCH_LIMITS = {"body_acc": 1.0, "susp_travel": 0.04, "tyre_force_dyn": 1000.0}
 
 

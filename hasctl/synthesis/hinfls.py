@@ -3,7 +3,7 @@
 Why two loops.  With the valve near null the cylinder is a hydraulic lock: a controller must pass the
 piston's flow, and soften it with pressure feedback, with the right phase up to the wheel hop, or the
 car rides on a rigid strut.  Loop shaping the valve directly (measured outputs body velocity, travel,
-acceleration; several weightings tried, ``designs/hinf_ls.py`` keeps the record) gave robust but
+acceleration; several weightings tried, ``tools/hinf_ls.py`` keeps the record) gave robust but
 harsh loops, 1.2-4x the passive car's body acceleration.  So the design is a cascade:
 
 1. inner loop: a full-state discrete LQR (:func:`hasctl.synthesis.lq.lq_design`) with Bryson limits
@@ -55,7 +55,7 @@ __all__ = ["HinfLSSettings", "hinf_ls_controller", "to_w_plane"]
 
 @dataclass(frozen=True)
 class HinfLSSettings:
-    """Weights of the ``hinf-ls`` design; the defaults are ``designs/hinf_ls.py``'s choice for the
+    """Weights of the ``hinf-ls`` design; the defaults are ``tools/hinf_ls.py``'s choice for the
     upgraded set (nonlinear screening, stored in ``hasctl/data/hinf_ls.json``)."""
 
     inner_limits: dict = field(default_factory=lambda: {"body_acc": 1.0, "susp_travel": 0.0316,

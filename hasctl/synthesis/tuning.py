@@ -6,8 +6,8 @@ evaluated on the discrete linear closed loop (:func:`~hasctl.synthesis.analysis.
 :func:`hasctl.metrics.spectral_rms`, as ratios to the passive car.  :func:`choose` takes the design
 with the lowest body acceleration among those within the travel and tyre-load limits and with a
 command RMS low enough that the valve rarely saturates.  The sweep is the Pareto curve the report
-plots; the choice is stored with the design (``hasctl/data/lqr_weights.json``) by
-``designs/lqr_pareto.py``.
+plots; the choice is stored with the design (``hasctl/data/designs.json``) by
+``tools/lqr_pareto.py``.
 """
 
 from __future__ import annotations
