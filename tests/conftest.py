@@ -3,7 +3,7 @@
 import pytest
 
 from hasctl import HydraulicSuspension, IdealForceSuspension, PassiveSuspension
-from hasctl.parameters import thesis
+from hasctl.model.parameters import thesis
 
 
 @pytest.fixture(scope="session")

@@ -1,17 +1,18 @@
 """Designs: registry, skyhook, LQR, LQG, the ideal-force bound, the parameter sets, the choices."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hasctl import registry
 from hasctl.cli import main
-from hasctl.metrics import spectral_rms
-from hasctl.parameters import UPGRADE, changed_fields, named, thesis, upgraded
+from hasctl.model.parameters import UPGRADE, changed_fields, named, thesis, upgraded
+from hasctl.simulation.metrics import spectral_rms
 from hasctl.synthesis import bryson_lqr, closed_loop
-from hasctl.synthesis.lqg import FILTER_NOISE, SENSORS, lqg
-from hasctl.synthesis.skyhook import flow_gain, skyhook
+from hasctl.synthesis.kalman import FILTER_NOISE, SENSORS, lqg_controller
+from hasctl.synthesis.sky import flow_gain, skyhook_controller
 from hasctl.synthesis.tuning import choose
 
 LIMITS = {"body_acc": 1.0, "susp_travel": 0.04, "tyre_force_dyn": 1000.0}
@@ -19,7 +20,7 @@ NAMES = ["body_acc", "susp_travel", "tyre_force_dyn"]
 V = 60 / 3.6
 
 
-def test_registry_has_the_issue_names():
+def test_catalogue_has_the_standard_designs():
     assert {"passive", "skyhook", "lqr", "lqg", "ideal-lqr", "valve-closed"} <= set(registry.names())
     with pytest.raises(ValueError, match="unknown design"):
         registry.get("fuzzy")
@@ -28,8 +29,8 @@ def test_registry_has_the_issue_names():
 @pytest.mark.parametrize("name", ["skyhook", "lqr", "lqg", "ideal-lqr"])
 @pytest.mark.parametrize("set_name", ["thesis", "upgraded"])
 def test_every_design_is_stable_on_its_linear_model(name, set_name):
-    plant, ctrl = registry.build(name, named(set_name))
-    CL = closed_loop(plant, ctrl)
+    d = registry.design(name, named(set_name))
+    CL = closed_loop(d.build_plant(), d.controller)
     assert np.max(np.abs(CL.poles())) < 1.0
 
 
@@ -43,7 +44,7 @@ def test_upgraded_set_changes_only_the_hydraulic_hardware():
 
 def test_skyhook_feedforward_matches_the_piston_flow(hydraulic, params):
     """k_v = A / K_q: with the force loop off the valve passes exactly the piston's flow (linear)."""
-    K = skyhook(hydraulic, dt=1e-3, c_sky=0.0, force_gain=0.0)
+    K = skyhook_controller(hydraulic, dt=1e-3, c_sky=0.0, force_gain=0.0)
     kq = params.discharge_coefficient * params.valve_full_area * np.sqrt(
         (hydraulic.reference.state("p_supply") - params.return_pressure) / params.oil_density)
     assert flow_gain(hydraulic) == pytest.approx(kq, rel=1e-12)
@@ -56,9 +57,9 @@ def test_lqg_approaches_lqr_with_precise_sensors(hydraulic):
     lq = spectral_rms(closed_loop(hydraulic, bryson_lqr(hydraulic, dt=1e-3, limits=LIMITS)),
                       road_class="C", speed=V, outputs=NAMES)
     fine = {k: v * 1e-6 for k, v in FILTER_NOISE.items()}
-    lg = spectral_rms(closed_loop(hydraulic, lqg(hydraulic, dt=1e-3, limits=LIMITS, sensors=fine, filter_model="full")),
+    lg = spectral_rms(closed_loop(hydraulic, lqg_controller(hydraulic, dt=1e-3, limits=LIMITS, sensors=fine, filter_model="full")),
                       road_class="C", speed=V, outputs=NAMES)
-    coarse = spectral_rms(closed_loop(hydraulic, lqg(hydraulic, dt=1e-3, limits=LIMITS)),
+    coarse = spectral_rms(closed_loop(hydraulic, lqg_controller(hydraulic, dt=1e-3, limits=LIMITS)),
                           road_class="C", speed=V, outputs=NAMES)
     for n in NAMES:
         assert lg[n] == pytest.approx(lq[n], rel=1e-3), n
@@ -66,12 +67,12 @@ def test_lqg_approaches_lqr_with_precise_sensors(hydraulic):
 
 
 def test_lqg_measures_realistic_sensors(hydraulic):
-    K = lqg(hydraulic, dt=1e-3, limits=LIMITS)
+    K = lqg_controller(hydraulic, dt=1e-3, limits=LIMITS)
     assert K.measurements == ("body_acc", "susp_travel", "p_a", "p_b", "spool_pos")
     assert K.info["sensor_noise"]["p_a"] == 2e4 and K.info["filter_noise"]["p_a"] == 2e5
     assert np.max(np.abs(K.info["estimator_poles"])) < 1.0
     with pytest.raises(ValueError, match="sensor"):
-        lqg(hydraulic, dt=1e-3, limits=LIMITS, sensors={"wheel_acc": 1.0})
+        lqg_controller(hydraulic, dt=1e-3, limits=LIMITS, sensors={"wheel_acc": 1.0})
 
 
 def test_ideal_force_bound_beats_the_hydraulic_linear_design():
@@ -87,7 +88,8 @@ def test_ideal_force_bound_beats_the_hydraulic_linear_design():
 
 def test_choices_are_consistent_with_their_sweeps():
     data = registry.choices()
-    assert data["generated_by"] == "designs/lqr_pareto.py"
+    assert data["generated_by"] == "tools/lqr_pareto.py"
+    assert (Path(__file__).parents[1] / data["generated_by"]).exists()
     for set_name, d in data["sets"].items():
         for key, sweep_key in (("lqr", "lqr_sweep"), ("skyhook", "skyhook_sweep")):
             c = d[key]
@@ -97,41 +99,42 @@ def test_choices_are_consistent_with_their_sweeps():
 
 
 def test_upgraded_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
-    """Issue 5, ISO 8608 class C at 60 km/h (60 s, seed 2, not the selection's seed 1)."""
-    from hasctl.evaluation import evaluate
+    """The ISO comfort acceptance, ISO 8608 class C at 60 km/h (60 s, seed 2, not the selection's seed 1)."""
+    from hasctl.studies.evaluate import evaluate
 
-    r = evaluate("lqr", upgraded(), "iso-c-60")["ratios"]
+    r = evaluate(registry.design("lqr", upgraded()), "iso-c-60").ratios
     assert r["body_acc_rms"] <= 0.80 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2
 
 
-def test_large_accumulator_lqr_meets_all_of_issue_5():
-    """Issue 5 in full on its second parameter set (12 L accumulator): the ISO limits (60 s, seed 2)
+def test_large_accumulator_lqr_meets_the_iso_and_bump_acceptance():
+    """The ISO and bump acceptance in full on the second parameter set (12 L accumulator): the ISO limits (60 s, seed 2)
     and Alleyne's 5 cm bump at <= 0.6 x passive without a travel stop; and the mechanism: over the bump
     the 1 L accumulator lets the supply droop by more than 1 MPa, the 12 L one by less than 0.4 MPa."""
-    from hasctl.evaluation import evaluate
-    from hasctl.parameters import large_accumulator
+    from hasctl.model.parameters import large_accumulator
+    from hasctl.studies.evaluate import evaluate
 
-    iso = evaluate("lqr", large_accumulator(), "iso-c-60")["ratios"]
+    big = registry.design("lqr", large_accumulator())
+    iso = evaluate(big, "iso-c-60").ratios
     assert iso["body_acc_rms"] <= 0.80 and iso["susp_travel_rms"] <= 1.0 and iso["tyre_load_rms_rel"] <= 1.2
-    bump = evaluate("lqr", large_accumulator(), "bump5")
-    assert bump["ratios"]["body_acc_peak"] <= 0.6
-    assert not any("stop" in w for w in bump["warnings"])
-    small = evaluate("lqr", upgraded(), "bump5")
-    assert small["ratios"]["body_acc_peak"] > 0.7
-    droop = {k: r["result"].output("p_supply")[0] - np.min(r["result"].output("p_supply"))
+    bump = evaluate(big, "bump5")
+    assert bump.ratios["body_acc_peak"] <= 0.6
+    assert not any("stop" in w for w in bump.warnings)
+    small = evaluate(registry.design("lqr", upgraded()), "bump5")
+    assert small.ratios["body_acc_peak"] > 0.7
+    droop = {k: r.result.output("p_supply")[0] - np.min(r.result.output("p_supply"))
              for k, r in (("1 L", small), ("12 L", bump))}
     assert droop["1 L"] > 1.0e6 and droop["12 L"] < 0.4e6
 
 
 def test_thesis_hardware_cannot(capsys):
     """The thesis pump, valve and accumulator: the LQR is worse than passive (the valve saturates,
-    the supply collapses); see designs/acceptance.py."""
-    from hasctl.evaluation import evaluate
+    the supply collapses); see tools/acceptance.py."""
+    from hasctl.studies.evaluate import evaluate
 
-    r = evaluate("lqr", thesis(), "iso-c-60")
-    assert r["ratios"]["body_acc_rms"] > 1.0
-    assert r["metrics"]["spool_saturation_fraction"] > 0.02
-    assert np.min(r["result"].output("p_supply")) < 8e6
+    r = evaluate(registry.design("lqr", thesis()), "iso-c-60")
+    assert r.ratios["body_acc_rms"] > 1.0
+    assert r.metrics["spool_saturation_fraction"] > 0.02
+    assert np.min(r.result.output("p_supply")) < 8e6
 
 
 def test_cli_simulate_lqr_json(capsys):
@@ -150,10 +153,11 @@ def test_cli_lqg_uses_its_stated_sensor_noise(capsys):
 def test_lqg_small_amplitude_matches_linear_and_cvodes():
     """Regression: a filter trusting the accelerometer to its sensor noise limit-cycled at ~5 m/s^2
     on the nonlinear plant whatever the road; designed for FILTER_NOISE it is stable and linear."""
-    from hasctl.closedloop import simulate
-    from hasctl.roads import Road, iso8608
+    from hasctl.model.roads import Road, iso8608
+    from hasctl.simulation.closedloop import simulate
 
-    plant, K = registry.build("lqg", upgraded())
+    d = registry.design("lqg", upgraded())
+    plant, K = d.build_plant(), d.controller
     road = iso8608("C", speed=V, duration=5.0, seed=2)
     small = Road(t=road.t, height=0.01 * road.height, velocity=0.01 * road.velocity, speed=road.speed)
     lin = spectral_rms(closed_loop(plant, K), road_class="C", speed=V, outputs=["body_acc"])["body_acc"]

@@ -1,19 +1,20 @@
-"""Determinism (issue 9): the same seed gives bit-identical metrics, in one process and across processes."""
+"""Determinism: the same seed gives bit-identical metrics, in one process and across processes."""
 
 import json
 import subprocess
 import sys
 
 from hasctl import registry
-from hasctl.closedloop import simulate
-from hasctl.parameters import upgraded
-from hasctl.roads import iso8608
+from hasctl.model.parameters import upgraded
+from hasctl.model.roads import iso8608
+from hasctl.simulation.closedloop import simulate
 
 
 def test_same_seed_same_metrics_in_process():
-    plant, ctrl = registry.build("lqg", upgraded())          # noisy sensors: the seed matters
+    d = registry.design("lqg", upgraded())                   # noisy sensors: the seed matters
+    plant, ctrl = d.build_plant(), d.controller
     road = iso8608("C", speed=60 / 3.6, duration=3.0, seed=4)
-    noise = ctrl.info["sensor_noise"]
+    noise = d.sensor_noise
     a = simulate(plant, ctrl, road, noise=noise, seed=9).metrics
     b = simulate(plant, ctrl, road, noise=noise, seed=9).metrics
     c = simulate(plant, ctrl, road, noise=noise, seed=10).metrics

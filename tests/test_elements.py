@@ -8,8 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hasctl.plant.elements import (effort, node_pressure_rate, oil_energy, orifice_flow, relief_flow,
-                                   smooth_ramp)
+from hasctl.model.elements import (
+    effort,
+    node_pressure_rate,
+    oil_energy,
+    orifice_flow,
+    relief_flow,
+    smooth_ramp,
+)
 
 CD, RHO, DPT, AREA = 0.61, 850.0, 2e4, 1.0e-5
 _dp = ca.SX.sym("dp")

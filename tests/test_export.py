@@ -1,4 +1,4 @@
-"""C export (issue 11, LTI designs): gcc compiles it, and it reproduces the Python controller to 1e-9."""
+"""C export (LTI designs and the linear MPCs): gcc compiles it, and it reproduces the Python controller."""
 
 import shutil
 import subprocess
@@ -8,14 +8,14 @@ import pytest
 
 from hasctl import registry
 from hasctl.cli import main
-from hasctl.closedloop import simulate
-from hasctl.evaluation import scenario_road
-from hasctl.export import export_design
-from hasctl.export_mpc import daqp_build_flags
-from hasctl.faults import Fault
-from hasctl.parameters import upgraded
-from hasctl.roads import iso8608
-from hasctl.synthesis.mpc import previewed_road
+from hasctl.export import export
+from hasctl.export.mpc import daqp_build_flags
+from hasctl.model.faults import Fault
+from hasctl.model.parameters import upgraded
+from hasctl.model.roads import iso8608
+from hasctl.simulation.closedloop import simulate
+from hasctl.studies.evaluate import scenario_road
+from hasctl.synthesis.linear_mpc import previewed_road
 
 GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc not installed")
@@ -29,7 +29,7 @@ def _measurements(res, names):
 
 
 def _build(tmp_path, design):
-    files = export_design(design, upgraded(), out=tmp_path)
+    files = export(registry.design(design, upgraded()), out=tmp_path)
     exe = tmp_path / "harness"
     c_files = [f for f in files if f.endswith(".c")]
     subprocess.run([GCC, "-std=c99", "-O2", "-Wall", "-Werror", "-pedantic", *c_files, "-o", str(exe)], check=True)
@@ -40,7 +40,8 @@ def _build(tmp_path, design):
                                            ("lqr", "supply-leak@0.2")])
 def test_c_controller_reproduces_python(tmp_path, design, fault):
     """Recorded closed-loop measurements (with a fault: the monitor trips) fed to both: <= 1e-9."""
-    plant, ctrl = registry.build(design, upgraded())
+    d = registry.design(design, upgraded())
+    plant, ctrl = d.build_plant(), d.controller
     road = iso8608("C", speed=60 / 3.6, duration=2.0, seed=3)
     res = simulate(plant, ctrl, road, fault=Fault("supply-leak", 0.2) if fault else None)
     M = _measurements(res, ctrl.measurements)
@@ -65,23 +66,25 @@ def test_bench_and_cli(tmp_path, capsys):
 
 def _mpc_records(design, road):
     """Closed-loop measurements of the Python MPC on ``road``, with the road preview the C step is given."""
-    plant, ctrl = registry.build(design, upgraded())
+    d = registry.design(design, upgraded())
+    plant, ctrl = d.build_plant(), d.controller
     res = simulate(plant, ctrl, road)
     M = _measurements(res, ctrl.measurements)
     mpc = ctrl.inner
-    nv = mpc.move_function().size1_in(1)
+    nv = mpc.problem.move_function().size1_in(1)
     V = np.array([previewed_road(road if mpc.preview else None, float(t), mpc.dt, nv, mpc.every)
                   for t in road.t[:-1]])
     ctrl.reset()
     if mpc.preview:
         mpc.set_road(road)
     u_py = np.array([ctrl.step(float(t), m)[0] for t, m in zip(road.t[:-1], M)])
-    u_lqr = np.array([np.clip(-(mpc._K @ mpc._x0(m))[0] * mpc._su, -1, 1) for m in M[::mpc.every]])
+    q = mpc.problem
+    u_lqr = np.array([np.clip(q.lqr_move(q.x0(m)) * q.command_scale, -1, 1) for m in M[::mpc.every]])
     return np.hstack([M, V]), u_py, float(np.max(np.abs(u_py[::mpc.every] - u_lqr))), mpc
 
 
 def _build_mpc(tmp_path, design):
-    files = export_design(design, upgraded(), out=tmp_path)
+    files = export(registry.design(design, upgraded()), out=tmp_path)
     exe = tmp_path / "harness"
     c_files = [f for f in files if f.endswith(".c")]
     subprocess.run([GCC, "-std=c99", "-O2", "-Wall", *c_files, "-o", str(exe), *daqp_build_flags()], check=True)

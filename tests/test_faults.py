@@ -1,23 +1,27 @@
-"""Faults (issue 9): the run completes, degradation is reported, supply loss ends in the safe state."""
+"""Faults: the run completes, degradation is reported, supply loss ends in the safe state."""
 
 import numpy as np
 import pytest
 
 from hasctl import registry
 from hasctl.cli import main
-from hasctl.closedloop import simulate
-from hasctl.faults import Fault, parse_fault
-from hasctl.parameters import named
-from hasctl.roads import iso8608
+from hasctl.model.faults import Fault, parse_fault
+from hasctl.model.parameters import named
+from hasctl.model.roads import iso8608
+from hasctl.simulation.closedloop import simulate
+from hasctl.synthesis import designs
 
 ROAD = iso8608("C", speed=60 / 3.6, duration=5.0, seed=3)
 T_FAULT = 1.0
 LAST = ROAD.t >= 3.5                       # the last 1.5 s, long after the monitor trips
+#: the linear MPCs solve a QP per move: their runs are in the slow set
+MPC = pytest.param("mpc", marks=pytest.mark.slow)
+MPC_PREVIEW = pytest.param("mpc-preview", marks=pytest.mark.slow)
 
 
 @pytest.fixture(scope="module")
 def passive():
-    plant, _ = registry.build("passive", named("upgraded"))
+    plant = registry.design("passive", named("upgraded")).build_plant()
     return simulate(plant, None, ROAD)
 
 
@@ -45,13 +49,14 @@ def test_bad_specs(spec, words):
         parse_fault(spec)
 
 
-@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", "mpc", "mpc-preview"])
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", MPC, MPC_PREVIEW])
 @pytest.mark.parametrize("kind", ["pump-loss", "supply-leak"])
 def test_supply_loss_ends_on_spring_and_damper(design, kind, passive):
     """Every shipped valve design trips its supply monitor, centres the valve, the pilot bypass floats
     the cylinder: over the last 1.5 s the car rides like the passive car (its spring and damper)."""
-    plant, ctrl = registry.build(design, named("upgraded"))
-    r = simulate(plant, ctrl, ROAD, fault=Fault(kind, T_FAULT), noise=ctrl.info.get("sensor_noise"))
+    d = registry.design(design, named("upgraded"))
+    plant, ctrl = d.build_plant(), d.controller
+    r = simulate(plant, ctrl, ROAD, fault=Fault(kind, T_FAULT), noise=d.sensor_noise)
     trip = r.info["supply_monitor_tripped_at"]
     assert trip is not None and T_FAULT < trip < 3.5, trip
     assert r.warnings[0].startswith(f"fault {kind}@1") and "safe state" in r.warnings[0]
@@ -70,7 +75,9 @@ def test_without_the_bypass_the_centred_valve_locks_the_cylinder(passive):
     import dataclasses
 
     params = dataclasses.replace(named("upgraded"), bypass_area=0.0)
-    plant, ctrl = registry.build("lqr", params)
+    w = registry.design("lqr", named("upgraded")).details           # the catalogue's weights, this car
+    d = designs.lqr(params, limits=w["limits"], command_limit=w["command_limit"])
+    plant, ctrl = d.build_plant(), d.controller
     r = simulate(plant, ctrl, ROAD, fault="pump-loss@1")
     assert r.info["supply_monitor_tripped_at"] is not None
     assert _rms(r.output("body_acc")[LAST]) > 2.0 * _rms(passive.output("body_acc")[LAST])
@@ -81,18 +88,21 @@ def test_healthy_runs_unchanged_by_monitor_and_bypass():
     import dataclasses
 
     params = named("thesis")                         # the hardware whose supply dips lowest
-    plant, ctrl = registry.build("lqr", params)
-    bare = registry.plant("lqr", dataclasses.replace(params, bypass_area=0.0))
-    bare_ctrl = registry.get("lqr").factory(bare, dt=1e-3)          # no supply monitor
+    d = registry.design("lqr", params)
+    plant, ctrl = d.build_plant(), d.controller
+    bare = d.build_plant(dataclasses.replace(params, bypass_area=0.0))
+    bare_ctrl = designs.lqr(bare.params, limits=d.details["limits"], command_limit=d.details["command_limit"],
+                            monitor=False).controller                  # no supply monitor
     a = simulate(plant, ctrl, ROAD)
     b = simulate(bare, bare_ctrl, ROAD)
     assert a.info["supply_monitor_tripped_at"] is None
     assert a.metrics == b.metrics
 
 
-@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", "mpc", "valve-closed"])
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", MPC, "valve-closed"])
 def test_valve_stuck_completes_and_reports(design):
-    plant, ctrl = registry.build(design, named("upgraded"))
+    d = registry.design(design, named("upgraded"))
+    plant, ctrl = d.build_plant(), d.controller
     r = simulate(plant, ctrl, ROAD, fault="valve-stuck@1")
     assert r.warnings[0] == "fault valve-stuck@1 from t = 1.000 s"
     spool = r.output("spool_pos")
@@ -101,7 +111,8 @@ def test_valve_stuck_completes_and_reports(design):
 
 
 def test_sensor_dropout_freezes_the_named_measurement():
-    plant, ctrl = registry.build("lqr", named("upgraded"))
+    d = registry.design("lqr", named("upgraded"))
+    plant, ctrl = d.build_plant(), d.controller
     healthy = simulate(plant, ctrl, ROAD, engine="python")
     r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:v_body")
     assert r.info["engine"] == "python" and r.info["fault_target"] == "v_body"
@@ -112,18 +123,20 @@ def test_sensor_dropout_freezes_the_named_measurement():
         simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:body_acc")
 
 
-@pytest.mark.parametrize("design", ["lqg", "skyhook", "hinf-ls", "mpc"])
+@pytest.mark.parametrize("design", ["lqg", "skyhook", "hinf-ls", MPC])
 def test_sensor_dropout_completes_for_every_design(design):
     """The design's first measurement freezes at 1 s: the run completes, finite, and says so."""
-    plant, ctrl = registry.build(design, named("upgraded"))
-    r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1", noise=ctrl.info.get("sensor_noise"))
+    d = registry.design(design, named("upgraded"))
+    plant, ctrl = d.build_plant(), d.controller
+    r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1", noise=d.sensor_noise)
     assert r.info["fault_target"] == ctrl.measurements[0]
     assert r.warnings[0].startswith("fault sensor-dropout@1")
     assert np.all(np.isfinite(r.x))
 
 
 def test_fused_and_python_agree_under_a_fault():
-    plant, ctrl = registry.build("lqr", named("upgraded"))
+    d = registry.design("lqr", named("upgraded"))
+    plant, ctrl = d.build_plant(), d.controller
     a = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="fused")
     b = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="python")
     assert a.info["supply_monitor_tripped_at"] == b.info["supply_monitor_tripped_at"]
@@ -132,7 +145,7 @@ def test_fused_and_python_agree_under_a_fault():
 
 
 def test_fault_rejected_on_the_passive_car():
-    plant, _ = registry.build("passive", named("thesis"))
+    plant = registry.design("passive", named("thesis")).build_plant()
     with pytest.raises(ValueError, match="no hydraulics"):
         simulate(plant, None, ROAD, fault="pump-loss@1")
 

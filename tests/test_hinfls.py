@@ -1,27 +1,28 @@
-"""The hinf-ls design (issue 6): margin, sampled-data exactness, acceptance and robustness on the nonlinear plant."""
+"""The hinf-ls design: margin, sampled-data exactness, acceptance and robustness on the nonlinear plant."""
 
 import control
 import numpy as np
 import pytest
 
 from hasctl import HydraulicSuspension, registry
-from hasctl.evaluation import evaluate, robustness
-from hasctl.parameters import named
+from hasctl.model.parameters import named
+from hasctl.studies.evaluate import evaluate
+from hasctl.studies.robustness import robustness
 from hasctl.synthesis.analysis import closed_loop
-from hasctl.synthesis.hinfls import HinfLSSettings, hinf_ls, to_w_plane
+from hasctl.synthesis.hinfls import HinfLSSettings, hinf_ls_controller, to_w_plane
 from hasctl.synthesis.loopshaping import ncfmargin
 
 
 @pytest.fixture(scope="module")
 def design():
     plant = HydraulicSuspension(named("upgraded"))
-    return plant, hinf_ls(plant, dt=1e-3)
+    return plant, hinf_ls_controller(plant, dt=1e-3)
 
 
 def test_margin_target_and_reduction(design):
     _, K = design
     i = K.info
-    assert i["eps"] >= 0.25                                     # issue 6's target
+    assert i["eps"] >= 0.25                                     # the design target
     assert i["eps"] >= 0.95 * i["eps_full"] and i["order"] < i["order_full"]
     assert i["gamma"] <= 1.1 * i["gamma_min"] * (1 + 1e-6)
 
@@ -47,7 +48,7 @@ def test_w_plane_margin_is_the_sampled_loops_margin(design):
     Td = loop_norm(control.c2d(Gs, 1e-3, "tustin"), control.c2d(Ks, 1e-3, "tustin"))
     assert np.max(np.abs(Td.poles())) < 1.0
     f = np.logspace(-2, np.log10(499.0), 3000)
-    peak = lambda T, pts: max(np.linalg.svd(np.atleast_2d(T(p)), compute_uv=False)[0] for p in pts)  # noqa: E731
+    peak = lambda T, pts: max(np.linalg.svd(np.atleast_2d(T(p)), compute_uv=False)[0] for p in pts)
     on_circle = peak(Td, np.exp(2j * np.pi * f * 1e-3))
     assert on_circle == pytest.approx(peak(Tc, 1j * 2e3 * np.tan(np.pi * f * 1e-3)), rel=1e-8)   # same map
     assert on_circle == pytest.approx(1.0 / K.info["eps"], rel=1e-3)                          # grid peak
@@ -66,19 +67,20 @@ def test_settings_validation():
     with pytest.raises(ValueError, match="factor"):
         HinfLSSettings(factor=1.0)
     with pytest.raises(ValueError, match="hydraulic"):
-        hinf_ls(registry.build("passive", named("thesis"))[0], dt=1e-3)
+        hinf_ls_controller(registry.design("passive", named("thesis")).build_plant(), dt=1e-3)
 
 
 def test_acceptance_iso_class_c_nonlinear():
     """ISO 8608 class C at 60 km/h, 60 s: acc <= 0.85, travel <= 1.0, tyre <= 1.2 x passive."""
-    r = evaluate("hinf-ls", named("upgraded"), "iso-c-60")["ratios"]
+    r = evaluate(registry.design("hinf-ls", named("upgraded")), "iso-c-60").ratios
     assert r["body_acc_rms"] <= 0.85 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2, r
 
 
+@pytest.mark.slow
 def test_robust_to_mass_and_entrained_air():
     """Sprung mass +-30 % and bulk modulus / 2 with the nominal controller: stable, every ratio to the
     equally perturbed passive car within 10 % of the nominal ratio."""
-    rob = robustness(named("upgraded"), design="hinf-ls", scenario="iso-c-60")
+    rob = robustness(registry.design("hinf-ls", named("upgraded")), scenario="iso-c-60")
     nominal = rob["nominal"]
     for case, v in rob.items():
         assert v["stable"], (case, v["warnings"])

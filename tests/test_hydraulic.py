@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hasctl import HydraulicSuspension
-from hasctl.plant.elements import orifice_flow, relief_flow
-from hasctl.plant.openloop import power_audit, simulate_open_loop
+from hasctl.model.elements import orifice_flow, relief_flow
+from hasctl.simulation.openloop import power_audit, simulate_open_loop
 
 
 def sig(plant, x, u, name):

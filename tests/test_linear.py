@@ -1,5 +1,5 @@
 """Exact linear models: Jacobians, textbook hydraulic coefficients, invariant point, modes, scaling,
-reduction, operating-point families (issue 3)."""
+reduction, operating-point families."""
 
 import math
 
@@ -7,12 +7,12 @@ import control
 import numpy as np
 import pytest
 
-from hasctl.family import linear_family
-from hasctl.frequency import frequency_responses, invariant_point
-from hasctl.modes import modal_analysis
-from hasctl.plant.elements import orifice_flow
-from hasctl.reduction import reduce_model
-from hasctl.scaling import scale_model
+from hasctl.linear.family import linear_family
+from hasctl.linear.frequency import frequency_responses, invariant_point
+from hasctl.linear.modes import modal_analysis
+from hasctl.linear.reduction import reduce_model
+from hasctl.linear.scaling import scale_model
+from hasctl.model.elements import orifice_flow
 
 
 def central_differences(plant, x, u):

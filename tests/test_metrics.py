@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hasctl.metrics import comfort_label, time_metrics, wk_filter, wk_weighting
+from hasctl.simulation.metrics import comfort_label, time_metrics, wk_filter, wk_weighting
 
 
 @pytest.mark.parametrize("f,value", [(0.5, 0.418), (1.0, 0.482), (4.0, 0.967), (6.3, 1.054), (12.5, 0.902)])

@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 
 from hasctl import registry
-from hasctl.closedloop import simulate
-from hasctl.parameters import upgraded
-from hasctl.roads import bump
+from hasctl.model.parameters import upgraded
+from hasctl.model.roads import bump
+from hasctl.simulation.closedloop import simulate
 from hasctl.synthesis import bryson_lqr
-from hasctl.synthesis.mpc import LinearMPC, MPCSettings, kkt_residual
+from hasctl.synthesis.linear_mpc import LinearMPC, MPCSettings, kkt_residual
 
 
 @pytest.fixture(scope="module")
 def setup():
     params = upgraded()
-    plant, _ = registry.build("lqr", params)
+    plant = registry.design("lqr", params).build_plant()
     c = registry.choices()["sets"]["upgraded"]["lqr"]
     return plant, c
 
@@ -45,7 +45,7 @@ def test_kkt_residual_on_a_known_qp():
 
 
 def test_mpc_keeps_the_travel_budget_where_the_lqr_does_not(setup):
-    """Issue 7: on bump:0.08:2 at 30 km/h the LQR uses more than 40 mm; the MPC at most 42 mm."""
+    """On bump:0.08:2 at 30 km/h the LQR uses more than 40 mm; the MPC at most 42 mm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
     lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
@@ -88,31 +88,32 @@ def test_settings_are_validated():
         MPCSettings(tyre_margin=1.5)
 
 
+@pytest.mark.slow
 def test_preview_helps(setup):
     """The road ahead in the prediction: lower body acceleration than the same MPC without it."""
-    from hasctl.evaluation import evaluate
+    from hasctl.studies.evaluate import evaluate
 
-    a = evaluate("mpc", upgraded(), "iso-c-60-short")["ratios"]
-    b = evaluate("mpc-preview", upgraded(), "iso-c-60-short")["ratios"]
+    a = evaluate(registry.design("mpc", upgraded()), "iso-c-60-short").ratios
+    b = evaluate(registry.design("mpc-preview", upgraded()), "iso-c-60-short").ratios
     assert b["body_acc_rms"] < 0.9 * a["body_acc_rms"]
 
 
 @pytest.mark.slow
-def test_mpc_preview_meets_issue_7_on_class_c():
-    """Issue 7: mpc-preview on ISO 8608 class C at 60 km/h (60 s, seed 2), nonlinear plant: RMS body
+def test_mpc_preview_meets_the_preview_acceptance_on_class_c():
+    """mpc-preview on ISO 8608 class C at 60 km/h (60 s, seed 2), nonlinear plant: RMS body
     acceleration <= 0.6 x passive, travel <= passive, tyre load <= 1.2 x passive, no fallback."""
-    from hasctl.evaluation import evaluate
+    from hasctl.studies.evaluate import evaluate
 
-    r = evaluate("mpc-preview", upgraded(), "iso-c-60")
-    q = r["ratios"]
+    r = evaluate(registry.design("mpc-preview", upgraded()), "iso-c-60")
+    q = r.ratios
     assert q["body_acc_rms"] <= 0.6 and q["susp_travel_rms"] <= 1.0 and q["tyre_load_rms_rel"] <= 1.2
-    assert not any("fallback" in w for w in r["warnings"])
+    assert not any("fallback" in w for w in r.warnings)
 
 
 def test_mpc_preview_moves_every_2_ms():
     """The 5 ms hold was what limited the preview MPC (0.69 x passive); at 2 ms it reaches 0.56
     (README).  The registry's design keeps 0.5 s of preview: 20 moves of 2 ms plus a 0.46 s tail."""
-    _, ctrl = registry.build("mpc-preview", upgraded())
+    ctrl = registry.design("mpc-preview", upgraded()).controller
     s = ctrl.inner.settings
     assert s.ts == 2e-3 and s.horizon == 20 and s.horizon * s.ts + s.preview_tail == pytest.approx(0.5)
 
@@ -127,7 +128,7 @@ def test_preview_tail_is_exact_lq_preview(setup):
     rng = np.random.default_rng(3)
     for _ in range(3):
         v = 0.02 * rng.standard_normal(40)                  # small road velocities (scaled): nothing active
-        x0 = np.zeros(len(tail._sx))
+        x0 = np.zeros(len(tail.problem.design_states))
         z1, s1 = tail.solve(x0, v)
         z2, s2 = long.solve(x0, v)
         assert s1["slack_travel"] == 0.0 and s2["slack_travel"] == 0.0
@@ -135,7 +136,7 @@ def test_preview_tail_is_exact_lq_preview(setup):
 
 
 def test_preview_road_must_match_the_loop(setup):
-    from hasctl.roads import flat
+    from hasctl.model.roads import flat
 
     plant, c = setup
     mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True)
@@ -147,11 +148,12 @@ def test_symbolic_kkt_residual_matches_the_numeric_one(setup):
     """The C export decides its fallback with the CasADi form of the KKT test: it must be the same test."""
     import casadi as ca
 
-    from hasctl.synthesis.mpc import _kkt_symbolic
+    from hasctl.synthesis.mpc_qp import _kkt_symbolic
 
     plant, c = setup
     mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
-    H, A, lbx, ubx = mpc._H, mpc._A, mpc._lbx, mpc._ubx
+    c = mpc.problem.qp_constants
+    H, A, lbx, ubx = c["h"], c["a"], c["lbx"], c["ubx"]
     nz, na = H.shape[0], A.shape[0]
     rng = np.random.default_rng(4)
     z, la, lx, g, ub = (ca.MX.sym(n, k) for n, k in (("z", nz), ("la", na), ("lx", nz), ("g", nz), ("ub", na)))

@@ -61,7 +61,7 @@ def test_full_model_qp(bench, seq):
     s, _, _ = seq
     full = bench.full_model_mpc(s["mpc"])
     qp = bench.CondensedQP(full)
-    assert len(full._slow) == 12 and (qp.nz, qp.nc) == (80, 140)
+    assert len(full.problem.design_states) == 12 and (qp.nz, qp.nc) == (80, 140)
 
 
 def test_unusable_plugin_and_missing_peer_are_reported(bench, seq, tmp_path):

@@ -1,4 +1,4 @@
-"""Nonlinear MPC (issue 7): the reduced model, the small-signal LQR move, the travel budget, fallbacks."""
+"""Nonlinear MPC: the reduced model, the small-signal LQR move, the travel budget, fallbacks."""
 
 import dataclasses
 
@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from hasctl import HydraulicSuspension, registry
-from hasctl.closedloop import simulate
-from hasctl.parameters import upgraded
-from hasctl.reduction import FAST_HYDRAULIC_STATES, residualize
-from hasctl.roads import bump
-from hasctl.scaling import scale_model
+from hasctl.linear.reduction import FAST_HYDRAULIC_STATES, residualize
+from hasctl.linear.scaling import scale_model
+from hasctl.model.parameters import upgraded
+from hasctl.model.roads import bump
+from hasctl.simulation.closedloop import simulate
 from hasctl.synthesis import bryson_lqr
-from hasctl.synthesis.nmpc import REDUCED_STATES, NMPCSettings, NonlinearMPC, reduced_model
+from hasctl.synthesis.nonlinear_mpc import REDUCED_STATES, NMPCSettings, NonlinearMPC, reduced_model
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +66,7 @@ def test_small_signal_move_is_its_lqr_move(setup, kick, solver):
     assert u == pytest.approx(float(lqr.step(0.0, x)[0] - lqr.u0[0]), rel=0.12)   # the full model's LQR
 
 
-@pytest.mark.parametrize("solver", ["rti", "ipopt"])
+@pytest.mark.parametrize("solver", ["rti", pytest.param("ipopt", marks=pytest.mark.slow)])
 def test_nmpc_keeps_the_travel_budget(setup, solver):
     """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC at most 42 mm, no fallback storm."""
     plant, c = setup
@@ -134,7 +134,7 @@ def test_settings_validation(setup):
     with pytest.raises(ValueError, match="multiple"):
         NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], settings=NMPCSettings(ts=2.5e-3 + 1e-4))
     with pytest.raises(ValueError, match="hydraulic"):
-        reduced_model(registry.build("passive", dataclasses.replace(upgraded()))[0])
+        reduced_model(registry.design("passive", dataclasses.replace(upgraded())).build_plant())
 
 
 def test_preview_enters_the_prediction(setup):

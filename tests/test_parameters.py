@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hasctl import Parameters
-from hasctl.parameters import changed_fields, field_info, thesis
+from hasctl.model.parameters import changed_fields, field_info, thesis
 
 NUMERIC = [f.name for f in dataclasses.fields(Parameters) if f.name != "name"]
 

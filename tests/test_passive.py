@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hasctl import IdealForceSuspension, PassiveSuspension
-from hasctl.plant.openloop import power_audit, simulate_open_loop
+from hasctl.simulation.openloop import power_audit, simulate_open_loop
 
 
 def textbook_poles(p, m_s):

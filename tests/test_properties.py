@@ -1,4 +1,4 @@
-"""Property-based tests (issue 9), with hypothesis on a fixed, derandomised profile.
+"""Property-based tests, with hypothesis on a fixed, derandomised profile.
 
 1. Parameters: any value outside a field's documented bounds (``field_info(name)["bounds"]``), any
    non-finite value, any int beyond the float range and any non-number is rejected by
@@ -35,8 +35,8 @@ from hypothesis import strategies as st
 
 from hasctl import EquilibriumError, HydraulicSuspension, Parameters, PassiveSuspension
 from hasctl.cli import main
-from hasctl.parameters import field_info, named, thesis
-from hasctl.roads import Road, parse_road
+from hasctl.model.parameters import field_info, named, thesis
+from hasctl.model.roads import Road, parse_road
 
 settings.register_profile(
     "hasctl-properties", derandomize=True, deadline=None, database=None, print_blob=False,

@@ -14,11 +14,13 @@ def report_dir(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_pages_written(report_dir):
     names = {p.name for p in report_dir.iterdir()}
     assert {"index.html", "lqr.html", "hinf-ls.html", "faults.html"} <= names
 
 
+@pytest.mark.slow
 def test_faults_page_shows_degradation_and_the_safe_state(report_dir):
     html = (report_dir / "faults.html").read_text()
     for fault in ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "sensor-dropout@2"):
@@ -26,12 +28,14 @@ def test_faults_page_shows_degradation_and_the_safe_state(report_dir):
     assert "monitor tripped" in html and "<svg" in html and "pump cannot keep up" in html
 
 
+@pytest.mark.slow
 def test_hinf_ls_page_has_loop_shapes_and_robustness(report_dir):
     html = (report_dir / "hinf-ls.html").read_text()
     assert "Loop shapes" in html and "achieved loop" in html and "Gs = W2 G W1" in html
     assert "sprung mass +30 %" in html and "bulk modulus / 2" in html
 
 
+@pytest.mark.slow
 def test_pages_are_self_contained_with_figures(report_dir):
     for page in ("index.html", "lqr.html"):
         html = (report_dir / page).read_text()

@@ -27,6 +27,7 @@ def browser():
         b.close()
 
 
+@pytest.mark.slow                          # builds a report: tens of closed-loop runs
 def test_every_page_renders_its_figures(browser, tmp_path):
     out = tmp_path / "report"
     assert main(["report", "--designs", "lqr,skyhook", "--out", str(out)]) == 0

@@ -4,8 +4,19 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hasctl.roads import (BAND, ISO8608_GD0, N0, bump, flat, iso8608, parse_road, pothole, step, sweep,
-                          velocity_psd)
+from hasctl.model.roads import (
+    BAND,
+    ISO8608_GD0,
+    N0,
+    bump,
+    flat,
+    iso8608,
+    parse_road,
+    pothole,
+    step,
+    sweep,
+    velocity_psd,
+)
 
 V = 60 / 3.6
 

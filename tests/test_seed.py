@@ -2,8 +2,8 @@
 
 import pytest
 
-from hasctl.parameters import thesis
-from hasctl.seed import KEYS, SEED_QUOTES, infer_seed_force, reproduce_seed
+from hasctl.model.parameters import thesis
+from hasctl.studies.seed import KEYS, SEED_QUOTES, infer_seed_force, reproduce_seed
 
 
 @pytest.fixture(scope="module")

@@ -6,13 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from hasctl.bench import BENCH_LIMITS, run_bench
 from hasctl.cli import main
-from hasctl.controllers import ConstantController
 from hasctl.errors import SimulationError
-from hasctl.roads import bump, flat, iso8608
-from hasctl.closedloop import simulate
+from hasctl.model.roads import bump, flat, iso8608
+from hasctl.simulation.closedloop import simulate
+from hasctl.studies.bench import BENCH_LIMITS, run_bench
 from hasctl.synthesis import bryson_lqr
+from hasctl.synthesis.controllers import ConstantController
 
 V = 60 / 3.6
 FRACTIONS = {"spool_saturation_fraction", "tyre_liftoff_fraction"}
@@ -39,7 +39,8 @@ def assert_metrics_close(a, b, duration, rel=5e-3):
             assert abs(va - vb) <= rel * abs(vb) + 1e-12, (k, va, vb, (va - vb) / vb)
 
 
-CASES = [("lqr", "iso", 10.0), ("lqr", "bump", 3.0), ("valve-closed", "bump", 3.0), ("passive", "iso", 10.0)]
+CASES = [pytest.param("lqr", "iso", 10.0, marks=pytest.mark.slow), ("lqr", "bump", 3.0), ("valve-closed", "bump", 3.0),
+         ("passive", "iso", 10.0)]
 
 
 @pytest.mark.parametrize("design,road_kind,duration", CASES)
@@ -67,7 +68,7 @@ def test_python_engine_equals_fused_with_noise_and_delay(hydraulic, lqr):
 
 
 def test_delay_shifts_the_measurement(hydraulic):
-    from hasctl.controllers import LinearController
+    from hasctl.synthesis.controllers import LinearController
 
     soft = LinearController.static_gain([[-20.0]], dt=1e-3, measurements=("susp_travel",),
                                         commands=("valve_command",), m0=[0.0], u0=[0.0])
@@ -202,16 +203,17 @@ def test_bench_reports_compile_and_routes():
 def test_every_shipped_design_within_half_a_percent_of_cvodes(design):
     """The registry's designs on the upgraded set, 8 cm bump at 30 km/h (measured: <= 0.1 %)."""
     from hasctl import registry
-    from hasctl.parameters import upgraded
+    from hasctl.model.parameters import upgraded
 
-    plant, ctrl = registry.build(design, upgraded())
+    d = registry.design(design, upgraded())
+    plant, ctrl = d.build_plant(), d.controller
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
     assert_metrics_close(simulate(plant, ctrl, road).metrics, simulate(plant, ctrl, road, engine="reference").metrics, 3.0)
 
 
 def test_saturation_metric_only_for_the_valve(ideal):
     """Regression (review): the ideal-force car's newtons were counted as a saturated spool."""
-    from hasctl.controllers import LinearController
+    from hasctl.synthesis.controllers import LinearController
 
     K = LinearController.static_gain([[-2000.0]], dt=1e-3, measurements=("body_vel",), commands=("actuator_force",),
                                      m0=[0.0], u0=[0.0], lower=-np.inf, upper=np.inf)

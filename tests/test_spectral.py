@@ -6,10 +6,10 @@ import pytest
 import scipy.integrate
 import scipy.signal
 
-from hasctl.frequency import frequency_responses
-from hasctl.metrics import spectral_rms
-from hasctl.roads import ISO8608_GD0, velocity_psd
-from hasctl.scaling import scale_model
+from hasctl.linear.frequency import frequency_responses
+from hasctl.linear.scaling import scale_model
+from hasctl.model.roads import ISO8608_GD0, velocity_psd
+from hasctl.simulation.metrics import spectral_rms
 
 NAMES = ["body_acc", "susp_travel", "tyre_force_dyn"]
 SPEED = 60 / 3.6
@@ -56,7 +56,8 @@ def _simulate_rms(G, *, dt, duration, seed):
     return dict(zip(NAMES, np.sqrt(np.mean(y[:, skip:] ** 2, axis=1)) * sm.sy[rows]))
 
 
-@pytest.mark.parametrize("plant_name,dt", [("passive", 2e-3), ("hydraulic", 5e-4)])
+@pytest.mark.parametrize("plant_name,dt", [("passive", 2e-3),
+                                           pytest.param("hydraulic", 5e-4, marks=pytest.mark.slow)])
 def test_lyapunov_matches_long_simulation(request, plant_name, dt):
     """2000 s of class-C road at 60 km/h: the RMS estimate's spread is ~1 %, tolerance 3 sigma."""
     G = request.getfixturevalue(plant_name).linearize()

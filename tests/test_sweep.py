@@ -1,14 +1,19 @@
-"""Robustness sweeps (issue 10): cases, local pool, resume, failures recorded, Dask, report page, CLI."""
+"""Robustness sweeps: cases, local pool, resume, failures recorded, Dask, report page, CLI."""
 
 import csv
 
 import numpy as np
 import pytest
 
+from hasctl import registry
 from hasctl.cli import main
-from hasctl.sweep import SweepSpec, cases, parse_vary, run_sweep, summarise, write_report
+from hasctl.model.parameters import upgraded
+from hasctl.report.sweep_page import write_report
+from hasctl.studies.sweep import SweepSpec, cases, parse_vary, run_sweep, summarise
 
-SPEC = SweepSpec(designs=("lqr", "skyhook"), vary={"sprung_mass": (0.8, 1.2), "oil_bulk_modulus": (0.5, 1.0)},
+LQR = registry.design("lqr", upgraded())
+SPEC = SweepSpec(designs=(LQR, registry.design("skyhook", upgraded())),
+                 vary={"sprung_mass": (0.8, 1.2), "oil_bulk_modulus": (0.5, 1.0)},
                  samples=2, duration=1.0)
 
 
@@ -17,7 +22,7 @@ def test_cases_are_deterministic_and_cross_designs():
     assert a == b and len(a) == 4
     assert {c["design"] for c in a} == {"lqr", "skyhook"}
     assert all(0.8 <= c["sprung_mass"] <= 1.2 and 0.5 <= c["oil_bulk_modulus"] <= 1.0 for c in a)
-    grid = SweepSpec(designs=("lqr",), vary={"sprung_mass": [0.9, 1.1]}, road_classes=("B", "C"), duration=1.0)
+    grid = SweepSpec(designs=(LQR,), vary={"sprung_mass": [0.9, 1.1]}, road_classes=("B", "C"), duration=1.0)
     assert len(cases(grid)) == 4 and not grid.monte_carlo
 
 
@@ -28,16 +33,17 @@ def test_parse_vary_and_bad_specs():
         with pytest.raises(ValueError, match="--vary"):
             parse_vary([bad])
     with pytest.raises(ValueError, match="not a Parameters field"):
-        SweepSpec(vary={"wheel_colour": (1, 2)})
+        SweepSpec(designs=(LQR,), vary={"wheel_colour": (1, 2)})
     with pytest.raises(ValueError, match="positive"):
-        SweepSpec(vary={"sprung_mass": (-1.0, 2.0)})
+        SweepSpec(designs=(LQR,), vary={"sprung_mass": (-1.0, 2.0)})
 
 
+@pytest.mark.slow
 def test_local_pool_equals_in_process_and_resumes(tmp_path):
     one = run_sweep(SPEC, out=tmp_path / "a", workers=1)
     two = run_sweep(SPEC, out=tmp_path / "b", workers=2)
     assert one["ran"] == two["ran"] == 4 and one["failed"] == 0
-    key = lambda rows: {r["case"]: r["body_acc_rms_ratio"] for r in rows}   # noqa: E731
+    key = lambda rows: {r["case"]: r["body_acc_rms_ratio"] for r in rows}
     assert key(one["rows"]) == key(two["rows"])                              # same numbers either way
     again = run_sweep(SPEC, out=tmp_path / "a", workers=1, resume=True)
     assert again["ran"] == 0 and again["skipped"] == 4 and len(again["rows"]) == 4
@@ -57,7 +63,7 @@ def test_an_interrupted_sweep_resumes(tmp_path):
 
 def test_failed_runs_are_recorded_not_lost(tmp_path):
     """A multiplier that makes an invalid car: the row carries the error; the sweep completes."""
-    spec = SweepSpec(designs=("lqr",), vary={"piston_clearance": [1.0, 1e4]}, duration=1.0)
+    spec = SweepSpec(designs=(LQR,), vary={"piston_clearance": [1.0, 1e4]}, duration=1.0)
     res = run_sweep(spec, out=tmp_path, workers=1)
     assert res["ran"] == 2 and res["failed"] == 1
     bad = [r for r in res["rows"] if r["error"]]
@@ -67,6 +73,7 @@ def test_failed_runs_are_recorded_not_lost(tmp_path):
     assert "Failed runs" in open(page).read()
 
 
+@pytest.mark.slow
 def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \

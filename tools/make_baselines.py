@@ -1,0 +1,56 @@
+"""Write the closed-loop regression baselines: python tools/make_baselines.py
+
+Runs every active catalogue design on the named parameter sets and the regression scenarios
+(:func:`hasctl.evaluate` of :func:`hasctl.registry.design`), and stores the achieved metrics in
+tests/regression/baselines.json with this script's name, the date and the commit.  A design the catalogue
+holds no weights for on a set (``registry.WeightsMissing``, e.g. hinf-ls outside ``upgraded``) is skipped.
+tests/regression/test_baselines.py fails when a metric moves by more than the tolerance (2 %) either way:
+worse is a regression, much better usually means the road no longer reaches the plant.  Rerun this script
+(and commit the JSON) when a design is changed on purpose.
+"""
+
+import datetime
+import json
+import subprocess
+import warnings
+from pathlib import Path
+
+warnings.filterwarnings("ignore", category=RuntimeWarning)
+
+from hasctl import evaluate, registry
+from hasctl.model.parameters import named
+
+SCRIPT = "tools/make_baselines.py"
+OUT = Path(__file__).resolve().parents[1] / "tests" / "regression" / "baselines.json"
+DESIGNS = ("valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview", "nmpc")
+SETS = ("thesis", "upgraded", "large-accumulator")
+SCENARIOS = ("iso-c-60-short", "bump5")
+KEYS = ("body_acc_rms", "body_acc_peak", "susp_travel_rms", "susp_travel_peak", "tyre_load_rms_rel")
+TOLERANCE = 0.02
+
+
+def main():
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            check=False).stdout.strip()
+    runs = []
+    for d in DESIGNS:
+        for s in SETS:
+            if (d == "ideal-lqr" and s != "thesis") or ("mpc" in d and s == "thesis"):
+                continue
+            try:
+                design = registry.design(d, named(s))
+            except registry.WeightsMissing as exc:
+                print(f"{d} {s}: skipped ({str(exc).split(';')[0]})", flush=True)
+                continue
+            for sc in SCENARIOS:
+                ev = evaluate(design, sc)
+                runs.append({"design": d, "params": s, "scenario": sc,
+                             "metrics": {k: ev.metrics[k] for k in KEYS}})
+                print(d, s, sc, {k: round(v, 5) for k, v in runs[-1]["metrics"].items()}, flush=True)
+    OUT.write_text(json.dumps({"generated_by": SCRIPT, "date": datetime.date.today().isoformat(),
+                               "commit": commit, "tolerance": TOLERANCE, "runs": runs}, indent=1))
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
