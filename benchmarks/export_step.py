@@ -1,7 +1,8 @@
-"""Time one step of the exported C controllers: python benchmarks/export_step.py
+"""Time one step of the exported C controllers: python benchmarks/export_step.py [--quick]
 
-LTI designs (lqr, lqg, skyhook, hinf-ls; upgraded set): exported, compiled with gcc -O2, the harness's
-``--bench 1000000`` run five times; printed: the median ns per step and the memory from the header.
+LTI designs (lqr, lqg, skyhook, hinf-ls; upgraded set): exported (:func:`hasctl.export`), compiled with
+gcc -O2, the harness's ``--bench 1000000`` run five times; printed: the median ns per step and the
+memory from the header.
 
 MPC designs (mpc, mpc-preview): exported (CasADi code generation, DAQP), compiled with gcc -O2, and fed
 the measurements and road preview of a recorded closed loop (the 8 cm bump at 30 km/h for ``mpc``,
@@ -9,8 +10,10 @@ where the travel budget is active, ISO class C for ``mpc-preview``).  Printed si
 records in one run: the C step's median time per move (median of 5 replays) and the Python
 controller's (``LinearMPC.step`` with qpOASES, the same records), and their ratio; the state's memory
 from the header and the code and constants of the compiled controller (``size``: text + data).
+``--quick``: lqr and mpc only, fewer repeats.
 """
 
+import argparse
 import re
 import shutil
 import statistics
@@ -24,40 +27,41 @@ import numpy as np
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
-from hasctl import registry
-from hasctl.closedloop import simulate
-from hasctl.evaluation import scenario_road
-from hasctl.export import export_design
-from hasctl.export_mpc import daqp_build_flags
-from hasctl.parameters import upgraded
-from hasctl.roads import iso8608
-from hasctl.synthesis.mpc import previewed_road
+import hasctl  # noqa: E402
+from hasctl import registry  # noqa: E402
+from hasctl.export.mpc import daqp_build_flags  # noqa: E402
+from hasctl.model.parameters import upgraded  # noqa: E402
+from hasctl.model.roads import iso8608  # noqa: E402
+from hasctl.studies.evaluate import scenario_road  # noqa: E402
+from hasctl.synthesis.linear_mpc import previewed_road  # noqa: E402
 
 
-def lti(gcc):
-    for d in ("lqr", "lqg", "skyhook", "hinf-ls"):
+def lti(gcc, names=("lqr", "lqg", "skyhook", "hinf-ls"), repeats=5):
+    for d in names:
         with tempfile.TemporaryDirectory() as tmp:
-            files = export_design(d, upgraded(), out=tmp)
+            files = hasctl.export(registry.design(d, upgraded()), out=tmp)
             exe = Path(tmp) / "harness"
             subprocess.run([gcc, "-std=c99", "-O2", *[f for f in files if f.endswith(".c")], "-o", str(exe)], check=True)
             ns = [float(subprocess.run([str(exe), "--bench", "1000000"], capture_output=True, text=True,
-                                       check=True).stdout.split()[0]) for _ in range(5)]
+                                       check=True).stdout.split()[0]) for _ in range(repeats)]
             mem = re.search(r"Memory: ([^*]+)\.", Path(files[0]).read_text()).group(1)
-            print(f"{d:11s} {statistics.median(ns):9.1f} ns per step (median of 5 x 1e6 steps); {mem}")
+            print(f"{d:11s} {statistics.median(ns):9.1f} ns per step (median of {repeats} x 1e6 steps); {mem}",
+                  flush=True)
 
 
-def mpc(gcc):
+def mpc(gcc, names=("mpc", "mpc-preview"), repeats=3):
     roads = {"mpc": scenario_road("bump8-30"), "mpc-preview": iso8608("C", speed=60 / 3.6, duration=3.0, seed=3)}
-    for d, road in roads.items():
-        plant, ctrl = registry.build(d, upgraded())
-        res = simulate(plant, ctrl, road)
-        M = np.column_stack([res.x[:, res.state_names.index(n)] for n in ctrl.measurements])[:-1]
+    for d, road in ((n, roads[n]) for n in names):
+        design = registry.design(d, upgraded())
+        ctrl = design.controller                  # a SupplyMonitor around the LinearMPC
         inner = ctrl.inner
-        nv = inner.move_function().size1_in(1)
+        res = hasctl.simulate(design.build_plant(), ctrl, road)
+        M = np.column_stack([res.x[:, res.state_names.index(n)] for n in ctrl.measurements])[:-1]
+        nv = inner.problem.move_function().size1_in(1)
         V = np.array([previewed_road(road if inner.preview else None, float(t), inner.dt, nv, inner.every)
                       for t in road.t[:-1]])
         py = []
-        for _ in range(3):
+        for _ in range(repeats):
             ctrl.reset()
             if inner.preview:
                 inner.set_road(road)
@@ -66,7 +70,7 @@ def mpc(gcc):
                 ctrl.step(float(t), m)
             py.append((time.perf_counter() - t0) / len(M) * inner.every)
         with tempfile.TemporaryDirectory() as tmp:
-            files = export_design(d, upgraded(), out=tmp)
+            files = hasctl.export(design, out=tmp)
             exe = Path(tmp) / "harness"
             srcs = [f for f in files if f.endswith(".c")]
             subprocess.run([gcc, "-std=c99", "-O2", *srcs, "-o", str(exe), *daqp_build_flags()], check=True)
@@ -88,13 +92,20 @@ def mpc(gcc):
               f"{text + data} B, state {mem}")
 
 
-def main():
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args(argv)
     gcc = shutil.which("gcc")
     if gcc is None:
         print("gcc not found: nothing to time")
         return
-    lti(gcc)
-    mpc(gcc)
+    if a.quick:
+        lti(gcc, names=("lqr",), repeats=1)
+        mpc(gcc, names=("mpc",), repeats=1)
+    else:
+        lti(gcc)
+        mpc(gcc)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Issue 7's MPC speed benchmark: QP solvers on hasctl's MPC problem, and do-mpc and python-control on it.
+"""The MPC speed benchmark: QP solvers on hasctl's MPC problem, and do-mpc and python-control on it.
 
 Run: ``python benchmarks/mpc_speed.py`` (text tables) or ``python benchmarks/mpc_speed.py --json`` (one
 JSON object on stdout, non-finite numbers as null); about 4 minutes on the project's 2-core machine.
@@ -11,13 +11,13 @@ repository, made by ``python3 -m venv ../peers-venv && ../peers-venv/bin/pip ins
 
 What is measured, and how
 -------------------------
-*The QP sequence.*  The registered ``mpc`` design (:class:`hasctl.synthesis.mpc.LinearMPC`: 5 ms, horizon
+*The QP sequence.*  The catalogue's ``mpc`` design (:class:`hasctl.synthesis.linear_mpc.LinearMPC`: 2 ms, horizon
 20, a condensed QP of 80 variables and 140 constraints) on the ``upgraded`` set runs on the nonlinear
-plant over scenario ``bump8-30`` (8 cm bump over 2 m at 30 km/h, 3 s: 600 solves); the plant state is
+plant over scenario ``bump8-30`` (8 cm bump over 2 m at 30 km/h, 3 s: 1500 solves); the plant state is
 recorded at every solve.  It gives the design model's scaled state x0 (7 states: supply and lines
 residualised) for LinearMPC's QP, and the full 12-state scaled state for the same condensed QP built on
 the full linear model (a LinearMPC whose design residualises nothing: LinearMPC has no option for that,
-so its module's ``lq_design`` is wrapped while it is built).  The QP data are read from the LinearMPC
+so the ``lq_design`` its QP module calls is wrapped while it is built).  The QP data are read from the LinearMPC
 (:class:`CondensedQP` mirrors ``LinearMPC.solve``; the benchmark checks that its moves equal
 ``LinearMPC.step``'s).  A step is *constrained* when qpOASES's solution has an active valve bound, an
 active output row or a positive slack.
@@ -32,7 +32,7 @@ passes numpy arrays on every call, as LinearMPC does today).  Warm start as ``Li
 accepted solve the shifted solution goes in as ``x0`` (CasADi's qpOASES interface ignores it and
 hot-starts from its own last working set); "dual warm start" also passes the shifted multipliers.  Per
 step the median over the repeats (a fresh solver each), then median, 95th percentile and max over the
-steps.  KKT: :func:`hasctl.synthesis.mpc.kkt_residual` with the solver's multipliers (daqp's standalone
+steps.  KKT: :func:`hasctl.synthesis.linear_mpc.kkt_residual` with the solver's multipliers (daqp's standalone
 multipliers share CasADi's convention).  A step *fails* when the solver reports failure, the answer is
 not finite, or the KKT residual is above LinearMPC's acceptance threshold (``kkt_tol * max(1, |F x0|)``);
 where there are no multipliers to check, when the solution differs from qpOASES's by more than 1e-6
@@ -47,12 +47,12 @@ bound, and the soft output constraints with hasctl's slacks (one per step for tr
 pressures; L1 price plus the quadratic term) as three extra inputs that do not enter the dynamics, with
 hard linear constraints on the next state ``x+ = Phi x + Gamma u`` written through ``(x, u)``.  Their data
 are checked against hasctl's condensed QP (objective differences and constraint rows for random moves)
-and their first moves compared with hasctl's.  do-mpc solves all 600 states, python-control (slow) a few:
+and their first moves compared with hasctl's.  do-mpc solves all 1500 states, python-control (slow) a few:
 the first constrained steps and the unconstrained steps with the largest moves.  Timed per step: the
 peer's whole MPC step against hasctl's whole ``LinearMPC.step`` (QP data, qpOASES, KKT check) on the same
-states; ratio = peer / hasctl (issue 7's targets: 10x do-mpc, 100x python-control).
+states; ratio = peer / hasctl (targets: 10x do-mpc, 100x python-control).
 
-The machine is shared (CI and other sessions may run beside it): the load average at start and end is
+The machine is shared (CI and other jobs may run beside it): the load average at start and end is
 printed with the figures.
 """
 
@@ -75,7 +75,7 @@ from pathlib import Path
 
 import numpy as np
 
-TARGET_MS = 1.0                      # issue 7: median solve <= 1 ms, horizon 20, full linear model
+TARGET_MS = 1.0                      # target: median solve <= 1 ms, horizon 20, full linear model
 TARGET_RATIO = {"do-mpc": 10.0, "python-control": 100.0}
 SCENARIO, PARAMS = "bump8-30", "upgraded"
 DEFAULT_PEERS_PYTHON = Path(__file__).resolve().parents[2] / "peers-venv" / "bin" / "python"
@@ -158,27 +158,26 @@ def stats_ms(times_s) -> dict:
 
 # --- the QP sequence -------------------------------------------------------------------------------
 
-def _unwrap(ctrl):
-    """The LinearMPC inside the registry's controller (which may wrap it, e.g. in a SupplyMonitor)."""
-    from hasctl.synthesis.mpc import LinearMPC
+def _linear_mpc(design):
+    """The LinearMPC inside the catalogue design's controller (a SupplyMonitor around it)."""
+    from hasctl.synthesis.linear_mpc import LinearMPC
 
-    c = ctrl
-    while not isinstance(c, LinearMPC):
-        if not hasattr(c, "inner"):
-            raise TypeError(f"no LinearMPC inside the registry's 'mpc' controller ({type(ctrl).__name__})")
-        c = c.inner
-    return c
+    ctrl = design.controller
+    mpc = ctrl.inner if hasattr(ctrl, "inner") else ctrl
+    if not isinstance(mpc, LinearMPC):
+        raise TypeError(f"no LinearMPC inside the catalogue's 'mpc' controller ({type(ctrl).__name__})")
+    return mpc
 
 
 def record_sequence(quick: bool = False) -> dict:
     """Run the ``mpc`` design on the scenario; the full plant state at every MPC solve."""
-    from hasctl import registry
-    from hasctl.closedloop import simulate
-    from hasctl.evaluation import scenario_road
-    from hasctl.parameters import named
+    from hasctl import registry, simulate
+    from hasctl.model.parameters import named
+    from hasctl.studies.evaluate import scenario_road
 
-    plant, ctrl = registry.build("mpc", named(PARAMS), dt=1e-3)
-    mpc = _unwrap(ctrl)
+    design = registry.design("mpc", named(PARAMS), dt=1e-3)
+    plant, ctrl = design.build_plant(), design.controller
+    mpc = _linear_mpc(design)
     states, inner_step = [], mpc.step
 
     def recording_step(t, m):
@@ -204,10 +203,10 @@ def record_sequence(quick: bool = False) -> dict:
 def full_model_mpc(design_mpc):
     """A LinearMPC with the same settings and weights on the full linear model (nothing residualised).
 
-    LinearMPC has no option for its design's residualised states, so its module's ``lq_design`` is
-    wrapped for the duration of the construction (suggested hook: a ``fast_states`` argument)."""
-    import hasctl.synthesis.mpc as mpc_module
-    from hasctl.synthesis.mpc import LinearMPC
+    LinearMPC has no option for its design's residualised states, so the ``lq_design`` its QP module
+    calls is wrapped for the duration of the construction (suggested hook: a ``fast_states`` argument)."""
+    import hasctl.synthesis.mpc_qp as mpc_module
+    from hasctl.synthesis.linear_mpc import LinearMPC
 
     original = mpc_module.lq_design
     mpc_module.lq_design = functools.partial(original, fast_states=())
@@ -216,37 +215,38 @@ def full_model_mpc(design_mpc):
                          command_limit=design_mpc.command_limit, settings=design_mpc.settings, name="mpc-full")
     finally:
         mpc_module.lq_design = original
-    if len(full._slow) != len(design_mpc.plant.state_names):
+    if len(full.problem.design_states) != len(design_mpc.plant.state_names):
         raise RuntimeError("could not build the full-model LinearMPC "
-                           "(hasctl.synthesis.mpc no longer calls lq_design)")
+                           "(hasctl.synthesis.mpc_qp no longer calls lq_design)")
     return full
 
 
 class CondensedQP:
     """LinearMPC's QP ``min z'Hz/2 + g'z, A z <= uba, lbx <= z <= ubx`` for a state x0 (no preview).
 
-    From ``LinearMPC.qp`` (the QP ``LinearMPC.solve`` solves; :func:`replay_controller` checks that the
-    controller's moves equal the ones from this QP)."""
+    From the LinearMPC's ``problem`` (:class:`hasctl.synthesis.mpc_qp.MPCProblem`: the QP ``LinearMPC.solve``
+    solves; :func:`replay_controller` checks that the controller's moves equal the ones from this QP)."""
 
     def __init__(self, mpc):
         self.mpc = mpc
-        self.N = mpc.settings.horizon
-        c = mpc.qp_constants
+        self.problem = p = mpc.problem
+        self.N = p.settings.horizon
+        c = p.qp_constants
         self.H, self.A = np.asarray(c["h"], float), np.asarray(c["a"], float)
         self.lbx, self.ubx = np.asarray(c["lbx"], float), np.asarray(c["ubx"], float)
         self.nz, self.nc = self.H.shape[0], self.A.shape[0]
-        self.su = float(mpc._su)
-        self.kkt_tol = float(mpc.settings.kkt_tol)
+        self.su = p.command_scale
+        self.kkt_tol = float(p.settings.kkt_tol)
 
     def x0(self, m):
-        return self.mpc._x0(m)
+        return self.problem.x0(m)
 
     def vectors(self, x0):
-        q = self.mpc.qp(x0)
+        q = self.problem.qp(x0)
         return q["g"], q["lba"], q["uba"]
 
     def accept_tol(self, x0):
-        return self.kkt_tol * max(1.0, float(np.abs(self.mpc._Fu @ x0).max()))
+        return self.problem.kkt_tolerance(x0)
 
     def shift(self, z):
         N = self.N
@@ -433,7 +433,7 @@ def _stride(t_one, n, budget):
 def _replay(qp, X, make, *, dual, repeats, budget, emit):
     """Solve the sequence ``repeats`` times (a fresh solver each time), warm-started as LinearMPC.step;
     ``emit`` gets one record per solve.  The first repeat decides acceptance, the later ones reuse it."""
-    from hasctl.synthesis.mpc import kkt_residual
+    from hasctl.synthesis.linear_mpc import kkt_residual
 
     accepted_0, t_used = [], 0.0
     for r in range(repeats):
@@ -653,7 +653,7 @@ def replay_controller(mpc, M, *, repeats) -> dict:
 
 def python_overhead(qp, X, ref) -> dict:
     """Median cost of what LinearMPC.step does around the solver: the QP vectors and the KKT check [ms]."""
-    from hasctl.synthesis.mpc import kkt_residual
+    from hasctl.synthesis.linear_mpc import kkt_residual
 
     tv, tk = [], []
     with no_gc():
@@ -672,16 +672,17 @@ def python_overhead(qp, X, ref) -> dict:
 def peer_problem(mpc) -> dict:
     """The MPC problem as a discrete model, stage and terminal costs and linear constraints (scaled units),
     rebuilt from the design as LinearMPC does; checked against its QP by :func:`check_peer_problem`."""
-    from hasctl.synthesis.lqr import lq_design
+    from hasctl.synthesis.lq import lq_design
 
-    s = mpc.settings
-    d = lq_design(mpc.plant, dt=s.ts, limits=mpc.limits, command_limit=mpc.command_limit, op=mpc._op)
+    p = mpc.problem
+    s = p.settings
+    d = lq_design(p.plant, dt=s.ts, limits=p.limits, command_limit=p.command_limit, op=p.op)
     G = d.model
     Phi, Gam = np.asarray(G.A), np.asarray(G.B[:, [0]])
     Q, R, Nx, P = d.Q, d.R, d.N, d.P               # the LQR design's cost and DARE solution, as LinearMPC's
     out = list(G.output_labels)
     Ct, Cf, Ca, Cb = (np.asarray(G.C[[out.index(k)]]) for k in ("susp_travel", "tyre_force_dyn", "p_a", "p_b"))
-    b = mpc._bounds
+    b = p.bounds
     e = np.eye(3)
     # rows on (x, u, s_travel, s_tyre, s_p): the constrained output at the next state minus its slack
     spec = [(Ct, 1, 0, b["travel"]), (Ct, -1, 0, b["travel"]), (Cf, -1, 1, -b["tyre_low"]),
@@ -689,7 +690,7 @@ def peer_problem(mpc) -> dict:
     Mrows = np.array([np.concatenate([sg * C @ Phi, sg * C @ Gam, -e[j]], axis=None) for C, sg, j, _ in spec])
     ub = np.array([bound for *_, bound in spec])
     return {"Phi": Phi, "Gam": Gam, "Q": Q, "R": np.asarray(R), "Nx": np.asarray(Nx), "P": np.asarray(P),
-            "M": Mrows, "ub": ub, "ulim": float(mpc._ubx[0]), "penalty": float(s.penalty),
+            "M": Mrows, "ub": ub, "ulim": float(p.qp_constants["ubx"][0]), "penalty": float(s.penalty),
             "sq": float(s.slack_quadratic), "N": int(s.horizon), "ts": float(s.ts)}
 
 
@@ -883,7 +884,7 @@ def benchmark(*, repeats=3, budget=4.0, pc_steps=4, peers_python=DEFAULT_PEERS_P
     for key, m in models.items():
         qp = CondensedQP(m)
         X = np.array([qp.x0(s) for s in M])
-        log(f"{key} model ({len(m._slow)} states): solvers")
+        log(f"{key} model ({len(m.problem.design_states)} states): solvers")
         rows, ref = solver_table(qp, X, repeats=repeats, budget=budget)
         con = np.array([qp.constrained(z, lx, la) for z, lx, la in zip(ref["Z"], ref["LX"], ref["LA"])])
         log(f"{key} model: LinearMPC.step replay")
@@ -891,7 +892,7 @@ def benchmark(*, repeats=3, budget=4.0, pc_steps=4, peers_python=DEFAULT_PEERS_P
         u_ref = np.clip(ref["Z"][:, 0] * qp.su, -1.0, 1.0)
         over = python_overhead(qp, X, ref)
         out["models"][key] = {
-            "states": len(m._slow), "nz": qp.nz, "nc": qp.nc, "steps": len(X), "constrained": int(con.sum()),
+            "states": len(m.problem.design_states), "nz": qp.nz, "nc": qp.nc, "steps": len(X), "constrained": int(con.sum()),
             "qp_matches_step": float(np.abs(ctl["u"] - u_ref).max()),
             "controller_step": {**stats_ms(ctl["times_s"]), "fallbacks": ctl["fallbacks"], **over},
             "solvers": [{k: v for k, v in r.items() if k not in ("times_s", "Z", "LX", "LA")} for r in rows]}
@@ -946,7 +947,7 @@ def _f(v, fmt="{:.3f}"):
 def render(out: dict) -> str:
     L = []
     cl = out["closed_loop"]
-    L.append(f"MPC speed benchmark (issue 7), {out['date']}, {out['cpus']} cores, casadi {out['casadi']}, "
+    L.append(f"MPC speed benchmark, {out['date']}, {out['cpus']} cores, casadi {out['casadi']}, "
              f"load average {out['loadavg_start'][0]:.2f} at start, {out['loadavg_end'][0]:.2f} at end")
     L.append(f"Sequence: design 'mpc' on '{out['params']}', scenario {out['scenario']}: {cl['solves']} solves in the "
              f"closed loop ({cl['wall_s']:.1f} s, peak travel {cl['susp_travel_peak_mm']:.1f} mm, fallbacks "
@@ -960,7 +961,7 @@ def render(out: dict) -> str:
         m = out["models"][key]
         L.append("")
         L.append(f"== Solvers, {title}: {m['states']} states, horizon 20, QP {m['nz']} variables x {m['nc']} "
-                 f"constraints, {m['steps']} steps ({m['constrained']} constrained); issue 7 target: median <= "
+                 f"constraints, {m['steps']} steps ({m['constrained']} constrained); target: median <= "
                  f"{out['target_ms']:g} ms" + (" on this model" if key == "full" else " (on the full model)"))
         L.append(f"{'solver':40s} {'median':>8s} {'p95':>8s} {'max':>8s} {'check':>12s} {'fails':>5s} {'silent':>6s} "
                  f"{'max|du|':>8s} {'steps':>13s} {'rep':>3s}  target")

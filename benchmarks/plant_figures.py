@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from hasctl import HydraulicSuspension, PassiveSuspension
-from hasctl.parameters import thesis
-from hasctl.plant.openloop import power_audit, simulate_open_loop
+from hasctl.model.parameters import thesis
+from hasctl.simulation.openloop import power_audit, simulate_open_loop
 
 
 def median_time(fn, n=5):

@@ -1,11 +1,12 @@
-"""What the ideal-force car can do on Alleyne's bump within issue 5's ISO limits: python designs/bump_bound.py
+"""What the ideal-force car can do on Alleyne's bump within the ISO limits: python tools/bump_bound.py
 
-Issue 5 asks for peak body acceleration <= 0.6 x passive on the 5 cm bump (``bump5``) from a design that
-also meets the ISO 8608 class C limits at 60 km/h (RMS body acceleration <= 0.8, travel <= 1.0, tyre
-load <= 1.2 x passive).  On the seed 5.3 ideal-force car (linear, exact here) this script computes three
-bounds, each the least bump peak subject to those ISO limits:
+``ACCEPTANCE["bump"]`` asks for a peak body acceleration <= 0.6 x passive on the 5 cm bump (``bump5``)
+from a design that also meets ``ACCEPTANCE["iso-comfort"]`` (ISO 8608 class C at 60 km/h: RMS body
+acceleration <= 0.8, travel <= 1.0, tyre load <= 1.2 x passive).  On the seed 5.3 ideal-force car
+(linear, exact here) this script computes three bounds, each the least bump peak subject to those ISO
+limits:
 
-1. the Bryson LQR family the registry's designs come from (diagonal weights on body acceleration,
+1. the Bryson LQR family the catalogue's designs come from (diagonal weights on body acceleration,
    travel, tyre load, body and suspension velocity and force; 3600 designs, continuous time);
 2. any static full-state feedback ``F = -K x`` (4 gains; ipopt from 12 LQR starts; nonconvex, so a
    local optimum: an upper bound on the best static gain);
@@ -15,7 +16,8 @@ bounds, each the least bump peak subject to those ISO limits:
    2 ms, impulse responses over 3.2 s; RMS ratios exact for white road velocity, as ISO 8608's
    n^-2 displacement spectrum gives), solved with ipopt.
 
-The ISO ratios are ratios to the passive car, so the road's level cancels.  Takes about a minute.
+The ISO ratios are ratios to the passive car, so the road's level cancels.  Takes 90 s on an idle two-core
+machine (4 minutes under load).
 """
 
 import itertools
@@ -29,13 +31,15 @@ import scipy.linalg
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
-from hasctl import IdealForceSuspension, PassiveSuspension  # noqa: E402
-from hasctl.evaluation import scenario_road  # noqa: E402
-from hasctl.metrics import spectral_rms  # noqa: E402
-from hasctl.parameters import named  # noqa: E402
+from hasctl import ACCEPTANCE, IdealForceSuspension, PassiveSuspension, spectral_rms  # noqa: E402
+from hasctl.model.parameters import named  # noqa: E402
+from hasctl.studies.evaluate import scenario_road  # noqa: E402
 
 OUTS = ("body_acc", "susp_travel", "tyre_force_dyn")
-ISO = {"body_acc": 0.8, "susp_travel": 1.0, "tyre_force_dyn": 1.2}
+#: the linear model's output for each metric of ACCEPTANCE["iso-comfort"]
+_OUTPUT = {"body_acc_rms": "body_acc", "susp_travel_rms": "susp_travel", "tyre_load_rms_rel": "tyre_force_dyn"}
+ISO = {_OUTPUT[lim.metric]: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits}
+(BUMP,) = ACCEPTANCE["bump"].limits
 IPOPT = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 3000}
 
 
@@ -48,7 +52,7 @@ def setup():
     G = IdealForceSuspension(params).linearize()
     Gp = PassiveSuspension(params).linearize()
     rows = [G.output_labels.index(o) for o in OUTS]
-    road = scenario_road("bump5")
+    road = scenario_road(BUMP.scenario)
     pas_iso = spectral_rms(Gp, road_class="C", speed=60 / 3.6)
     pas_peak = _peak(Gp[Gp.output_labels.index("body_acc"), :], road)
     return G, rows, road, pas_iso, pas_peak
@@ -168,7 +172,8 @@ def main():
     t0 = time.time()
     G, rows, road, pas_iso, pas_peak = setup()
     fmt = lambda r: ", ".join(f"{k} x{v:.3f}" for k, v in r.items())   # noqa: E731
-    print(f"ISO limits: {fmt(ISO)}; bump5 passive peak body acceleration {pas_peak:.3f} m/s^2; target x0.6")
+    print(f"ISO limits: {fmt(ISO)}; {BUMP.scenario} passive peak body acceleration {pas_peak:.3f} m/s^2; "
+          f"target x{BUMP.bound:g}")
     b = bryson_family(G, rows, road, pas_iso, pas_peak)
     print(f"1. Bryson LQR family          : bump peak x{b[0]:.3f}  (ISO {fmt(b[1])})")
     static = static_gain(G, rows, road, pas_iso, pas_peak, starts=[b[3]])

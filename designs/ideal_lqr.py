@@ -1,9 +1,0 @@
-"""The 'ideal-lqr' design against the passive car on ISO 8608 class C (60 km/h) and Alleyne's 5 cm bump.
-
-Run: python designs/ideal_lqr.py [thesis|upgraded ...]
-"""
-
-from _common import report
-
-if __name__ == "__main__":
-    report("ideal-lqr")

@@ -1,0 +1,113 @@
+"""Choose the weights of the catalogue's skyhook, LQR and LQG designs and the ideal-force LQ bound.
+
+Run:  python tools/lqr_pareto.py [--params SET[,SET...]] [--out FILE]
+
+Writes ``hasctl/data/designs.json`` (about 40 s per parameter set).  ``--params`` names the sets to
+regenerate (default: every named set, ``thesis,upgraded,large-accumulator``); the other sets' entries
+already in the file are kept as they are.  The ideal-force bound is computed on the thesis car, so it is
+regenerated when ``thesis`` is among them.  ``--out`` writes elsewhere (e.g. to compare with the shipped
+file).
+
+For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop, then
+:func:`hasctl.studies.selection.select` on the nonlinear plant (ISO 8608 class C, 60 km/h, 20 s, seed 1).
+The large-accumulator set exists to meet the bump criterion (``ACCEPTANCE["bump"]``: peak body
+acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its LQR is selected with that limit too;
+the bump is the acceptance road itself, as there is only one.  The LQG, MPC and NMPC use the LQR's
+weights.  The ideal-force bound is the sweep's best on the seed 5.3 car within the ISO travel and
+tyre-load limits (it is linear, so the spectral ratios are exact).  The catalogue
+(:mod:`hasctl.registry`) reads the choices from the JSON; the report plots the sweeps.
+"""
+
+import argparse
+import datetime
+import json
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+warnings.filterwarnings("ignore", category=RuntimeWarning)
+
+from hasctl import ACCEPTANCE, HydraulicSuspension, IdealForceSuspension, PassiveSuspension  # noqa: E402
+from hasctl.model.parameters import SETS, named  # noqa: E402
+from hasctl.studies.evaluate import scenario_road  # noqa: E402
+from hasctl.studies.selection import select  # noqa: E402
+from hasctl.synthesis import bryson_lqr  # noqa: E402
+from hasctl.synthesis.sky import skyhook_controller  # noqa: E402
+from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, skyhook_sweep, sweep  # noqa: E402
+
+OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "designs.json"
+DT = 1e-3
+#: the sets whose LQR must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
+BUMP_SELECTED = ("large-accumulator",)
+
+
+def parse_sets(spec: str) -> list[str]:
+    """``"thesis,upgraded"`` -> the named sets; ValueError naming an unknown one."""
+    names = [s.strip() for s in spec.split(",") if s.strip()]
+    bad = [s for s in names if s not in SETS]
+    if bad or not names:
+        raise ValueError(f"--params: unknown parameter set {', '.join(bad) or repr(spec)}; sets: {', '.join(SETS)}")
+    return names
+
+
+def choose_set(set_name: str) -> dict:
+    """The LQR and skyhook sweeps and choices for one named set."""
+    params = named(set_name)
+    plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
+    lqr_sweep = sweep(plant, passive, dt=DT)
+    peak = {}
+    if set_name in BUMP_SELECTED:
+        (lim,) = ACCEPTANCE["bump"].limits
+        peak = {"peak_road": scenario_road(lim.scenario), "peak_limit": lim.bound}
+    lqr_choice = select(lqr_sweep, lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"],
+                                                        command_limit=c["command_limit"]), plant, passive, **peak)
+    sky_sweep = skyhook_sweep(plant, passive, dt=DT)
+    sky_choice = select(sky_sweep, lambda c: skyhook_controller(plant, dt=DT, c_sky=c["c_sky"],
+                                                                force_gain=c["force_gain"]), plant, passive)
+    print(f"{set_name}: lqr {lqr_choice['limits']} u_max {lqr_choice['command_limit']} -> linear "
+          f"{lqr_choice['ratios']['body_acc']:.3f}, nonlinear {lqr_choice['nonlinear']['body_acc']:.3f} "
+          f"(feasible {lqr_choice['feasible']}); skyhook c_sky {sky_choice['c_sky']} k_f {sky_choice['force_gain']}"
+          f" -> nonlinear {sky_choice['nonlinear']['body_acc']:.3f} (feasible {sky_choice['feasible']})", flush=True)
+    return {"lqr": lqr_choice, "skyhook": sky_choice, "lqr_sweep": lqr_sweep, "skyhook_sweep": sky_sweep}
+
+
+def ideal_bound() -> dict:
+    """The ideal-force LQ bound on the thesis car (the mechanical car is the same in every set)."""
+    params = named("thesis")
+    ideal, passive = IdealForceSuspension(params), PassiveSuspension(params)
+    grid = dict(GRID, command=tuple(float(v) for v in (100.0, 316.2, 1000.0, 3162.3, 10000.0)))
+    ideal_sweep = sweep(ideal, passive, dt=DT, grid=grid)
+    bound = choose(ideal_sweep, travel_max=1.0, tyre_max=1.2)
+    print(f"ideal-force LQ bound: body acc {bound['ratios']['body_acc']:.3f} x passive with {bound['limits']}, "
+          f"force limit {bound['command_limit']} N")
+    return {"bound": bound, "sweep": ideal_sweep, "grid": {k: list(v) for k, v in grid.items()}}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default=",".join(SETS), help=f"sets to regenerate, comma-separated ({', '.join(SETS)})")
+    ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default hasctl/data/designs.json)")
+    a = ap.parse_args(argv)
+    try:
+        sets = parse_sets(a.params)
+    except ValueError as exc:
+        ap.error(str(exc))
+    t0 = time.time()
+    old = json.loads(a.out.read_text()) if a.out.is_file() else (json.loads(OUT.read_text()) if OUT.is_file() else {})
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    data = {"generated_by": "tools/lqr_pareto.py", "date": datetime.date.today().isoformat(), "commit": commit,
+            "grid": {k: list(v) for k, v in GRID.items()}, "skyhook_grid": {k: list(v) for k, v in SKYHOOK_GRID.items()},
+            "sets": dict(old.get("sets", {}))}
+    for set_name in sets:
+        data["sets"][set_name] = choose_set(set_name)
+    data["ideal"] = ideal_bound() if "thesis" in sets or "ideal" not in old else old["ideal"]
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(data, indent=1))
+    print(f"wrote {a.out} ({', '.join(sets)} regenerated) in {time.time() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
