@@ -1,0 +1,324 @@
+"""Generate ``docs/results.md``: the project's measured figures, from the project's own runs.
+
+Every number on that page comes from this script, run on the machine named in its header:
+
+* the acceptance table: every catalogue design on the ``upgraded`` set (and a few on ``thesis`` and
+  ``large-accumulator``) evaluated with :func:`hasctl.evaluate` on the standard scenarios ``iso-c-60``
+  and ``bump5``, its ratios to the passive car and the verdicts of :data:`hasctl.ACCEPTANCE`; a design the
+  catalogue has no weights for on a set (:class:`hasctl.registry.WeightsMissing`) is listed as skipped;
+* the linear model figures (what ``hasctl linearize --reduce 8 --json`` prints): condition numbers of
+  ``A`` in SI, engineering units and balanced, the named modes, the balanced-truncation bound and error;
+* the fault study (:func:`hasctl.studies.faults.fault_study`) of ``lqr``, ``lqg``, ``skyhook`` and ``mpc``.
+
+Run from the repository root (a few minutes; progress on stderr)::
+
+    python tools/make_results.py               # writes docs/results.md
+    python tools/make_results.py --out /tmp/results.md --fault-duration 6
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import hasctl
+from hasctl import registry
+from hasctl.linear.modes import modal_analysis
+from hasctl.linear.reduction import reduce_model
+from hasctl.linear.scaling import scale_model
+from hasctl.studies.evaluate import SCENARIOS, passive_run, scenario_road
+from hasctl.studies.faults import STUDY_FAULTS, fault_study
+from hasctl.studies.robustness import ROBUSTNESS_CASES, robustness
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: (parameter set, catalogue designs) of the acceptance table, in order
+ACCEPTANCE_RUNS = (
+    ("upgraded", registry.names()),
+    ("large-accumulator", ("lqr", "lqg", "hinf-ls")),
+    ("thesis", ("lqr",)),
+)
+#: design -> the design-specific criterion checked besides iso-comfort and bump
+OWN_CRITERION = {"hinf-ls": "hinf-ls", "mpc-preview": "preview"}
+SCENARIO_NAMES = ("iso-c-60", "bump5")
+FAULT_DESIGNS = ("lqr", "lqg", "skyhook", "mpc")
+LINEAR_SETS = ("thesis", "upgraded")
+ROBUSTNESS_DESIGNS = ("hinf-ls", "lqr")
+
+
+def log(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
+def machine() -> dict:
+    """Date, machine, versions and the git commit the figures were measured on."""
+    import casadi
+    import control
+    import numpy
+
+    commit = _git("rev-parse", "HEAD") or "unknown"
+    dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
+    return {"date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+            "cpus": os.cpu_count(), "python": platform.python_version(), "casadi": casadi.__version__,
+            "control": control.__version__, "numpy": numpy.__version__, "hasctl": hasctl.__version__,
+            "commit": commit + (" with uncommitted changes" if dirty else ""),
+            "load": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
+
+
+def _load(v) -> str:
+    return "unknown" if v is None else f"{v:.1f}"
+
+
+def f3(v) -> str:
+    return "–" if v is None or math.isnan(v) else f"{v:.3f}"
+
+
+# --- (a) acceptance --------------------------------------------------------------------------------
+
+def acceptance_table() -> tuple[list[dict], list[str]]:
+    rows, skipped = [], []
+    passive = {}
+    for set_name, names in ACCEPTANCE_RUNS:
+        params = hasctl.parameters.named(set_name)
+        for sc in SCENARIO_NAMES:
+            passive[(set_name, sc)] = passive_run(params, scenario_road(sc))
+        for name in names:
+            if name == "passive":
+                continue
+            try:
+                design = registry.design(name, params)
+            except registry.WeightsMissing as exc:
+                skipped.append(f"`{name}` on `{set_name}`: {exc}")
+                log(f"acceptance: {name} on {set_name} skipped (no weights)")
+                continue
+            t0 = time.perf_counter()
+            evs = {sc: hasctl.evaluate(design, sc, passive=passive[(set_name, sc)]) for sc in SCENARIO_NAMES}
+            wall = time.perf_counter() - t0
+            iso, bump = evs["iso-c-60"], evs["bump5"]
+            verdicts = {a: hasctl.ACCEPTANCE[a].check(evs) for a in ("iso-comfort", "bump")}
+            own = OWN_CRITERION.get(name)
+            if own is not None:
+                verdicts[own] = hasctl.ACCEPTANCE[own].check(evs)
+            rows.append({"design": name, "set": set_name, "acc": iso.ratios["body_acc_rms"],
+                         "travel": iso.ratios["susp_travel_rms"], "tyre": iso.ratios["tyre_load_rms_rel"],
+                         "bump": bump.ratios["body_acc_peak"], "verdicts": verdicts,
+                         "realtime": iso.result.info.get("realtime_factor"), "engine": iso.result.info.get("engine"),
+                         "warnings": {sc: ev.warnings for sc, ev in evs.items()}, "wall": wall,
+                         "fallbacks": _fallbacks(design, evs)})
+            log(f"acceptance: {name} on {set_name}: acc {iso.ratios['body_acc_rms']:.3f}, "
+                f"bump {bump.ratios['body_acc_peak']:.3f} ({wall:.1f} s)")
+    return rows, skipped
+
+
+def _fallbacks(design, evs) -> str:
+    """Solver fallbacks of an optimising controller over its runs ("" for the others)."""
+    runs = [ev.result.info for ev in evs.values()]
+    if not all("mpc_solves" in i for i in runs):
+        return ""
+    return f"{sum(i['mpc_fallbacks'] for i in runs)} of {sum(i['mpc_solves'] for i in runs)}"
+
+
+def _verdict(v) -> str:
+    return "pass" if v.passed else "fail"
+
+
+def acceptance_md(rows: list[dict], skipped: list[str]) -> list[str]:
+    crit = hasctl.ACCEPTANCE
+    lim = {lim.metric: lim.bound for a in ("iso-comfort", "bump") for lim in crit[a].limits}
+    out = ["## Acceptance on the nonlinear plant", "",
+           ("Each design with the catalogue's weights for the set, on the full nonlinear plant with its stated "
+           "sensor noise, against the passive car with the same parameters on the same road "
+           f"(`hasctl.evaluate`). Scenarios: `iso-c-60` ({SCENARIOS['iso-c-60'].description}) and "
+           f"`bump5` ({SCENARIOS['bump5'].description}). Ratios to passive; verdicts of "
+           "`hasctl.ACCEPTANCE[\"iso-comfort\"]` and `[\"bump\"]`, and for `hinf-ls` and `mpc-preview` their own "
+           "criterion (`\"hinf-ls\"`, `\"preview\"`)."), "",
+           ("| design | set | body acc RMS | travel RMS | tyre load RMS | bump peak acc | iso-comfort | bump | own "
+           "criterion | solver fallbacks | × real time (iso-c-60) |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|",
+           (f"| limits | | ≤ {lim['body_acc_rms']:g} | ≤ {lim['susp_travel_rms']:g} | ≤ {lim['tyre_load_rms_rel']:g} "
+           f"| ≤ {lim['body_acc_peak']:g} | | | | | |")]
+    for r in rows:
+        v = r["verdicts"]
+        own = next((f"{k}: {_verdict(x)}" for k, x in v.items() if k not in ("iso-comfort", "bump")), "")
+        rt = f"{r['realtime']:.1f} ({r['engine']})" if r["realtime"] else ""
+        out.append(f"| `{r['design']}` | {r['set']} | {f3(r['acc'])} | {f3(r['travel'])} | {f3(r['tyre'])} | "
+                   f"{f3(r['bump'])} | {_verdict(v['iso-comfort'])} | {_verdict(v['bump'])} | {own} | {r['fallbacks']} | {rt} |")
+    out.append("")
+    if skipped:
+        out += ["Skipped (the catalogue refuses weights chosen for another car):", ""]
+        out += [f"* {s}" for s in skipped]
+        out.append("")
+    warned = [(r, sc, w) for r in rows for sc, ws in r["warnings"].items() for w in ws]
+    if warned:
+        out += ["Warnings of these runs:", ""]
+        out += [f"* `{r['design']}` on {r['set']}, {sc}: {w}" for r, sc, w in warned]
+        out.append("")
+    return out
+
+
+# --- (b) linear models -----------------------------------------------------------------------------
+
+def linear_figures() -> list[dict]:
+    out = []
+    for set_name in LINEAR_SETS:
+        plant = hasctl.HydraulicSuspension(hasctl.parameters.named(set_name))
+        G = plant.linearize(plant.equilibrium())
+        units, bal = scale_model(G, method="units").summary(), scale_model(G, method="balance").summary()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            red = reduce_model(scale_model(G).sys, order=8)
+        out.append({"set": set_name, "cond_si": units["cond_A_before"], "cond_units": units["cond_A_after"],
+                    "cond_bal": bal["cond_A_after"], "modes": modal_analysis(G), "bound": red.bound,
+                    "error": red.error, "nstates": G.nstates})
+        log(f"linear: {set_name} done")
+    return out
+
+
+def linear_md(figs: list[dict]) -> list[str]:
+    out = ["## Linear models", "",
+           ("The hydraulic plant linearised at its static equilibrium, valve centred (what "
+           "`hasctl linearize --params SET --reduce 8 --json` prints). Condition numbers of A in SI units, "
+           "in engineering units (MPa, mm, kN, L/s) and after LAPACK balancing; the balanced truncation of the "
+           "unit-scaled model to 8 states with its bound 2·Σ(discarded Hankel singular values) and the "
+           "achieved H∞ error."), "",
+           "| set | states | cond(A) SI | cond(A) units | cond(A) balanced | truncation to 8: bound | achieved |",
+           "|---|---|---|---|---|---|---|"]
+    for f in figs:
+        out.append(f"| {f['set']} | {f['nstates']} | {f['cond_si']:.2e} | {f['cond_units']:.2e} | {f['cond_bal']:.2e} "
+                   f"| {f['bound']:.3g} | {f['error']:.3g} |")
+    out.append("")
+    for f in figs:
+        out += [f"Modes, {f['set']} set (complex pairs once):", "", "| mode | f_n [Hz] | ζ | largest participation |",
+                "|---|---|---|---|"]
+        for m in f["modes"]:
+            if m.imag < 0:
+                continue
+            part = max(m.participation.items(), key=lambda kv: kv[1])
+            out.append(f"| {m.name} | {m.wn_hz:.3g} | {m.zeta:.3g} | {part[0]} {part[1]:.2f} |")
+        out.append("")
+    return out
+
+
+# --- (c) robustness -------------------------------------------------------------------------------
+
+def robustness_figures() -> dict:
+    params = hasctl.parameters.upgraded()
+    out = {}
+    for name in ROBUSTNESS_DESIGNS:
+        out[name] = robustness(registry.design(name, params))
+        log(f"robustness: {name} done")
+    return out
+
+
+def robustness_md(figs: dict) -> list[str]:
+    out = ["## Robustness", "",
+           ("`hasctl.studies.robustness.robustness` on the upgraded set: the nominal controller on the perturbed "
+           "cars of `ROBUSTNESS_CASES`, each against the equally perturbed passive car on `iso-c-60`; travel by its "
+           "dynamic part (standard deviation), and the mean travel offset from the passive car's."), "",
+           "| design | case | body acc RMS | dynamic travel | tyre load RMS | travel offset [mm] | stable, no stop |",
+           "|---|---|---|---|---|---|---|"]
+    for name, cases in figs.items():
+        for case in ROBUSTNESS_CASES:
+            r = cases[case]
+            out.append(f"| `{name}` | {case} | {f3(r['body_acc_rms'])} | {f3(r['susp_travel_dyn'])} | "
+                       f"{f3(r['tyre_load_rms_rel'])} | {r['travel_offset_mm']:+.1f} | {'yes' if r['stable'] else 'no'} |")
+    out.append("")
+    return out
+
+
+# --- (d) faults ------------------------------------------------------------------------------------
+
+def faults(duration: float) -> dict:
+    params = hasctl.parameters.upgraded()
+    designs = [registry.design(n, params) for n in FAULT_DESIGNS]
+    t0 = time.perf_counter()
+    study = fault_study(designs, duration=duration)
+    log(f"faults: {len(study['rows'])} faulted runs in {time.perf_counter() - t0:.1f} s")
+    return study
+
+
+def faults_md(study: dict, duration: float) -> list[str]:
+    tail = study["tail"]
+    out = ["## Fault study", "",
+           (f"`hasctl.studies.faults.fault_study` on the upgraded set: ISO 8608 class C at 60 km/h, {duration:g} s "
+           f"(road seed 3), each fault of `{', '.join(STUDY_FAULTS)}` from 2 s on; the supply monitor's trip time, "
+           f"the whole run against the healthy run, and the last {tail:g} s against the passive car on the same "
+           "road (see docs/faults.md)."), "",
+           ("| design | fault | monitor tripped [s] | acc / healthy | travel / healthy | acc / passive (tail) | "
+           "travel / passive (tail) |"), "|---|---|---|---|---|---|---|"]
+    for r in study["rows"]:
+        trip = "–" if r["tripped_at"] is None else f"{r['tripped_at']:.3f}"
+        out.append(f"| `{r['design']}` | {r['fault']} | {trip} | {f3(r['acc_vs_healthy'])} | "
+                   f"{f3(r['travel_vs_healthy'])} | {f3(r['acc_vs_passive_tail'])} | {f3(r['travel_vs_passive_tail'])} |")
+    out.append("")
+    warned = [(r, w) for r in study["rows"] for w in r["warnings"]]
+    if warned:
+        out += ["Warnings of the faulted runs:", ""]
+        out += [f"* `{r['design']}`, {r['fault']}: {w}" for r, w in warned]
+        out.append("")
+    return out
+
+
+# --- the page --------------------------------------------------------------------------------------
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="generate docs/results.md from the project's own runs")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "results.md"), help="output file (default docs/results.md)")
+    ap.add_argument("--fault-duration", type=float, default=8.0, help="simulated time of each fault-study run [s]")
+    args = ap.parse_args(argv)
+    if not args.fault_duration > 3.0:
+        ap.error(f"--fault-duration {args.fault_duration:g} must exceed 3 s (faults at 2 s, a 3 s tail)")
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
+    t0 = time.perf_counter()
+    m = machine()
+    log(f"measuring on {m['platform']}, {m['cpus']} CPUs, commit {m['commit']}")
+    rows, skipped = acceptance_table()
+    lin = linear_figures()
+    rob = robustness_figures()
+    study = faults(args.fault_duration)
+    wall = time.perf_counter() - t0
+    lines = ["# Measured results", "",
+             "Generated by `python tools/make_results.py`; do not edit by hand (run the script again instead).", "",
+             f"* date: {m['date']}",
+             f"* machine: {m['platform']}, {m['processor']}, {m['cpus']} CPUs",
+             (f"* versions: Python {m['python']}, casadi {m['casadi']}, control {m['control']}, numpy {m['numpy']}, "
+             f"hasctl {m['hasctl']}"),
+             f"* commit: {m['commit']}",
+             (f"* the script took {wall / 60:.1f} min; load average {_load(m['load'])} at the start, "
+             f"{_load(machine()['load'])} at the end (wall-clock figures such as × real time depend on it)"), ""]
+    lines += acceptance_md(rows, skipped) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
+    lines += ["## Other measurements", "",
+              ("Timings and solver comparisons are measured by the benchmarks, each printing its own table: "
+              "`python benchmarks/plant_figures.py` (equilibrium residual, drift, power balance, open-loop speed), "
+              "`hasctl bench` (closed-loop speed against scipy and python-control), "
+              "`python benchmarks/mpc_speed.py` (QP solve times and peer MPC tools), "
+              "`python benchmarks/mpc_realtime.py` (MPC loops against real time), "
+              "`python benchmarks/sweep_scaling.py` (sweep throughput per worker), "
+              "`python benchmarks/export_step.py` (time per step of the C exports), "
+              "`python benchmarks/report_time.py` (the report's wall time). The design studies are in `tools/` "
+              "(docs/designs.md)."), ""]
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines))
+    log(f"wrote {out} in {wall:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
