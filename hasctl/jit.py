@@ -5,7 +5,7 @@ loads.  The library is cached under ``$HASCTL_CACHE`` (default ``~/.cache/hasctl
 SHA-256 of the generated source, the compiler flags and the CasADi version, so a second run (or a
 second process) loads it without recompiling.  Without gcc, or with ``HASCTL_JIT=off`` (a sweep over
 many parameter sets, where each set would compile once), the Function runs in CasADi's virtual
-machine (slower) and :data:`LAST` says so.
+machine (slower) and :func:`compile_info` says so.
 
 Examples
 --------
@@ -14,6 +14,9 @@ Examples
 >>> f = compiled(ca.Function("sq", [x], [x * x]))
 >>> float(f(3.0))
 9.0
+>>> f, info = compile_info(ca.Function("sq", [x], [x * x]))
+>>> sorted(info)[:3]
+['cache_hit', 'compile_s', 'name']
 """
 
 from __future__ import annotations
@@ -28,11 +31,9 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["compiled", "cache_dir", "LAST", "FLAGS"]
+__all__ = ["compiled", "compile_info", "cache_dir", "FLAGS"]
 
 FLAGS = ("-O2", "-fPIC", "-shared")
-#: what the last call did: {"name", "cache_hit", "compile_s", "path" or "reason"}
-LAST: dict = {}
 
 
 def cache_dir() -> Path:
@@ -42,16 +43,17 @@ def cache_dir() -> Path:
 
 def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
     """``fun`` as a compiled, cached ``casadi.external`` (or ``fun`` itself without a compiler)."""
+    return compile_info(fun, compiler=compiler)[0]
+
+
+def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Function, dict]:
+    """:func:`compiled` and what it did: ``{"name", "cache_hit", "compile_s", "path" or "reason"}``."""
     name = fun.name()
     if os.environ.get("HASCTL_JIT", "").lower() in ("0", "off", "no"):
-        LAST.clear()
-        LAST.update(name=name, cache_hit=False, compile_s=0.0, reason="HASCTL_JIT off: CasADi VM")
-        return fun
+        return fun, dict(name=name, cache_hit=False, compile_s=0.0, reason="HASCTL_JIT off: CasADi VM")
     cc = shutil.which(compiler)
     if cc is None:
-        LAST.clear()
-        LAST.update(name=name, cache_hit=False, compile_s=0.0, reason=f"{compiler} not found: CasADi VM")
-        return fun
+        return fun, dict(name=name, cache_hit=False, compile_s=0.0, reason=f"{compiler} not found: CasADi VM")
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / f"{name}.c"
         cg = ca.CodeGenerator(src.name, {"with_header": False})
@@ -72,14 +74,11 @@ def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
             out = Path(tmp) / f"{name}.so"
             res = subprocess.run([cc, *FLAGS, str(src), "-o", str(out), "-lm"], capture_output=True, text=True)
             if res.returncode != 0:
-                LAST.clear()
-                LAST.update(name=name, cache_hit=False, compile_s=0.0,
-                            reason=f"{compiler} failed: {res.stderr.strip()[:200]}")
-                return fun
+                return fun, dict(name=name, cache_hit=False, compile_s=0.0,
+                                 reason=f"{compiler} failed: {res.stderr.strip()[:200]}")
             fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
             os.close(fd)
             shutil.copyfile(out, part)
             os.replace(part, target)
-    LAST.clear()
-    LAST.update(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
-    return ca.external(name, str(target))
+    info = dict(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
+    return ca.external(name, str(target)), info

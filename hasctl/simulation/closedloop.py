@@ -41,7 +41,7 @@ from ..synthesis.controllers import ConstantController, Controller, LinearContro
 from ..errors import SimulationError
 from .cache import CACHE
 from .integrators import cvodes_step, rosenbrock_step
-from ..jit import LAST, compiled
+from ..jit import compile_info, compiled
 from .metrics import time_metrics
 from ..model.plant import Plant
 from .result import SimulationResult
@@ -67,8 +67,7 @@ def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_ev
         if reference:
             cache[key] = (cvodes_step(plant, dt=dt), {"compile_s": 0.0, "cache_hit": True})
         else:
-            fun = compiled(rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every))
-            cache[key] = (fun, dict(LAST))
+            cache[key] = compile_info(rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every))
     return cache[key]
 
 

@@ -68,9 +68,9 @@ def run_bench(*, duration: float = 10.0, repeats: int = 5, peer_duration: float 
             jit.compiled(step)
             out["compile_s"] = time.perf_counter() - t0
             t0 = time.perf_counter()
-            jit.compiled(step)
+            _, info = jit.compile_info(step)
             out["cached_load_s"] = time.perf_counter() - t0
-            out["cache_hit_second_time"] = bool(jit.LAST.get("cache_hit"))
+            out["cache_hit_second_time"] = bool(info.get("cache_hit"))
         finally:
             if old is None:
                 os.environ.pop("HASCTL_CACHE", None)

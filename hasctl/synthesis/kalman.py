@@ -100,7 +100,10 @@ def lqg_controller(plant: Plant, *, dt: float, limits: dict[str, float], command
     C_c, D_c = -K @ (I - M @ Cm), -K @ M
     su = sm.su[j]
     lim = (-1.0, 1.0) if d.command == "valve_command" else (-np.inf, np.inf)
-    ctrl = LinearController(A=A_c, B=B_c / sy[None, :], C=su * C_c, D=su * D_c / sy[None, :], E=Gam / su, dt=dt,
+    # the filter from scaled sensors to the scaled command, in SI through the model's scales; the applied
+    # command feeds the estimate back through Gam (scaled state per SI command: Gam / su)
+    phys = sm.controller_to_physical(control.ss(A_c, B_c, C_c, D_c, dt), inputs=list(names), outputs=[d.command])
+    ctrl = LinearController(A=phys.A, B=phys.B, C=phys.C, D=phys.D, E=Gam / su, dt=dt,
                             measurements=tuple(names), commands=(d.command,),
                             m0=np.array([op.output(n) for n in names]), u0=op.u[[j]], name=name,
                             lower=lim[0], upper=lim[1])
