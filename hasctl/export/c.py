@@ -25,7 +25,7 @@ import numpy as np
 
 from ..synthesis.controllers import LinearController
 
-__all__ = ["export_c", "export_design"]
+__all__ = ["export_c"]
 
 
 def _arr(name: str, M, *, inf: str | None = None) -> str:

@@ -24,7 +24,8 @@ from typing import Literal
 import control
 import numpy as np
 
-__all__ = ["ReducedModel", "reduce_model", "hinf_error", "residualize", "FAST_HYDRAULIC_STATES"]
+__all__ = ["ReducedModel", "reduce_model", "hinf_error", "residualize", "hankel_singular_values",
+           "FAST_HYDRAULIC_STATES"]
 
 #: the supply node and the lines: 0.6-1.9 kHz, above the 500 Hz Nyquist frequency of a 1 kHz loop
 FAST_HYDRAULIC_STATES = ("p_supply", "p_port_a", "p_port_b", "q_line_a", "q_line_b")
@@ -52,6 +53,20 @@ def hinf_error(G: control.StateSpace, Gr: control.StateSpace, *, omega=None) -> 
     return float(max(np.linalg.svd(H[:, :, k], compute_uv=False)[0] for k in range(H.shape[2])))
 
 
+def hankel_singular_values(G: control.StateSpace) -> np.ndarray:
+    """Hankel singular values of a stable ``G``, largest first, from python-control's gramians.
+
+    ``control.hsvd`` (python-control 0.10) takes the square root of the eigenvalues of ``Wo Wc`` as they
+    come: a round-off negative (about -1e-15 on the hydraulic model) becomes NaN, with a RuntimeWarning,
+    and ``np.sort`` puts the NaN first, so every value after it is shifted by one place.  Here the
+    eigenvalues' real parts are clipped at zero before the square root (they are real and non-negative
+    in exact arithmetic).  ``tests/test_linear.py`` pins the upstream behaviour.
+    """
+    Wc, Wo = control.gram(G, "c"), control.gram(G, "o")
+    w = np.linalg.eigvals(Wo @ Wc).real
+    return np.sort(np.sqrt(np.clip(w, 0.0, None)))[::-1]
+
+
 def reduce_model(G: control.StateSpace, *, order: int,
                  method: Literal["truncate", "matchdc"] = "truncate") -> ReducedModel:
     """Balanced truncation (``"truncate"``) or residualisation (``"matchdc"``) to ``order`` states.
@@ -65,7 +80,7 @@ def reduce_model(G: control.StateSpace, *, order: int,
     if np.max(np.linalg.eigvals(G.A).real) >= 0:
         raise ValueError("reduce_model needs a stable model (balanced truncation of unstable parts is "
                          "not supported)")
-    hsv = np.asarray(control.hsvd(G), float)
+    hsv = hankel_singular_values(G)
     Gr = control.balred(G, order, method=method)
     Gr = control.ss(Gr.A, Gr.B, Gr.C, Gr.D, inputs=list(G.input_labels), outputs=list(G.output_labels),
                     name=f"{G.name}_r{order}")

@@ -33,19 +33,13 @@ import control
 import numpy as np
 import scipy.linalg
 
+from ..model.units import SIGNALS
+
 __all__ = ["UNITS", "ScaledModel", "scale_model", "unit_of"]
 
-#: Scale [SI per scaled unit] and unit label, by signal name (states, inputs, outputs).
-UNITS: dict[str, tuple[float, str]] = {
-    "spring_ext": (1e-3, "mm"), "tyre_ext": (1e-3, "mm"), "susp_travel": (1e-3, "mm"),
-    "v_body": (1.0, "m/s"), "v_wheel": (1.0, "m/s"), "susp_vel": (1.0, "m/s"), "body_vel": (1.0, "m/s"),
-    "spool": (1.0, "-"), "spool_pos": (1.0, "-"), "valve_command": (1.0, "-"),
-    "p_supply": (1e6, "MPa"), "p_port_a": (1e6, "MPa"), "p_port_b": (1e6, "MPa"),
-    "p_a": (1e6, "MPa"), "p_b": (1e6, "MPa"),
-    "q_line_a": (1e-3, "L/s"), "q_line_b": (1e-3, "L/s"),
-    "body_acc": (1.0, "m/s^2"), "tyre_force_dyn": (1e3, "kN"), "actuator_force": (1e3, "kN"),
-    "road_velocity": (1.0, "m/s"),
-}
+#: Scale [SI per scaled unit] and unit label, by signal name (states, inputs, outputs): the engineering
+#: units of :data:`hasctl.model.units.SIGNALS`
+UNITS: dict[str, tuple[float, str]] = {n: (scale, eng) for n, (_, eng, scale) in SIGNALS.items()}
 
 
 def unit_of(name: str) -> tuple[float, str]:

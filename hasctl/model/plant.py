@@ -19,6 +19,7 @@ import numpy as np
 from .operating import OperatingPoint, equilibrium, linearize
 from .parameters import Parameters
 from .quarter_car import TyreContact
+from .units import to_engineering, units_of
 
 __all__ = ["Plant"]
 
@@ -135,9 +136,22 @@ class Plant:
         guess = self.reference.x if not inputs else self._initial_guess(u)
         return equilibrium(self, u, guess)
 
-    def linearize(self, op: OperatingPoint | None = None) -> control.StateSpace:
-        """Exact linear model at ``op`` (default: the reference equilibrium)."""
-        return linearize(self, self.reference if op is None else op)
+    def linearize(self, op: OperatingPoint | None = None, *, units: str = "si") -> control.StateSpace:
+        """Exact linear model at ``op`` (default: the reference equilibrium), from CasADi Jacobians.
+
+        ``units="si"`` (default) gives the SI realisation the contract names (m, m/s, Pa, N, m^3/s).
+        Its A matrix spans about 26 orders of magnitude on the hydraulic plant (cond(A) about 7e20), and
+        python-control's tools are unreliable on it: its frequency responses are tens of percent off
+        near the body resonance, ``control.lqr`` and ``control.balred`` fail.  ``units="engineering"``
+        gives the same model in mm, MPa, kN and L/s (:mod:`hasctl.model.units`; ``to_si`` converts
+        back), on which python-control's ``bode_plot``, ``frequency_response``, ``lqr``, ``balred``,
+        ``step_response`` and ``nyquist_response`` give the right answers.
+        """
+        if units not in ("si", "engineering"):
+            raise ValueError(f"units {units!r} is not one of 'si', 'engineering'")
+        G = linearize(self, self.reference if op is None else op)
+        G.units_system, G.units = "si", units_of(G, system="si")
+        return to_engineering(G) if units == "engineering" else G
 
     def jacobians(self, x, u):
         """Exact ``(A, B, C, D)`` at ``(x, u)`` as CasADi DMs."""

@@ -1,0 +1,166 @@
+"""python-control's own tools on the model linearize() hands out in engineering units, each against an
+independent computation on the same matrices; and the hazards of the SI realisation, pinned.
+
+The independent computations: G(jw) = C (jwI - A)^-1 B + D by a dense LU solve per frequency; the CARE by
+scipy; step responses by the matrix exponential; Hankel singular values by the square-root method.
+"""
+
+import warnings
+
+import control
+import matplotlib
+import numpy as np
+import pytest
+import scipy.linalg
+
+import hasctl
+from hasctl.linear.reduction import hankel_singular_values
+from hasctl.model.units import to_engineering, to_si, units_of
+
+matplotlib.use("Agg")
+
+F_BODY = 3.7                      # Hz, the body-and-wheel mode on the tyre with the cylinder locked (thesis set)
+
+
+@pytest.fixture(scope="module")
+def models():
+    plant = hasctl.HydraulicSuspension(hasctl.parameters.thesis())
+    return plant.linearize(), plant.linearize(units="engineering")
+
+
+def _direct(G, out, inp, w):
+    i, j = list(G.output_labels).index(out), list(G.input_labels).index(inp)
+    n = G.nstates
+    return np.array([(G.C[i] @ np.linalg.solve(1j * wk * np.eye(n) - G.A, G.B[:, j]) + G.D[i, j]) for wk in w])
+
+
+def test_engineering_model_is_the_si_model_rescaled(models):
+    G, Ge = models
+    assert Ge.units["outputs"]["susp_travel"] == "mm" and Ge.units["inputs"]["road_velocity"] == "m/s"
+    assert G.units["states"]["p_a"] == "Pa" and Ge.units["states"]["p_a"] == "MPa"
+    back = to_si(Ge)
+    for M, M0 in ((back.A, G.A), (back.B, G.B), (back.C, G.C), (back.D, G.D)):
+        assert np.allclose(M, M0, rtol=1e-12, atol=0)
+    assert np.linalg.cond(Ge.A) < 1e-12 * np.linalg.cond(G.A)
+    with pytest.raises(ValueError, match="already in engineering units"):
+        to_engineering(Ge)
+    with pytest.raises(ValueError, match="units 'mks' is not one of"):
+        hasctl.PassiveSuspension(hasctl.parameters.thesis()).linearize(units="mks")
+    assert units_of(Ge[0, 0], system="engineering")["outputs"] == {"body_acc": "m/s^2"}   # from the names
+
+
+def test_bode_on_the_engineering_model_is_right_and_on_si_is_wrong(models):
+    G, Ge = models
+    w = 2 * np.pi * np.logspace(-1, 2, 300)
+    ref = _direct(Ge, "body_acc", "road_velocity", w)
+    ref_si = _direct(G, "body_acc", "road_velocity", w)              # the same physics, solved directly in SI
+    assert np.allclose(ref, ref_si, rtol=1e-6)
+    cplt = control.bode_plot(Ge["body_acc", "road_velocity"], omega=w, dB=False, deg=True)
+    mag = cplt.lines[0, 0][0].get_ydata()
+    phase = cplt.lines[1, 0][0].get_ydata()
+    matplotlib.pyplot.close("all")
+    assert np.allclose(mag, np.abs(ref), rtol=1e-8)
+    assert np.allclose(np.exp(1j * np.deg2rad(phase)), np.exp(1j * np.angle(ref)), atol=1e-8)   # modulo 360°
+    k = np.argmin(np.abs(w - 2 * np.pi * F_BODY))
+    assert 100 < abs(ref[k]) < 140                                      # about 121 at the body resonance
+    # python-control on the SI realisation (SLICOT TB05AD without balancing): tens of percent off
+    si = np.abs(control.frequency_response(G["body_acc", "road_velocity"], w).magnitude).ravel()
+    assert abs(si[k] - abs(ref[k])) / abs(ref[k]) > 0.2
+
+
+def test_nyquist_on_the_engineering_model(models):
+    _, Ge = models
+    w = 2 * np.pi * np.logspace(-1, 2, 200)
+    sub = Ge["susp_travel", "valve_command"]
+    resp = control.nyquist_response(sub, omega=w)
+    ref = _direct(Ge, "susp_travel", "valve_command", resp.contour.imag)
+    assert np.allclose(resp.response, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
+
+
+def test_lqr_on_the_engineering_model_matches_scipy(models):
+    G, Ge = models
+    sub = Ge[:, "valve_command"]
+    Q, R = np.eye(sub.nstates), np.eye(1)
+    K, S, _ = control.lqr(sub, Q, R)
+    P = scipy.linalg.solve_continuous_are(sub.A, sub.B, Q, R)
+    assert np.allclose(S, P, rtol=1e-6, atol=1e-9 * np.abs(P).max())
+    assert np.allclose(K, np.linalg.solve(R, sub.B.T @ P), rtol=1e-6, atol=1e-9 * np.abs(K).max())
+    with pytest.raises(Exception):           # the SI realisation: SLICOT's Riccati solver gives up
+        control.lqr(G[:, "valve_command"], np.eye(G.nstates), np.eye(1))
+
+
+def test_balred_and_hsv_on_the_engineering_model(models):
+    G, Ge = models
+    sub = Ge[:, "road_velocity"]
+    Wc, Wo = control.gram(sub, "c"), control.gram(sub, "o")
+    def root(W):
+        e, V = np.linalg.eigh(0.5 * (W + W.T))
+        return V * np.sqrt(np.clip(e, 0.0, None))
+    ref = np.linalg.svd(root(Wo).T @ root(Wc), compute_uv=False)       # square-root method
+    hsv = hankel_singular_values(sub)
+    assert np.all(np.isfinite(hsv)) and np.all(np.diff(hsv) <= 0)
+    assert np.allclose(hsv[:8], ref[:8], rtol=1e-6)
+    Gr = control.balred(sub, 8)
+    red = hasctl.reduce_model(sub, order=8)
+    err = hasctl.linear.reduction.hinf_error(sub, Gr)
+    assert err <= 2 * hsv[8:].sum() * (1 + 1e-6) and red.bound == pytest.approx(2 * hsv[8:].sum())
+    with pytest.raises(Exception, match="not stable"):     # python-control on the SI model (all poles are stable)
+        control.balred(G[:, "road_velocity"], 8)
+    assert np.max(np.linalg.eigvals(G.A).real) < 0
+
+
+def test_python_control_hsvd_puts_a_nan_first(models):
+    """Upstream (python-control 0.10, control.hsvd): sqrt of a round-off negative eigenvalue of Wo Wc gives
+    NaN and np.sort puts it first.  hasctl's hankel_singular_values clips; when this test starts failing,
+    python-control has fixed it and the guard can go."""
+    _, Ge = models
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        h = np.asarray(control.hsvd(Ge))
+    assert np.isnan(h[0]) and np.isfinite(h[1:]).all()
+
+
+def test_reduce_model_leaks_no_warning_and_bounds_right(models):
+    _, Ge = models
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        red = hasctl.reduce_model(Ge, order=8)
+    assert np.all(np.isfinite(red.hsv)) and red.hsv[0] == red.hsv.max()
+    assert red.error <= red.bound < 1.0                     # 0.75 bound, 0.35 achieved on the thesis set
+
+
+def test_step_response_on_the_engineering_model(models):
+    _, Ge = models
+    sub = Ge["susp_travel", "road_velocity"]
+    t = np.linspace(0, 0.5, 51)
+    resp = control.step_response(sub, T=t)
+    n = sub.nstates
+    M = scipy.linalg.expm(np.block([[sub.A, sub.B], [np.zeros((1, n + 1))]]) * (t[1] - t[0]))
+    Phi, Gam = M[:n, :n], M[:n, n:]
+    x, y = np.zeros(n), []
+    for _ in t:
+        y.append((sub.C @ x).item() + sub.D[0, 0])
+        x = Phi @ x + Gam[:, 0]
+    assert np.allclose(resp.outputs, y, rtol=1e-6, atol=1e-9 * np.abs(y).max())
+
+
+def test_every_lti_design_is_a_state_space_that_feedback_closes(models):
+    d = hasctl.registry.design("lqr", hasctl.parameters.upgraded())
+    K = d.linear_equivalent
+    assert isinstance(K, control.StateSpace) and K.dt == d.controller.dt
+    assert tuple(K.input_labels) == tuple(d.controller.measurements)
+    plant = d.build_plant()
+    Gd = hasctl.synthesis.discretize(plant, dt=K.dt)
+    # the plant with its states as outputs, closed with the design by python-control's interconnect
+    names = list(Gd.state_labels)
+    i = list(Gd.output_labels).index("body_acc")      # (the plant's p_supply, p_a, p_b outputs are states too)
+    P = control.ss(Gd.A, Gd.B, np.vstack([Gd.C[[i]], np.eye(Gd.nstates)]), np.vstack([Gd.D[[i]], np.zeros((Gd.nstates, 2))]),
+                   K.dt, inputs=list(Gd.input_labels), outputs=["body_acc"] + names, states=names)
+    extra = [m for m in K.input_labels if m not in names]             # the supply monitor's p_supply: a state
+    assert not extra
+    cl = control.interconnect([P, K], inplist=["road_velocity"], outlist=["body_acc"])
+    ref = hasctl.synthesis.closed_loop(plant, d.controller)["body_acc", "road_velocity"]
+    # compared as matrices: frequency responses of the SI realisation are themselves ill-conditioned
+    # (entries up to 1e10), which is the hazard the engineering units avoid
+    for M, R in ((cl.A, ref.A), (cl.B, ref.B), (cl.C, ref.C), (cl.D, ref.D)):
+        assert np.allclose(M, R, rtol=1e-9, atol=1e-15 * max(1.0, np.abs(R).max()))
