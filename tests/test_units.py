@@ -72,7 +72,9 @@ def test_nyquist_on_the_engineering_model(models):
     _, Ge = models
     w = 2 * np.pi * np.logspace(-1, 2, 200)
     sub = Ge["susp_travel", "valve_command"]
-    resp = control.nyquist_response(sub, omega=w)
+    with warnings.catch_warnings():      # it counts encirclements, which a partial frequency range cannot close
+        warnings.simplefilter("ignore", UserWarning)
+        resp = control.nyquist_response(sub, omega=w)
     ref = _direct(Ge, "susp_travel", "valve_command", resp.contour.imag)
     assert np.allclose(resp.response, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
 
