@@ -166,3 +166,25 @@ def test_every_lti_design_is_a_state_space_that_feedback_closes(models):
     # (entries up to 1e10), which is the hazard the engineering units avoid
     for M, R in ((cl.A, ref.A), (cl.B, ref.B), (cl.C, ref.C), (cl.D, ref.D)):
         assert np.allclose(M, R, rtol=1e-9, atol=1e-15 * max(1.0, np.abs(R).max()))
+
+
+def test_disk_margin_of_a_design_at_the_valve():
+    """python-control's disk_margins on the design's own StateSpace around the plant (engineering units),
+    against the balanced-skew definition DM = 1 / max |(1 - L) / (2 (1 + L))| evaluated directly."""
+    d = hasctl.registry.design("lqr", hasctl.parameters.upgraded())
+    plant = d.build_plant()
+    dt = d.linear_equivalent.dt
+    Gd = to_engineering(hasctl.synthesis.discretize(plant, dt=dt))
+    names = list(Gd.state_labels)
+    P = control.ss(Gd.A, Gd.B[:, [0]], np.eye(Gd.nstates), np.zeros((Gd.nstates, 1)), dt,
+                   inputs=["valve_command"], outputs=names)
+    K = to_engineering(d.linear_equivalent)                # acts on measurements in mm, MPa, ... now
+    L = -(K * P)                                           # u = K m is positive feedback: open loop -K P
+    w = np.logspace(-1, np.log10(0.999 * np.pi / dt), 800)
+    dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)
+    z = np.exp(1j * w * dt)
+    n = Gd.nstates
+    Lz = np.array([-(K.D @ np.linalg.solve(zk * np.eye(n) - Gd.A, Gd.B[:, 0])).item() for zk in z])
+    ref = 1.0 / np.max(np.abs((1 - Lz) / (2 * (1 + Lz))))
+    assert dm == pytest.approx(ref, rel=1e-6)
+    assert 0 < dm < 2 and dgm > 0 and dpm > 0

@@ -126,6 +126,16 @@ class LinearController:
     def nstates(self) -> int:
         return self.A.shape[0]
 
+    def as_state_space(self):
+        """The small-signal law as a discrete ``control.StateSpace`` from ``m - m0`` to ``u - u0``, named by
+        the measurements and commands, with the applied-command feedback ``E`` folded in (no clipping,
+        no monitor): ``control.feedback``, ``interconnect`` and the margin functions apply to it."""
+        import control
+
+        return control.ss(self.A + self.E @ self.C, self.B + self.E @ self.D, self.C, self.D, self.dt,
+                          inputs=list(self.measurements), outputs=list(self.commands),
+                          states=[f"xi{i}" for i in range(self.nstates)], name=self.name)
+
     def reset(self) -> None:
         self._xi = np.zeros(self.nstates)
         self._latch = SupplyLatch(self.monitor[1], self.monitor[2]) if self.monitor is not None else None

@@ -100,13 +100,8 @@ def check_controller(controller, what: str) -> None:
 
 
 def as_state_space(ctrl: LinearController) -> control.StateSpace:
-    """The small-signal law of a LinearController as a discrete StateSpace ``m - m0 -> u - u0`` (no
-    clipping, no monitor), the applied-command feedback ``E`` folded in."""
-    A = ctrl.A + ctrl.E @ ctrl.C
-    B = ctrl.B + ctrl.E @ ctrl.D
-    nk = ctrl.nstates
-    return control.ss(A, B, ctrl.C, ctrl.D, ctrl.dt, inputs=list(ctrl.measurements), outputs=list(ctrl.commands),
-                      states=[f"xi{i}" for i in range(nk)], name=ctrl.name)
+    """:meth:`LinearController.as_state_space` (the small-signal law as a discrete StateSpace)."""
+    return ctrl.as_state_space()
 
 
 @dataclass(frozen=True, eq=False)
