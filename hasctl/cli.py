@@ -12,12 +12,31 @@ import math
 import os
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 from .model.parameters import SETS
 from .simulation.result import _plain
 
-__all__ = ["main"]
+__all__ = ["DEFAULT_PARAMS", "main", "si_unit"]
+
+#: the parameter set every command uses without ``--params``: the car the catalogue's designs are made for
+DEFAULT_PARAMS = "upgraded"
+PARAMS_HELP = (f"parameter set: {', '.join(SETS)} (default {DEFAULT_PARAMS}, the car the catalogue's designs "
+               f"are made for; 'hasctl params --list' says how they differ)")
+
+def si_unit(name: str) -> str | None:
+    """SI unit of a plant signal (state, input or output) by name (:data:`hasctl.model.units.SIGNALS`);
+    None for a name without a known unit.
+
+    Examples
+    --------
+    >>> si_unit("p_supply"), si_unit("q_line_a"), si_unit("spring_ext"), si_unit("valve_command")
+    ('Pa', 'm^3/s', 'm', '-')
+    """
+    from .model.units import SIGNALS
+
+    return SIGNALS[name][0] if name in SIGNALS else None
 
 
 class UsageError(Exception):
@@ -105,8 +124,11 @@ def _cmd_linearize(args) -> int:
     G = plant.linearize(op)
     modes = modal_analysis(G)
     scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
-    obj = {"plant": plant.name, "state_names": list(plant.state_names),
+    obj = {"plant": plant.name, "params": params.name, "state_names": list(plant.state_names),
            "input_names": list(plant.input_names), "output_names": list(plant.output_names),
+           "units": {kind: {n: si_unit(n) for n in names} for kind, names in
+                     (("states", plant.state_names), ("inputs", plant.input_names),
+                      ("outputs", plant.output_names))},
            "A": G.A, "B": G.B, "C": G.C, "D": G.D, "operating_point": op.as_dict(),
            "modes": [m.as_dict() for m in modes],
            "condition": {"A_si": scaled["units"]["cond_A_before"],
@@ -123,11 +145,11 @@ def _cmd_linearize(args) -> int:
         _emit_json(obj)
         return 0
     np.set_printoptions(linewidth=160, precision=4)
-    print(f"{plant.name} at {', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'}: "
-          f"{G.nstates} states, residual {op.residual:.1e}")
-    print("states :", ", ".join(plant.state_names))
-    print("inputs :", ", ".join(plant.input_names))
-    print("outputs:", ", ".join(plant.output_names))
+    print(f"{plant.name} ({params.name} parameters) at "
+          f"{', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'}: "
+          f"{G.nstates} states, residual {op.residual:.1e}; A, B, C, D in SI units")
+    for label, kind in (("states ", "states"), ("inputs ", "inputs"), ("outputs", "outputs")):
+        print(f"{label}:", ", ".join(f"{n} [{u}]" for n, u in obj["units"][kind].items()))
     for key in ("A", "B", "C", "D"):
         print(f"{key} =\n{np.asarray(obj[key])}")
     print("\nmodes:")
@@ -183,6 +205,7 @@ def _one_design(spec: str, params, dt: float, command: str):
 
 def _cmd_simulate(args) -> int:
     from .simulation.closedloop import simulate
+    from .simulation.metrics import METRIC_UNITS
     from .model.parameters import named
     from .model.roads import parse_road
 
@@ -212,6 +235,7 @@ def _cmd_simulate(args) -> int:
     res = simulate(plant, controller, road, fault=fault, **run)
     summary = res.summary()
     summary.update({"seed": args.seed, "speed_kmh": args.speed_kmh, "params": params.name})
+    summary["units"] = {k: METRIC_UNITS[k] for k in res.metrics}    # a KeyError here is a metric without a unit
     healthy = None
     if fault is not None:             # the degradation against the healthy run on the same road
         healthy = simulate(plant, controller, road, **run).metrics
@@ -222,8 +246,6 @@ def _cmd_simulate(args) -> int:
     if args.json:
         _emit_json(summary)
         return 0
-    from .simulation.metrics import METRIC_UNITS
-
     print(f"{design.name} ({params.name} parameters) on {road.name} at {args.speed_kmh:g} km/h, "
           f"{args.duration:g} s, seed {args.seed}" + (f", sensor noise {noise}" if noise else ""))
     if healthy is not None:
@@ -311,7 +333,7 @@ def _cmd_sweep(args) -> int:
     summ = summarise(res["rows"], spec)
     if args.json:
         _emit_json({"ran": res["ran"], "skipped": res["skipped"], "failed": res["failed"], "wall_s": res["wall_s"],
-                    "results": res["path"], "report": page, "summary": summ})
+                    "results": res["path"], "report": page, "summary": summ, "units": _sweep_units(spec)})
         return 0
     print(f"{res['ran']} runs ({res['skipped']} resumed, {res['failed']} failed) in {res['wall_s']:.1f} s; "
           f"{res['path']}, {page}")
@@ -319,6 +341,22 @@ def _cmd_sweep(args) -> int:
         print(f"  {d:10s} meets the limits in {100 * s['meets_fraction']:.0f} % of {s['runs'] - s['failed']} runs"
               + "".join(f"; worst {m} x{w['ratio']:.3f} ({w['case']})" for m, w in s["worst"].items()))
     return 0
+
+
+def _sweep_units(spec) -> dict:
+    """Units of the sweep's numeric columns (``results.csv`` and the summary): metric -> its unit,
+    ``METRIC_ratio`` and ``ratio`` (to the equally perturbed passive car) ``-``, varied fields ``-``
+    (multipliers of the nominal value)."""
+    from .simulation.metrics import METRIC_UNITS
+    from .studies.sweep import COLUMNS_TAIL
+
+    units = {k: "-" for k in spec.vary}
+    units.update({"speed_kmh": "km/h", "road_seed": "-", "wall_s": "s", "ratio": "-", "meets_fraction": "-"})
+    for col in COLUMNS_TAIL:
+        metric = col.removesuffix("_ratio")
+        if metric in METRIC_UNITS:
+            units[col] = "-" if col.endswith("_ratio") else METRIC_UNITS[metric]
+    return units
 
 
 def _cmd_export(args) -> int:
@@ -337,24 +375,71 @@ def _cmd_export(args) -> int:
     return 0
 
 
+def _set_reasons(name: str) -> dict[str, str]:
+    """Why each field of the named set differs from the thesis set (:data:`UPGRADE`, :data:`LARGE_ACCUMULATOR`)."""
+    from .model.parameters import LARGE_ACCUMULATOR, UPGRADE
+
+    upgrade = {k: why for k, (_, why) in UPGRADE.items()}
+    return {"thesis": {}, "upgraded": upgrade,
+            "large-accumulator": {**upgrade, "accumulator_volume": LARGE_ACCUMULATOR[1]}}.get(name, {})
+
+
+def _set_summary(name: str) -> str:
+    """The first sentence of the named set's docstring, without Sphinx roles."""
+    import re
+
+    doc = (SETS[name].__doc__ or "").strip().splitlines()[0].rstrip(".")
+    doc = re.sub(r"\s*\((see )?:data:`[^`]*`\)", "", doc)          # the reasons follow in the listing
+    return re.sub(r":\w+:`([^`]*)`", r"\1", doc)
+
+
+def _short(reason: str) -> str:
+    """The head of a reason (before its explanation)."""
+    import re
+
+    return re.split(r":|, so that", reason, maxsplit=1)[0].strip()
+
+
 def _cmd_params(args) -> int:
     import dataclasses
 
-    from .model.parameters import derived, field_info, thesis
+    from .model.parameters import changed_fields, derived, field_info, named
 
-    p = thesis()
+    if args.list:
+        sets = []
+        for name in SETS:
+            reasons = _set_reasons(name)
+            changes = {k: {"thesis": a, "value": b, "unit": field_info(k)["unit"], "reason": reasons.get(k, "")}
+                       for k, (a, b) in changed_fields(named(name)).items()}
+            sets.append({"name": name, "default": name == DEFAULT_PARAMS, "summary": _set_summary(name),
+                         "changes": changes})
+        if args.json:
+            _emit_json({"default": DEFAULT_PARAMS, "sets": sets})
+            return 0
+        for s in sets:
+            why = "; ".join(dict.fromkeys(_short(c["reason"]) or f"{k} changed" for k, c in s["changes"].items()))
+            print(f"{s['name']:18s} {'(default) ' if s['default'] else ''}{s['summary']}" + (f": {why}" if why else ""))
+        return 0
+    p = named(args.params)
+    changed, reasons = changed_fields(p), _set_reasons(p.name)
     implied = {k: {"value": v, "unit": u, "formula": f} for k, (v, u, f) in derived(p).items()}
     rows = []
     for f in dataclasses.fields(p):
         info = field_info(f.name)
         rows.append({"name": f.name, "value": getattr(p, f.name), "unit": info["unit"],
-                     "source": info["source"], "note": info["note"]})
+                     "source": info["source"], "note": info["note"], "changed": f.name in changed,
+                     "thesis_value": changed[f.name][0] if f.name in changed else None,
+                     "reason": reasons.get(f.name, "") if f.name in changed else ""})
     if args.json:
-        _emit_json({"set": p.name, "fields": rows, "derived": implied})
+        _emit_json({"set": p.name, "summary": _set_summary(p.name), "fields": rows, "derived": implied})
         return 0
+    print(f"{p.name}: {_set_summary(p.name)}" + ("; * = changed from the thesis set" if changed else ""))
     for r in rows:
         val = r["value"] if isinstance(r["value"], str) else f"{r['value']:.6g}"
-        print(f"{r['name']:30s} {val:>14s} {r['unit']:12s} {r['source']}")
+        mark = "*" if r["changed"] else " "
+        print(f"{mark}{r['name']:29s} {val:>14s} {r['unit']:12s} {r['source']}")
+        if r["changed"]:
+            print(f"{'':58s} changed from {r['thesis_value']:.6g} (thesis): {r['reason'] or 'see the set'}")
         if r["note"]:
             print(f"{'':58s} note: {r['note']}")
     print("\nderived:")
@@ -363,112 +448,177 @@ def _cmd_params(args) -> int:
     return 0
 
 
+#: what ``hasctl export`` does with each catalogue design (tests/test_cli.py holds this to hasctl.export.exportable)
+EXPORT_LTI = ("skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr")
+EXPORT_MPC = ("mpc", "mpc-preview")
+EXPORT_NONE = ("passive", "valve-closed", "nmpc")
+
+
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml's, which tests/test_setup.py holds to
+    ``hasctl.__version__``)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hasctl")
+    except PackageNotFoundError:             # run from a source tree that was never installed
+        return "(not installed)"
+
+
 def _build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="hasctl", description="Control design for a hydraulic active suspension.",
+    parser = _Parser(prog="hasctl", description=textwrap.fill(
+                         "Control design for a hydraulic active suspension (quarter car).  The commands that take "
+                         f"--params (linearize, simulate, report, sweep, export, params) default to the "
+                         f"{DEFAULT_PARAMS!r} set; reproduce-seed and bench run the thesis car they are about.", 100),
                      formatter_class=argparse.RawDescriptionHelpFormatter,
                      epilog="Run 'hasctl COMMAND --help' for a command's options and an example.")
+    parser.add_argument("--version", action="version", version=f"hasctl {_version()}",
+                        help="print 'hasctl VERSION' and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    def add(name, help_, example):
-        return sub.add_parser(name, help=help_, description=help_, epilog=f"example:\n  {example}",
-                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    def add(name, help_, example, description=None):
+        return sub.add_parser(name, help=help_, description=textwrap.fill(description or help_, 100),
+                              epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
 
-    p = add("reproduce-seed", "reproduce the seed thesis' gravity-release transients",
-            "hasctl reproduce-seed --out reports/seed")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write figures, JSON and text here")
+    def add_params(p):
+        p.add_argument("--params", choices=tuple(SETS), default=DEFAULT_PARAMS, help=PARAMS_HELP)
+
+    def add_json(p):
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout and nothing else")
+
+    p = add("reproduce-seed", "reproduce the seed thesis' gravity-release transients and compare them with the thesis",
+            "hasctl reproduce-seed --out reports/seed",
+            "Reproduce the seed thesis' gravity-release transients (passive and hydraulic car, the thesis' own "
+            "parameters) and compare them number by number with the values the thesis reports.")
+    add_json(p)
+    p.add_argument("--out", metavar="DIR", help="also write the figures, seed.json and seed.txt here")
     p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
                    help="simulated time [s] (default 10)")
     p.set_defaults(func=_cmd_reproduce_seed)
 
-    p = add("linearize", "exact linear model (A, B, C, D) at the static equilibrium",
-            "hasctl linearize --plant hydraulic --json")
-    p.add_argument("--plant", choices=("hydraulic", "passive", "ideal-force"), default="hydraulic")
+    p = add("linearize", "exact linear model (A, B, C, D) at a static equilibrium, its modes and cond(A)",
+            "hasctl linearize --plant hydraulic --json",
+            "The exact linear model (A, B, C, D, SI units) of a plant at its static equilibrium, the operating "
+            "point, the named modes and cond(A) in SI, engineering units and balanced; optionally a balanced "
+            "truncation with its error bound.  --json gives the units of the states, inputs and outputs.")
+    p.add_argument("--plant", choices=("hydraulic", "passive", "ideal-force"), default="hydraulic",
+                   help="hydraulic (the active car), passive, or ideal-force (a force actuator; default hydraulic)")
     p.add_argument("--valve-command", type=_finite_float, metavar="U",
-                   help="held spool command of the operating point (-1..1, hydraulic only)")
-    p.add_argument("--sprung-mass", type=_positive_float, metavar="KG", help="load (default Table 10's 290)")
-    p.add_argument("--params", choices=tuple(SETS), default="thesis", help="parameter set (default thesis)")
+                   help="held spool command of the operating point (-1..1, hydraulic only; default 0)")
+    p.add_argument("--sprung-mass", type=_positive_float, metavar="KG",
+                   help="load [kg] (default the parameter set's, 290 kg in every named set)")
+    add_params(p)
     p.add_argument("--reduce", type=int, metavar="N",
-                   help="also reduce to N states by balanced truncation and report the error bound")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+                   help="also reduce the scaled model to N states by balanced truncation and report the error bound")
+    add_json(p)
     p.set_defaults(func=_cmd_linearize)
 
-    p = add("designs", "list the registered designs, one line each", "hasctl designs")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p = add("designs", "list the catalogue's designs, one line each (name, plant, summary)", "hasctl designs")
+    add_json(p)
     p.set_defaults(func=_cmd_designs)
 
-    p = add("simulate", "closed loop on the full nonlinear plant over a road, with metrics",
-            "hasctl simulate --design passive --road iso8608:C --speed-kmh 60 --duration 20 --seed 1 --json")
-    p.add_argument("--design", required=True, help="a name from 'hasctl designs', or script.py:function")
+    p = add("simulate", "one closed loop on the full nonlinear plant over a road, with metrics and warnings",
+            "hasctl simulate --design passive --road iso8608:C --speed-kmh 60 --duration 20 --seed 1 --json",
+            "One closed loop of a design on the full nonlinear plant over a road: its metrics (--json: with a "
+            "units object beside them) and warnings.  With --fault it also runs the healthy car on the same "
+            "road and prints the degradation.")
+    p.add_argument("--design", required=True,
+                   help="a name from 'hasctl designs', or script.py:function (a function of the parameters "
+                        "returning exactly one design)")
     p.add_argument("--road", default="iso8608:C", help=f"road spec: {ROAD_HELP} (default iso8608:C)")
     p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V", help="vehicle speed (default 60)")
     p.add_argument("--duration", type=_positive_float, default=20.0, metavar="T", help="simulated time [s] (default 20)")
     p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="seed of road and noise (default 1)")
-    p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="DT", help="control interval [s] (default 1e-3)")
+    p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="DT",
+                   help="control interval and road sample time [s] (default 1e-3)")
     p.add_argument("--noise", action="append", metavar="NAME=STD",
-                   help="measurement noise (repeatable; default: the design's stated sensor noise)")
-    p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S", help="measurement delay [s]")
-    p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto")
-    p.add_argument("--params", choices=tuple(SETS), default="upgraded",
-                   help="parameter set (default upgraded, the car the catalogue's designs are made for)")
+                   help="white measurement noise, SI std of a measured signal (repeatable; default: the design's "
+                        "stated sensor noise)")
+    p.add_argument("--delay", type=_nonneg_float, default=0.0, metavar="S",
+                   help="measurement delay [s], a multiple of --dt (default 0)")
+    p.add_argument("--engine", choices=("auto", "fused", "python", "reference"), default="auto",
+                   help="fused: controller and plant in one CasADi loop (linear controllers); python: any "
+                        "controller; reference: CVODES at rtol 1e-10, slow; auto (default): fused when it can")
+    add_params(p)
     p.add_argument("--fault", metavar="KIND@T[:ARG]",
                    help="a fault from time T on: pump-loss@T[:fraction], supply-leak@T[:flow/pump], valve-stuck@T, "
                         "sensor-dropout@T[:measurement]; also runs the healthy car and prints the degradation")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json(p)
     p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
     p.set_defaults(func=_cmd_simulate)
 
     p = add("bench", "closed-loop speed against scipy solve_ivp and python-control, as ratios",
-            "hasctl bench --duration 10 --repeats 5")
-    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T", help="simulated time per run")
-    p.add_argument("--repeats", type=_positive_int, default=5, metavar="R", help="runs per route (median)")
+            "hasctl bench --duration 10 --repeats 5",
+            "Closed-loop speed of an LQR on the nonlinear hydraulic plant (thesis parameters, class C at "
+            "60 km/h): hasctl's fused and python engines against scipy solve_ivp and python-control, as ratios "
+            "of wall time per simulated second; compilation is timed separately.")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
+                   help="simulated time per hasctl run [s] (default 10)")
+    p.add_argument("--repeats", type=_positive_int, default=5, metavar="R", help="runs per route, median (default 5)")
     p.add_argument("--peer-duration", type=_positive_float, default=0.5, metavar="T",
-                   help="simulated time of the (slow) peer routes")
+                   help="simulated time of the (slow) peer routes [s] (default 0.5)")
     p.add_argument("--no-peers", action="store_true", help="measure hasctl only")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json(p)
     p.set_defaults(func=_cmd_bench)
 
-    p = add("report", "HTML report: a page per design against passive, and an index comparing them",
-            "hasctl report --params upgraded --out reports/")
+    p = add("report", "HTML report: a page per design against passive, an index comparing them, the fault page",
+            "hasctl report --designs lqr,hinf-ls --out reports/")
     p.add_argument("--designs", metavar="A,B", help="comma-separated designs: catalogue names and script.py:function "
-                                                    "(a function returning designs); default: the catalogue")
-    p.add_argument("--params", choices=tuple(SETS), default="upgraded",
-                   help="parameter set (default upgraded: the thesis hardware cannot run an active design)")
+                                                    "(a function returning designs); passive is always added; "
+                                                    "default: the whole catalogue")
+    add_params(p)
     p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
     p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
                    help="worker processes building the pages (default: the CPU count)")
     p.set_defaults(func=_cmd_report)
 
-    p = add("sweep", "robustness sweep: many nonlinear closed-loop runs over parameter spread x designs",
+    p = add("sweep", "robustness sweep: many nonlinear closed-loop runs over parameter spread x designs x roads",
             "hasctl sweep --designs lqr,hinf-ls --vary sprung_mass=0.7:1.3 --vary oil_bulk_modulus=0.5:1 "
-            "--samples 20 --duration 5 --out sweeps/")
+            "--samples 20 --duration 5 --out sweeps/",
+            "Robustness sweep: the nominal controllers on perturbed cars (Monte Carlo or grid) x ISO 8608 roads, "
+            "each run against the equally perturbed passive car and checked against the hinf-ls acceptance "
+            "limits; writes results.csv, results.npz and sweep.html (--json: with the columns' units).")
     p.add_argument("--designs", default="lqr", metavar="A,B",
                    help="comma-separated designs: catalogue names and script.py:function (default lqr)")
-    p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="nominal parameter set")
+    add_params(p)
     p.add_argument("--vary", action="append", metavar="FIELD=LO:HI|V1,V2",
-                   help="multipliers of a Parameters field: a range (Monte Carlo) or a list (grid); repeatable")
+                   help="multipliers of a Parameters field (or speed_kmh): a range (Monte Carlo) or a list (grid); "
+                        "repeatable")
     p.add_argument("--samples", type=_positive_int, default=20, metavar="N", help="Monte Carlo draws (default 20)")
     p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="seed of the draws (default 0)")
     p.add_argument("--road-class", default="C", metavar="C[,D]", help="ISO 8608 classes (default C)")
-    p.add_argument("--speed-kmh", default="60", metavar="V[,V]", help="speeds (default 60)")
+    p.add_argument("--speed-kmh", default="60", metavar="V[,V]", help="speeds [km/h] (default 60)")
     p.add_argument("--road-seeds", default="1", metavar="S[,S]", help="road seeds (default 1)")
-    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T", help="simulated time per run [s]")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
+                   help="simulated time per run [s] (default 10)")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="local processes (default: CPUs)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed scheduler instead")
     p.add_argument("--resume", action="store_true", help="skip the cases already in OUT/results.csv")
     p.add_argument("--out", metavar="DIR", default="sweeps", help="output folder (default sweeps/)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json(p)
     p.set_defaults(func=_cmd_sweep)
 
-    p = add("export", "a design as C99: plain C for the LTI designs, CasADi code generation with DAQP for the MPCs",
-            "hasctl export --design lqr --params upgraded --out export/")
-    p.add_argument("--design", required=True, help="lqr, lqg, skyhook, hinf-ls, mpc, mpc-preview, or script.py:function")
-    p.add_argument("--params", choices=tuple(SETS), default="upgraded", help="parameter set")
+    p = add("export", "a design's controller as C99: plain C for the LTI designs, CasADi-generated code around "
+            "DAQP for the linear MPCs", "hasctl export --design mpc --out export/",
+            f"A design's controller as C99.  The LTI designs ({', '.join(EXPORT_LTI)}) give NAME.h, NAME.c and "
+            f"harness.c (plain C); the linear MPCs ({', '.join(EXPORT_MPC)}) give CasADi-generated QP code, "
+            f"NAME.c around the DAQP solver, harness.c and a Makefile.  {', '.join(EXPORT_NONE)} have no C "
+            f"export (no controller, or a nonlinear MPC) and are refused.")
+    p.add_argument("--design", required=True,
+                   help=f"{', '.join(EXPORT_LTI + EXPORT_MPC)}, or script.py:function (a function of the "
+                        f"parameters returning one design with a discrete LTI controller or a linear MPC)")
+    add_params(p)
     p.add_argument("--out", metavar="DIR", default="export", help="output folder (default export/)")
     p.set_defaults(func=_cmd_export)
 
-    p = add("params", "the thesis parameter set with units and sources", "hasctl params --json")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p = add("params", "a parameter set with units and sources, changed fields marked; --list: the named sets",
+            "hasctl params --params thesis --json",
+            "A parameter set, field by field, with units, sources and notes and the derived quantities; the "
+            "fields that differ from the thesis set are marked with the reason.  --list gives the named sets, "
+            "one line each.")
+    add_params(p)
+    p.add_argument("--list", action="store_true", help="list the named parameter sets, one line each")
+    add_json(p)
     p.set_defaults(func=_cmd_params)
     return parser
 
@@ -540,6 +690,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hasctl: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:                 # e.g. 'hasctl params | head': the reader left, nothing to say
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (no second error when Python flushes stdout at exit)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

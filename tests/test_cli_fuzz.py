@@ -14,7 +14,7 @@ OPTS = {
     "linearize": ["--plant", "--valve-command", "--sprung-mass", "--reduce", "--params", "--json"],
     "reproduce-seed": ["--duration", "--json"],
     "designs": ["--json"],
-    "params": ["--json"],
+    "params": ["--params", "--list", "--json"],
 }
 CHOICES = {"--design": ["passive", "valve-closed", "lqr", "warp"], "--road": ROADS, "--plant": ["hydraulic", "x"],
            "--engine": ["fused", "python", "warp"], "--params": ["thesis", "upgraded", "racing"],
@@ -24,11 +24,11 @@ CHOICES = {"--design": ["passive", "valve-closed", "lqr", "warp"], "--road": ROA
 
 @st.composite
 def command_lines(draw):
-    cmd = draw(st.sampled_from(sorted(OPTS) + ["bogus", "--version-nope"]))
+    cmd = draw(st.sampled_from(sorted(OPTS) + ["bogus", "--version-nope", "--version"]))
     argv = [cmd]
     for opt in draw(st.lists(st.sampled_from(OPTS.get(cmd, ["--x"])), max_size=4)):
         argv.append(opt)
-        if opt != "--json":
+        if opt not in ("--json", "--list"):
             argv.append(draw(st.sampled_from(CHOICES.get(opt, VALUES))))
     if cmd == "simulate" and "--duration" not in argv:
         argv += ["--duration", "0.05"]          # keep the runs short

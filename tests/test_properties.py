@@ -415,11 +415,11 @@ OPTIONS = {
     "linearize": ["--plant", "--valve-command", "--sprung-mass", "--reduce", "--params", "--json"],
     "reproduce-seed": ["--duration", "--json"],
     "designs": ["--json"],
-    "params": ["--json"],
+    "params": ["--params", "--list", "--json"],
     "bench": ["--duration", "--peer-duration", "--no-peers", "--json"],
     "report": ["--params", "--out"],
 }
-FLAGS = {"--json", "--no-peers"}
+FLAGS = {"--json", "--no-peers", "--list"}
 #: options each command gets before the random ones, so that a run is short or refused early
 REQUIRED = {"bench": ["--repeats"], "report": ["--designs"]}
 VALID_COMMANDS = tuple(OPTIONS)
@@ -427,7 +427,7 @@ VALID_COMMANDS = tuple(OPTIONS)
 
 #: commands weighted towards the ones with most options; some junk in the command position
 COMMANDS = (["simulate"] * 6 + ["linearize"] * 4 + ["reproduce-seed", "bench", "report", "designs", "params"]
-            + ["bogus", "", "Simulate", "--version-nope"])
+            + ["bogus", "", "Simulate", "--version-nope", "--version"])
 
 
 @st.composite
