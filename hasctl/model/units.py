@@ -8,7 +8,7 @@ balancing, are tens of percent off near the body resonance; ``lqr`` and ``balred
 model in engineering units is well conditioned and those tools give the right answers on it
 (``tests/test_units.py`` compares each with an independent computation).
 
-:func:`to_engineering` and :func:`to_si` convert a named ``control.StateSpace`` between the two;
+:func:`to_engineering` (also called :func:`from_si`) and :func:`to_si` convert a named ``control.StateSpace`` between the two;
 ``Plant.linearize(op, units="engineering")`` hands out the engineering form directly.  The converted
 model carries its units as ``sys.units`` (``{"states": {...}, "inputs": {...}, "outputs": {...}}``); an
 indexed or combined model loses that attribute (python-control copies no metadata), but the units
@@ -30,7 +30,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-__all__ = ["SIGNALS", "si_unit", "engineering_unit", "scale_of", "units_of", "to_engineering", "to_si"]
+__all__ = ["SIGNALS", "si_unit", "engineering_unit", "scale_of", "units_of", "to_engineering", "from_si", "to_si"]
 
 #: signal name -> (SI unit, engineering unit, SI value of one engineering unit)
 SIGNALS: dict[str, tuple[str, str, float]] = {
@@ -106,3 +106,7 @@ def to_si(sys: control.StateSpace) -> control.StateSpace:
     out = _rescale(sys, 1.0 / sx, 1.0 / su, 1.0 / sy, name=sys.name.removesuffix("_eng"))
     out.units_system, out.units = "si", units_of(sys, system="si")
     return out
+
+
+#: :func:`to_engineering` under the name that says where it starts from
+from_si = to_engineering
