@@ -305,7 +305,7 @@ def _cmd_report(args) -> int:
     designs = _designs_arg(args.designs, params) if args.designs else list(DEFAULT_DESIGNS)
     if args.designs and "passive" not in designs:
         designs = ["passive"] + designs
-    files = report(designs, params=params, out=out, progress=sys.stderr.isatty(), workers=args.jobs)
+    files = report(designs, params=params, out=out, workers=args.jobs)
     print(f"wrote {len(files)} pages; open {files[0]}")
     return 0
 

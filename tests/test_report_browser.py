@@ -47,3 +47,19 @@ def test_every_page_renders_its_figures(browser, tmp_path):
         assert not errors, (page_file.name, errors)
         assert sizes and all(w > 50 and h > 50 for w, h in sizes), (page_file.name, sizes)
         assert shot.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_pages_fit_a_700_px_window(browser, tmp_path):
+    """Wide tables scroll inside their container and long cells wrap: no page is wider than the window."""
+    out = tmp_path / "report"
+    assert main(["report", "--designs", "lqr,mpc-preview", "--params", "upgraded", "--out", str(out)]) == 0
+    for page_file in sorted(out.glob("*.html")):
+        page = browser.new_page(viewport={"width": 700, "height": 900})
+        page.goto(page_file.as_uri())
+        width = page.evaluate("document.documentElement.scrollWidth")
+        tables = page.eval_on_selector_all("table", "els => els.map(e => e.parentElement.className)")
+        page.screenshot(path=str(out / f"{page_file.stem}-700.png"), full_page=True)
+        page.close()
+        assert width <= 700, (page_file.name, width)
+        assert tables and all(c == "scroll" for c in tables), (page_file.name, tables)

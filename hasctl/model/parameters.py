@@ -396,18 +396,57 @@ def thesis() -> Parameters:
     return Parameters()
 
 
-def field_info(name: str) -> dict[str, Any]:
+def field_info(name: str, params: Parameters | None = None) -> dict[str, Any]:
     """Unit, source, note and bounds of one :class:`Parameters` field.
+
+    Without ``params`` (or for a value equal to the thesis set's) the field's own metadata: the thesis
+    source and note.  With ``params`` whose value differs from the thesis set's, ``source`` says where
+    *that* value comes from (the reason in :data:`UPGRADE` or :data:`LARGE_ACCUMULATOR` when the value
+    is the named set's, otherwise that the set changed it), ``note`` describes the value itself (the
+    thesis note does not apply to another value), and ``thesis_value`` is the value it replaces.
 
     Examples
     --------
     >>> field_info("tyre_stiffness")["unit"]
     'N/m'
+    >>> field_info("pump_displacement", upgraded())["note"]
+    'Pump flow 70.3 L/min at 1470 rpm.'
+    >>> field_info("sprung_mass", dataclasses.replace(thesis(), name="heavy", sprung_mass=320.0))["source"]
+    "changed in the set 'heavy' from the thesis value 290 kg"
     """
     for f in dataclasses.fields(Parameters):
         if f.name == name:
-            return dict(f.metadata)
-    raise ValueError(f"unknown parameter {name!r}; known: {', '.join(f.name for f in dataclasses.fields(Parameters))}")
+            break
+    else:
+        raise ValueError(f"unknown parameter {name!r}; known: {', '.join(f.name for f in dataclasses.fields(Parameters))}")
+    info = dict(f.metadata)
+    if params is None or name == "name":
+        return info
+    ref = getattr(thesis(), name)
+    value = getattr(params, name)
+    if value == ref:
+        return info
+    up = upgraded()
+    if name == "accumulator_volume" and value == LARGE_ACCUMULATOR[0]:
+        source = "large-accumulator set: " + LARGE_ACCUMULATOR[1]
+    elif name in UPGRADE and value == getattr(up, name):
+        source = "upgraded set: " + UPGRADE[name][1]
+    else:
+        source = f"changed in the set {params.name!r} from the thesis value {ref:.6g} {info['unit']}"
+    notes = {   # notes that describe a value, recomputed for this one
+        "pump_displacement": lambda p: f"Pump flow {p.pump_flow * 6e4:.1f} L/min at "
+                                       f"{p.pump_speed / _RPM:.0f} rpm.",
+        "pump_speed": lambda p: f"{p.pump_speed / _RPM:.0f} rpm: pump flow {p.pump_flow * 6e4:.1f} L/min.",
+        "valve_area_gradient": lambda p: "Only the full-stroke orifice area w*x_max = "
+                                         f"{p.valve_area_gradient * p.spool_stroke * 1e6:.1f} mm^2 enters the model.",
+        "spool_stroke": lambda p: "Only the full-stroke orifice area w*x_max = "
+                                  f"{p.valve_area_gradient * p.spool_stroke * 1e6:.1f} mm^2 enters the model.",
+        "accumulator_volume": lambda p: f"C3 = V/E = {p.accumulator_volume / p.accumulator_bulk_modulus:.3g} m^3/Pa.",
+        "accumulator_bulk_modulus": lambda p: f"C3 = V/E = {p.accumulator_volume / p.accumulator_bulk_modulus:.3g} "
+                                              "m^3/Pa.",
+    }
+    info.update(source=source, note=notes[name](params) if name in notes else "", thesis_value=ref)
+    return info
 
 
 def changed_fields(params: Parameters, reference: Parameters | None = None) -> dict[str, tuple[float, float]]:

@@ -13,7 +13,7 @@ jinja2; there are no external URLs.
 
 from __future__ import annotations
 
-import dataclasses
+import contextlib
 import functools
 import os
 import sys
@@ -24,7 +24,7 @@ import numpy as np
 
 from ..linear.frequency import frequency_responses, invariant_point
 from ..linear.modes import modal_analysis
-from ..model.parameters import Parameters, changed_fields, derived, field_info
+from ..model.parameters import Parameters, changed_fields, derived
 from ..registry import WeightsMissing, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
@@ -34,7 +34,7 @@ from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
 from ..synthesis.monitor import MONITOR_THRESHOLD
-from . import plots
+from . import plots, tables
 from .pages import ENV, page_file, stamp, write_atomic
 
 __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
@@ -42,21 +42,15 @@ __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
 DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
                    "ideal-lqr")
 _SCEN = ("iso-c-60", "bump5", "step5")
+#: column headers of the metrics table (the full descriptions are the headers' titles)
+_SHORT = {"iso-c-60": "ISO C, 60 km/h", "bump5": "5 cm bump", "step5": "5 cm step"}
 _OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
 #: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.studies.faults.fault_study)
 FAULT_RUN = (6.0, 3, 2.0)
 
 
 def _param_rows(params: Parameters):
-    changed = changed_fields(params)
-    rows = []
-    for f in dataclasses.fields(params):
-        if f.name == "name":
-            continue
-        info = field_info(f.name)
-        rows.append({"name": f.name, "value": f"{getattr(params, f.name):.6g}", "unit": info["unit"],
-                     "source": info["source"], "note": info["note"], "changed": f.name in changed})
-    return rows
+    return tables.param_rows(params)
 
 
 def _linear(design: Design, plant):
@@ -103,7 +97,7 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
         for sc in _SCEN:
             v, p0 = runs[sc].metrics[key], passive_runs[sc].metrics[key]
             ratio = v / p0 if isinstance(v, float) and isinstance(p0, float) and p0 and np.isfinite(p0) else None
-            cells.append({"value": v, "ratio": ratio})
+            cells.append(tables.metric_cell(key, v, ratio))
         metrics.append({"name": key, "unit": METRIC_UNITS.get(key, ""), "cells": cells})
     row = _row(design, evs)
     name = design.name
@@ -112,7 +106,7 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
     if G is not None:
         inv = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
                               body_mass=plant.body_mass)
-        figures.append(("Road responses, linear closed loop against passive",
+        figures.append((_bode_caption(design),
                         plots.bode_road({name: frequency_responses(G, omega=_OMEGA), "passive": fr_passive},
                                         invariant=inv)))
     figures += [
@@ -137,17 +131,45 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
                                             ("p_b", "p_b [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                            title="valve saturation and supply droop show here", t_max=5.0)))
     figures += _data_figures(design)
-    modes = [m for m in modal_analysis(plant.linearize()) if m.imag >= 0]
-    info = {k: v for k, v in (getattr(design.controller, "info", None) or {}).items()}
-    info.update(design.details)
+    modes = tables.mode_rows(modal_analysis(plant.linearize()))
+    why = sorted({(m["name"], c["why"]) for m in metrics for c in m["cells"] if c["why"]})
     html = ENV.get_template("design.html.j2").render(
         name=name, row=row, params=params, param_rows=_param_rows(params), figures=figures, metrics=metrics,
-        scenarios=[SCENARIOS[s].description for s in _SCEN], modes=modes, op=plant.reference.as_dict(),
+        scenarios=[{"short": _SHORT[s], "full": SCENARIOS[s].description} for s in _SCEN], modes=modes,
+        op=plant.reference.as_dict(), op_rows=tables.op_rows(plant), hydraulic=plant.has_supply, round_off=tables.ROUND_OFF,
         warnings={SCENARIOS[sc].description: r.warnings for sc, r in runs.items()}, linear=G is not None,
-        info=info, nav=nav, generated=stamp(), has_faults=has_faults)
+        data=tables.design_rows(design, plant), why=why, nav=nav, generated=stamp(), has_faults=has_faults)
     path = out / page_file(name)
     write_atomic(path, html)
     return row, str(path)
+
+
+def _bode_caption(design: Design) -> str:
+    """What the Bode curves are: the linear law closed around the plant (without a road preview's
+    feed-forward, which a road-height -> output response cannot show)."""
+    if design.controller is None:
+        return "Road responses of the linearised passive car (magnitude and phase)"
+    text = "Road responses, linear closed loop against passive (magnitude and phase)"
+    if getattr(design.controller, "wants_road", False):
+        text += (": the design's linear law without its preview feed-forward (the controller also reads the road "
+                 "ahead; that part of its action is not in these curves, only in the time responses below)")
+    return text
+
+
+def _loop_caption(ls: LoopShapes) -> str:
+    """The loop-shapes caption: margins, orders, and where |Gs Ks| crosses 1 or that it never does."""
+    text = (f"Loop shapes: G, Gs and the achieved loop; eps = {ls.eps:.3f} (gamma_min {ls.gamma_min:.3f}), "
+            f"controller order {ls.order} (reduced from {ls.order_full}). ")
+    fc = plots.crossovers(ls.loop["f"], ls.loop["L"])
+    if fc:
+        return text + "Crossover (|Gs Ks| = 1) at " + ", ".join(f"{f:.3g} Hz" for f in fc) + "."
+    L = np.asarray(ls.loop["L"], float)
+    if L.min() > 1.0:
+        return text + f"|Gs Ks| stays above 1 (at least {L.min():.2g}) over the plotted band: no crossover in it."
+    k = int(np.argmax(L))
+    return text + (f"|Gs Ks| never reaches 1 (at most {L[k]:.2g}, at {float(ls.loop['f'][k]):.2g} Hz): the loop has "
+                   f"no crossover, so the outer H-infinity loop is a small correction to the inner LQR, which does "
+                   f"most of the work.")
 
 
 def _data_figures(design: Design) -> list:
@@ -170,9 +192,7 @@ def _data_figures(design: Design) -> list:
                                         limits={"susp_travel": budget * 1e3, "spool_pos": 1.0})))
     ls = design.find(LoopShapes)
     if ls is not None:
-        figs.append((f"Loop shapes: G, Gs and the achieved loop; eps = {ls.eps:.3f} (gamma_min {ls.gamma_min:.3f}), "
-                     f"controller order {ls.order} (reduced from {ls.order_full})",
-                     plots.loop_shapes(ls.loop, eps=ls.eps)))
+        figs.append((_loop_caption(ls), plots.loop_shapes(ls.loop, eps=ls.eps)))
     rc = design.find(RobustnessCheck)
     if rc is not None:
         rob = robustness(design, scenario=rc.scenario)
@@ -186,11 +206,15 @@ def _data_figures(design: Design) -> list:
     return figs
 
 
-def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, progress: bool = True,
+def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, progress: bool | None = None,
            workers: int | None = None, faults: bool = True) -> list[str]:
     """Write the report for ``designs`` (catalogue names built for ``params``, and Design values, mixed)
     under ``out``: ``index.html``, a page per design and (``faults=True``, with valve designs)
     ``faults.html``.  Returns the written paths.
+
+    ``progress`` None or True: on a terminal one tqdm bar on stderr, otherwise (a log) one line per
+    finished task, ``report: lqr.html (3/12)``; False: nothing.  The simulations inside draw no bars
+    of their own.
 
     A catalogue name with no weights for ``params`` is left out with a note on the index (the catalogue
     never uses another car's weights).  Pages are built in ``workers`` processes (default: the CPU
@@ -223,30 +247,28 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
         warnings.warn(f"report: {why}; building the pages in this process (define the controller class at "
                       f"module level of an importable file to use worker processes)", stacklevel=2)
         workers = 1
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc="report", unit="task", file=sys.stderr, leave=False)
+    prog = Progress(len(tasks), enabled=progress)
     results = {}
     plotted = valve[0].name if valve else None
     args = (str(out), tuple(nav), bool(valve), plotted)
-    if workers == 1:
-        for i in order:
-            results[i] = _task(tasks[i], *args)
-            if bar is not None:
-                bar.update(1)
-    else:
-        import concurrent.futures as cf
-        import multiprocessing as mp
+    label = [page_file(d.name) if kind == "design" else f"faults: {d.name}" for kind, d in tasks]
+    try:
+        if workers == 1:
+            for i in order:
+                with _no_terminal_bars():
+                    results[i] = _task(tasks[i], *args)
+                prog.done(label[i])
+        else:
+            import concurrent.futures as cf
+            import multiprocessing as mp
 
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(_task, tasks[i], *args): i for i in order}
-            for fut in cf.as_completed(futures):
-                results[futures[fut]] = fut.result()
-                if bar is not None:
-                    bar.update(1)
-    if bar is not None:
-        bar.close()
+            with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+                futures = {pool.submit(_task, tasks[i], *args): i for i in order}
+                for fut in cf.as_completed(futures):
+                    results[futures[fut]] = fut.result()
+                    prog.done(label[futures[fut]])
+    finally:
+        prog.close()
     n = len(resolved)
     rows = [results[i][0] for i in range(n)]
     pages = [results[i][1] for i in range(n)]
@@ -254,18 +276,73 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
         pages.append(_faults_page(params, valve, nav, out, [results[i] for i in range(n, len(tasks))]))
     sets = ", ".join(sorted({d.params.name for d in resolved} - {params.name}))
     lim = {lim.metric: lim.bound for a in ("iso-comfort", "bump") for lim in ACCEPTANCE[a].limits}
+    iso = {lim.metric: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits}
+    box = (iso["susp_travel_rms"], iso["body_acc_rms"])
     index = ENV.get_template("index.html.j2").render(
-        rows=rows, params=params, tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None]),
+        rows=rows, params=params, box=box,
+        tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None], box=box),
         derived=derived(params), nav=nav, generated=stamp(), changed=changed_fields(params), has_faults=bool(valve),
         lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "")
     write_atomic(out / "index.html", index)
     return [str(out / "index.html")] + pages
 
 
-def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters | None = None, out, progress: bool = True,
+def build_report(*, designs=DEFAULT_DESIGNS, params: Parameters | None = None, out, progress: bool | None = None,
                  workers: int | None = None, faults: bool = True) -> list[str]:
     """:func:`report` with keyword arguments only."""
     return report(designs, params=params, out=out, progress=progress, workers=workers, faults=faults)
+
+
+class Progress:
+    """The report's progress on ``stream`` (default stderr): a tqdm bar on a terminal, else a line per
+    finished task (``report: lqr.html (3/12)``), which reads well in a log; nothing when not ``enabled``."""
+
+    def __init__(self, total: int, *, enabled: bool | None = None, stream=None):
+        self.total, self.n = total, 0
+        self.stream = sys.stderr if stream is None else stream
+        self.on = enabled is None or bool(enabled)
+        tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.bar = None
+        if self.on and tty:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc="report", unit="page", file=self.stream, leave=False)
+
+    def done(self, label: str) -> None:
+        self.n += 1
+        if self.bar is not None:
+            self.bar.set_postfix_str(label, refresh=False)
+            self.bar.update(1)
+        elif self.on:
+            print(f"report: {label} ({self.n}/{self.total})", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+class _NotATerminal:
+    """stderr as the simulations see it inside the report: writes pass through, ``isatty()`` is False
+    (so that their automatic progress bars stay off and the report's bar is the only one)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def isatty(self) -> bool:
+        return False
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _no_terminal_bars():
+    saved = sys.stderr
+    sys.stderr = _NotATerminal(saved)
+    try:
+        yield
+    finally:
+        sys.stderr = saved
 
 
 def _cost_rank(design: Design) -> int:
@@ -278,6 +355,8 @@ def _task(task, out, nav, has_faults, plotted):
     """A worker's task (module level, so that it pickles): a design page ``(row, path)``, or one design's
     part of the fault study (its rows; the time series too for the design the fault page plots)."""
     warnings.filterwarnings("ignore", category=RuntimeWarning)
+    if not isinstance(sys.stderr, _NotATerminal):       # a worker process: its simulations draw no bars
+        sys.stderr = _NotATerminal(sys.stderr)
     kind, design = task
     if kind == "design":
         return _design_page(design, Path(out), list(nav), has_faults)

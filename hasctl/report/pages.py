@@ -9,11 +9,20 @@ import tempfile
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, select_autoescape
+from markupsafe import Markup, escape
 
 __all__ = ["ENV", "write_atomic", "page_file", "stamp"]
 
 ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                   autoescape=select_autoescape(["html", "j2"]))
+
+
+def _wbr(name) -> Markup:
+    """An identifier with a line-break opportunity after each underscore (``body_acc_rms``)."""
+    return Markup(str(escape(name)).replace("_", "_<wbr>"))
+
+
+ENV.filters["wbr"] = _wbr
 
 
 def write_atomic(path: Path, text: str) -> None:

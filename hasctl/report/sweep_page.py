@@ -28,7 +28,7 @@ def write_report(rows: list[dict], spec: SweepSpec, out) -> str:
         ax.boxplot(data, tick_labels=list(spec.design_names))
         if k in limits:
             ax.axhline(limits[k], color="r", ls="--", lw=0.8, label=f"limit {limits[k]}")
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="best", framealpha=0.9)
         ax.set_title(lab, fontsize=9)
         ax.set_ylabel("ratio to passive [-]")
         ax.tick_params(axis="x", labelsize=7, rotation=30)

@@ -468,7 +468,7 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
     info["travel_limit"] = limit
     metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
                            commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
-    warnings = _warnings(plant, road, sig, metrics, limit)
+    warnings = _warnings(plant, road, sig, metrics, limit, fault=info.get("fault"), fault_time=info.get("fault_time"))
     cinfo = getattr(controller, "info", None) or {}
     if cinfo.get("solves"):                     # an optimising controller: its fallbacks are the user's business
         info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
@@ -502,7 +502,8 @@ def _post_map(plant, n: int) -> ca.Function:
     return cache[n]
 
 
-def _warnings(plant, road, sig, metrics, limit) -> list[str]:
+def _warnings(plant, road, sig, metrics, limit, *, fault=None, fault_time=None) -> list[str]:
+    """What a run's signals say went wrong; a supply that falls only after a fault is put down to it."""
     p = plant.params
     out = []
     if plant.has_chambers:
@@ -513,9 +514,13 @@ def _warnings(plant, road, sig, metrics, limit) -> list[str]:
             out.append(f"cavitation: below the vapour pressure ({p.vapour_pressure / 1e3:g} kPa): {where}; "
                        f"the model has no cavitation, results after it are not physical")
         ps = sig["p_supply"]
-        if np.min(ps) - p.return_pressure < 0.5 * p.relief_cracking_pressure:
-            out.append(f"supply pressure fell to {np.min(ps) / 1e6:.2f} MPa (relief setting "
-                       f"{p.relief_cracking_pressure / 1e6:.2f} MPa): the pump cannot keep up")
+        low_p = p.return_pressure + 0.5 * p.relief_cracking_pressure
+        before = ps if fault is None or fault_time is None else ps[road.t < fault_time]
+        relief = f"relief setting {p.relief_cracking_pressure / 1e6:.2f} MPa"
+        if before.size and np.min(before) < low_p:
+            out.append(f"supply pressure fell to {np.min(before) / 1e6:.2f} MPa ({relief}): the pump cannot keep up")
+        elif np.min(ps) < low_p:
+            out.append(f"supply pressure fell to {np.min(ps) / 1e6:.2f} MPa after the fault {fault} ({relief})")
         if metrics["spool_saturation_fraction"] > 0.05:
             out.append(f"valve command saturated {100 * metrics['spool_saturation_fraction']:.1f} % of the time")
     if np.any(sig["stop_force"] != 0.0):
