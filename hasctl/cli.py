@@ -122,14 +122,13 @@ def _cmd_linearize(args) -> int:
     if not (math.isfinite(op.residual) and np.all(np.isfinite(op.x))):     # e.g. an absurd --sprung-mass
         raise EquilibriumError(f"{plant.name}: no finite equilibrium (residual {op.residual}) with these parameters")
     G = plant.linearize(op)
+    shown = plant.linearize(op, units=args.units)          # the A, B, C, D printed
     modes = modal_analysis(G)
     scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
     obj = {"plant": plant.name, "params": params.name, "state_names": list(plant.state_names),
            "input_names": list(plant.input_names), "output_names": list(plant.output_names),
-           "units": {kind: {n: si_unit(n) for n in names} for kind, names in
-                     (("states", plant.state_names), ("inputs", plant.input_names),
-                      ("outputs", plant.output_names))},
-           "A": G.A, "B": G.B, "C": G.C, "D": G.D, "operating_point": op.as_dict(),
+           "units_system": args.units, "units": shown.units,
+           "A": shown.A, "B": shown.B, "C": shown.C, "D": shown.D, "operating_point": op.as_dict(),
            "modes": [m.as_dict() for m in modes],
            "condition": {"A_si": scaled["units"]["cond_A_before"],
                          "A_units": scaled["units"]["cond_A_after"],
@@ -147,7 +146,8 @@ def _cmd_linearize(args) -> int:
     np.set_printoptions(linewidth=160, precision=4)
     print(f"{plant.name} ({params.name} parameters) at "
           f"{', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'}: "
-          f"{G.nstates} states, residual {op.residual:.1e}; A, B, C, D in SI units")
+          f"{G.nstates} states, residual {op.residual:.1e}; A, B, C, D in "
+          f"{'SI units' if args.units == 'si' else 'engineering units (mm, MPa, kN, L/s)'}")
     for label, kind in (("states ", "states"), ("inputs ", "inputs"), ("outputs", "outputs")):
         print(f"{label}:", ", ".join(f"{n} [{u}]" for n, u in obj["units"][kind].items()))
     for key in ("A", "B", "C", "D"):
@@ -498,9 +498,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = add("linearize", "exact linear model (A, B, C, D) at a static equilibrium, its modes and cond(A)",
             "hasctl linearize --plant hydraulic --json",
-            "The exact linear model (A, B, C, D, SI units) of a plant at its static equilibrium, the operating "
-            "point, the named modes and cond(A) in SI, engineering units and balanced; optionally a balanced "
-            "truncation with its error bound.  --json gives the units of the states, inputs and outputs.")
+            "The exact linear model (A, B, C, D; SI units, or engineering units with --units engineering) of a "
+            "plant at its static equilibrium, the operating point, the named modes and cond(A) in SI, "
+            "engineering units and balanced; optionally a balanced truncation with its error bound.  --json "
+            "gives the units of the states, inputs and outputs.")
     p.add_argument("--plant", choices=("hydraulic", "passive", "ideal-force"), default="hydraulic",
                    help="hydraulic (the active car), passive, or ideal-force (a force actuator; default hydraulic)")
     p.add_argument("--valve-command", type=_finite_float, metavar="U",
@@ -508,6 +509,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sprung-mass", type=_positive_float, metavar="KG",
                    help="load [kg] (default the parameter set's, 290 kg in every named set)")
     add_params(p)
+    p.add_argument("--units", choices=("si", "engineering"), default="si",
+                   help="units of the printed A, B, C, D: si (default) or engineering (mm, MPa, kN, L/s: the "
+                        "well-conditioned realisation python-control's tools get right)")
     p.add_argument("--reduce", type=int, metavar="N",
                    help="also reduce the scaled model to N states by balanced truncation and report the error bound")
     add_json(p)

@@ -252,3 +252,19 @@ def test_sprung_mass_help_holds_for_every_named_set(capsys):
         main(["linearize", "--help"])
     assert "290 kg in every named set" in " ".join(capsys.readouterr().out.split())
     assert {named(n).sprung_mass for n in SETS} == {290.0}
+
+
+def test_linearize_in_engineering_units(capsys):
+    import numpy as np
+
+    assert main(["linearize", "--params", "thesis", "--units", "engineering", "--json"]) == 0
+    eng = json.loads(capsys.readouterr().out)
+    assert main(["linearize", "--params", "thesis", "--json"]) == 0
+    si = json.loads(capsys.readouterr().out)
+    assert eng["units_system"] == "engineering" and si["units_system"] == "si"
+    assert eng["units"]["outputs"]["susp_travel"] == "mm" and si["units"]["outputs"]["susp_travel"] == "m"
+    i, j = si["output_names"].index("susp_travel"), si["input_names"].index("road_velocity")
+    assert np.asarray(eng["D"])[i, j] == pytest.approx(np.asarray(si["D"])[i, j] * 1e3, abs=1e-12)
+    k = si["state_names"].index("p_a")
+    assert np.asarray(eng["A"])[k, k] == pytest.approx(np.asarray(si["A"])[k, k], rel=1e-12)   # same diagonal
+    assert np.linalg.cond(np.asarray(eng["A"])) < 1e-12 * np.linalg.cond(np.asarray(si["A"]))
