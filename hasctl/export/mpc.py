@@ -60,7 +60,7 @@ def _generated_work(src: str, names) -> dict:
 
 
 def export_mpc(ctrl, *, out, name: str) -> list[str]:
-    """Write the MPC ``ctrl`` (a :class:`~hasctl.faults.SupplyMonitor` around a ``LinearMPC``, or the
+    """Write the MPC ``ctrl`` (a :class:`~hasctl.synthesis.monitor.SupplyMonitor` around a ``LinearMPC``, or the
     bare ``LinearMPC``) as C into ``out``; returns the paths (header, sources, harness, Makefile)."""
     from ..synthesis.linear_mpc import LinearMPC
 

@@ -32,7 +32,7 @@ __all__ = ["Controller", "LinearController", "ConstantController", "SupplyLatch"
 @dataclass
 class SupplyLatch:
     """Latches once a pressure stays below ``threshold`` [Pa] for ``confirm`` consecutive samples
-    (the supply monitor of :mod:`hasctl.faults`; the fused loop and the C export do the same)."""
+    (the supply monitor of :mod:`hasctl.synthesis.monitor`; the fused loop and the C export do the same)."""
 
     threshold: float
     confirm: int
@@ -93,7 +93,7 @@ class LinearController:
     info: dict = field(default_factory=dict, repr=False, compare=False)
     #: supply monitor ``(measurement index, absolute pressure threshold [Pa], samples to confirm, safe
     #: command)``: latches the safe command once that measurement stays below the threshold
-    #: (:func:`hasctl.faults.add_supply_monitor`)
+    #: (:func:`hasctl.synthesis.monitor.add_supply_monitor`)
     monitor: tuple | None = None
     _xi: np.ndarray = field(default=None, init=False, repr=False)
 
