@@ -194,7 +194,7 @@ def _one_design(spec: str, params, dt: float, command: str):
     """The one design ``spec`` names (a catalogue name or ``script.py:function``)."""
     from . import registry
 
-    if ":" not in spec or not spec.rpartition(":")[0].endswith(".py"):
+    if not registry.is_script(spec):
         registry.get(spec)                          # validate the name before any work
     designs = registry.load(spec, params, dt=dt)
     if len(designs) != 1:
@@ -285,8 +285,7 @@ def _designs_arg(text: str, params) -> list:
 
     out = []
     for item in (s.strip() for s in text.split(",") if s.strip()):
-        path, sep, _ = item.rpartition(":")
-        if sep and path.endswith(".py"):
+        if registry.is_script(item):
             out += registry.load(item, params)
         else:
             registry.get(item)

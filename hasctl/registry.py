@@ -38,7 +38,7 @@ from .synthesis import designs as syn
 from .synthesis.design import Design, ParetoSweep
 
 __all__ = ["design", "names", "get", "register", "Entry", "CATALOGUE", "choices", "has_weights", "resolve", "load",
-           "load_script", "WeightsMissing"]
+           "load_script", "is_script", "WeightsMissing"]
 
 DATA = Path(__file__).with_name("data") / "designs.json"
 
@@ -51,6 +51,8 @@ class Entry:
     summary: str
     factory: Callable
     plant: str = "hydraulic"
+    #: the chosen weights it needs (a key of :data:`_SOURCES`), or None
+    weights: str | None = None
 
 
 CATALOGUE: dict[str, Entry] = {}
@@ -75,26 +77,31 @@ def _is_named_set(params: Parameters, set_name: str) -> bool:
 
 def has_weights(name: str, params: Parameters) -> bool:
     """True when the catalogue holds weights for design ``name`` on exactly this car (without building it)."""
-    key = _WEIGHTS.get(get(name).name)
-    if key is None:
+    if get(name).weights is None:
         return True
     try:
-        _weights(params, name, key, "", "")
+        _weights(params, name)
     except WeightsMissing:
         return False
     return True
 
 
-#: catalogue name -> the weights it needs (a key of hasctl/data/designs.json's sets, or "hinf")
-_WEIGHTS = {"skyhook": "skyhook", "lqr": "lqr", "lqg": "lqr", "nmpc": "lqr", "mpc": "lqr", "mpc-preview": "lqr",
-            "hinf-ls": "hinf"}
+#: the chosen weights: key -> (the tool that chose them, what to call with weights of one's own); "lqr" and
+#: "skyhook" are keys of hasctl/data/designs.json's sets, "hinf" is hasctl/data/hinf_ls.json
+_SOURCES = {"lqr": ("tools/lqr_pareto.py", "hasctl.synthesis.lqr(params, limits={...}) and weights of your own"),
+            "skyhook": ("tools/lqr_pareto.py", "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)"),
+            "hinf": ("tools/hinf_ls.py", "hasctl.synthesis.hinf_ls(params, settings=HinfLSSettings(...))")}
 
 
 class WeightsMissing(ValueError):
     """The catalogue holds no weights for this design on this car."""
 
 
-def _weights(params: Parameters, design_name: str, key: str, tool: str, procedure: str) -> dict:
+def _weights(params: Parameters, design_name: str) -> dict:
+    """The weights the catalogue entry ``design_name`` needs, chosen for exactly this car; WeightsMissing
+    saying how to choose them otherwise."""
+    key = get(design_name).weights
+    tool, procedure = _SOURCES[key]
     sets = choices()["sets"] if key != "hinf" else {s: {"hinf": hinf_choice()["choice"]} for s in
                                                      hinf_choice().get("sets", ["upgraded"])}
     if params.name in sets and _is_named_set(params, params.name) and key in sets[params.name]:
@@ -105,10 +112,14 @@ def _weights(params: Parameters, design_name: str, key: str, tool: str, procedur
                          f"`python {tool} --params SET` or design with {procedure}")
 
 
-def register(name: str, *, summary: str, plant: str = "hydraulic"):
-    """Decorator registering ``factory(params, dt) -> Design`` under ``name``."""
+def register(name: str, *, summary: str, plant: str = "hydraulic", weights: str | None = None):
+    """Decorator registering ``factory(params, dt) -> Design`` under ``name``; ``weights`` names the chosen
+    weights it reads (a key of :data:`_SOURCES`)."""
+    if weights is not None and weights not in _SOURCES:
+        raise ValueError(f"weights {weights!r} is not one of {', '.join(_SOURCES)}")
+
     def deco(factory):
-        CATALOGUE[name] = Entry(name=name, summary=summary, factory=factory, plant=plant)
+        CATALOGUE[name] = Entry(name=name, summary=summary, factory=factory, plant=plant, weights=weights)
         return factory
     return deco
 
@@ -162,8 +173,7 @@ def resolve(designs, params: Parameters | None) -> list[Design]:
 # --- the catalogue --------------------------------------------------------------------------------
 
 def _lqr_weights(params, name):
-    c = _weights(params, name, "lqr", "tools/lqr_pareto.py",
-                 "hasctl.synthesis.lqr(params, limits={...}) and weights of your own")
+    c = _weights(params, name)
     return {"limits": c["limits"], "command_limit": c["command_limit"]}
 
 
@@ -178,16 +188,15 @@ def _valve_closed(params, dt):
 
 
 @register("skyhook", summary="skyhook damping to the sky through the valve: force loop and flow feed-forward "
-                             "(Karnopp 1974), gains from a Pareto sweep")
+                             "(Karnopp 1974), gains from a Pareto sweep", weights="skyhook")
 def _skyhook(params, dt):
-    c = _weights(params, "skyhook", "skyhook", "tools/lqr_pareto.py",
-                 "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)")
+    c = _weights(params, "skyhook")
     return syn.skyhook(params, dt=dt, c_sky=c["c_sky"], force_gain=c["force_gain"], name="skyhook",
                        summary=CATALOGUE["skyhook"].summary)
 
 
 @register("lqr", summary="full-state discrete LQR on the residualised hydraulic model, Bryson weights chosen "
-                         "by a Pareto sweep checked on the nonlinear plant")
+                         "by a Pareto sweep checked on the nonlinear plant", weights="lqr")
 def _lqr(params, dt):
     w = _lqr_weights(params, "lqr")
     c = choices()["sets"][params.name]
@@ -196,7 +205,8 @@ def _lqr(params, dt):
     return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=(pareto,))
 
 
-@register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position")
+@register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position",
+          weights="lqr")
 def _lqg(params, dt):
     return syn.lqg(params, dt=dt, **_lqr_weights(params, "lqg"), name="lqg", summary=CATALOGUE["lqg"].summary)
 
@@ -227,31 +237,31 @@ def _ideal_lqr(params, dt):
 
 
 @register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of body acceleration and travel (w-plane, "
-                             "1 kHz) around an inner road-holding LQR; eps >= 0.25")
+                             "1 kHz) around an inner road-holding LQR; eps >= 0.25", weights="hinf")
 def _hinf_ls(params, dt):
     from .synthesis.hinfls import HinfLSSettings
 
-    c = _weights(params, "hinf-ls", "hinf", "tools/hinf_ls.py",
-                 "hasctl.synthesis.hinf_ls(params, settings=HinfLSSettings(...))")
+    c = _weights(params, "hinf-ls")
     return syn.hinf_ls(params, dt=dt, settings=HinfLSSettings(**c["settings"]), name="hinf-ls",
                        summary=CATALOGUE["hinf-ls"].summary)
 
 
 @register("nmpc", summary="nonlinear MPC (5 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
-                          "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move")
+                          "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move",
+          weights="lqr")
 def _nmpc(params, dt):
     return syn.nmpc(params, dt=dt, **_lqr_weights(params, "nmpc"), name="nmpc", summary=CATALOGUE["nmpc"].summary)
 
 
 @register("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
-                         "valve stroke hard and travel, tyre contact and pressures soft; no road preview")
+                         "valve stroke hard and travel, tyre contact and pressures soft; no road preview", weights="lqr")
 def _mpc(params, dt):
     return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc"), name="mpc", summary=CATALOGUE["mpc"].summary)
 
 
 @register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), moving "
                                  "every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in the "
-                                 "terminal cost (LQ preview)")
+                                 "terminal cost (LQ preview)", weights="lqr")
 def _mpc_preview(params, dt):
     return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc-preview"), preview=0.5, name="mpc-preview",
                    summary=CATALOGUE["mpc-preview"].summary)
@@ -301,6 +311,12 @@ def _script_design(path: str, function: str, name: str, params: Parameters) -> D
     raise ValueError(f"{path}:{function} no longer returns a design called {name!r}")
 
 
+def is_script(item: str) -> bool:
+    """True when a design spelling names a script's function (``path.py:function``), not a catalogue name."""
+    path, sep, _ = str(item).rpartition(":")
+    return bool(sep) and path.endswith(".py")
+
+
 def load(spec: str, params: Parameters, *, dt: float = 1e-3) -> list[Design]:
     """``"lqr,designs/groundhook.py:make_designs"`` -> Designs: catalogue names built for ``params`` and the
     designs script functions return, in order."""
@@ -308,8 +324,8 @@ def load(spec: str, params: Parameters, *, dt: float = 1e-3) -> list[Design]:
     for item in (s.strip() for s in str(spec).split(",")):
         if not item:
             continue
-        path, sep, fn = item.rpartition(":")
-        if sep and path.endswith(".py"):
+        if is_script(item):
+            path, _, fn = item.rpartition(":")
             out += load_script(path, fn, params)
         elif item.endswith(".py"):
             raise ValueError(f"design {item!r}: name the function too, e.g. {item}:make_designs")

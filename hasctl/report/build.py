@@ -28,10 +28,11 @@ from ..model.parameters import Parameters, changed_fields, derived
 from ..registry import WeightsMissing, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
-from ..studies.evaluate import SCENARIOS, evaluate, passive_run, scenario_road
+from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
 from ..studies.faults import fault_study
 from ..studies.robustness import robustness
 from ..synthesis import closed_loop
+from ..synthesis.designs import passive
 from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
 from ..synthesis.monitor import MONITOR_THRESHOLD
 from . import plots, tables
@@ -68,8 +69,6 @@ def _passive_reference(params: Parameters):
     and parameter set, shared by every page that process builds."""
     roads = {sc: scenario_road(sc) for sc in _SCEN}
     runs = {sc: passive_run(params, r) for sc, r in roads.items()}
-    from ..synthesis.designs import passive
-
     return roads, runs, frequency_responses(passive(params).build_plant().linearize(), omega=_OMEGA)
 
 
@@ -89,16 +88,11 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
     plant = design.build_plant()
     evs = {sc: evaluate(design, roads[sc], passive=passive_runs[sc]) for sc in _SCEN}
     runs = {sc: e.result for sc, e in evs.items()}
-    metrics = []
-    for key in runs["iso-c-60"].metrics:
-        if key == "comfort":
-            continue
-        cells = []
-        for sc in _SCEN:
-            v, p0 = runs[sc].metrics[key], passive_runs[sc].metrics[key]
-            ratio = v / p0 if isinstance(v, float) and isinstance(p0, float) and p0 and np.isfinite(p0) else None
-            cells.append(tables.metric_cell(key, v, ratio))
-        metrics.append({"name": key, "unit": METRIC_UNITS.get(key, ""), "cells": cells})
+    keys = [k for k in runs["iso-c-60"].metrics if k != "comfort"]
+    rel = {sc: ratios(e.metrics, e.passive, keys=keys) for sc, e in evs.items()}
+    metrics = [{"name": key, "unit": METRIC_UNITS.get(key, ""),
+                "cells": [tables.metric_cell(key, runs[sc].metrics[key], rel[sc].get(key)) for sc in _SCEN]}
+               for key in keys]
     row = _row(design, evs)
     name = design.name
     figures = []

@@ -26,6 +26,7 @@ from ..model.roads import Road, bump, iso8608, step
 from ..simulation.closedloop import simulate
 from ..simulation.result import SimulationResult
 from ..synthesis.design import Design
+from ..synthesis.designs import passive as _passive
 
 __all__ = ["Scenario", "SCENARIOS", "scenario_road", "Evaluation", "evaluate", "ratios", "passive_run",
            "RATIO_METRICS"]
@@ -122,9 +123,7 @@ class Evaluation:
 
 def passive_run(params: Parameters, road: Road) -> SimulationResult:
     """The passive car with ``params`` on ``road``."""
-    from ..synthesis.designs import passive
-
-    return simulate(passive(params).build_plant(), None, road, name="passive")
+    return simulate(_passive(params).build_plant(), None, road, name="passive")
 
 
 def evaluate(design: Design, road, *, params: Parameters | None = None, fault=None, noise: dict | None = None,

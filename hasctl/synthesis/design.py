@@ -198,10 +198,6 @@ class Design:
         c = self.controller
         return c is not None and "valve_command" in tuple(c.commands) and not isinstance(c, ConstantController)
 
-    @property
-    def dt(self) -> float:
-        return float(self.controller.dt) if self.controller is not None else 1e-3
-
     def find(self, kind: type) -> DesignData | None:
         """The first design data item of ``kind``, or None."""
         return next((d for d in self.data if isinstance(d, kind)), None)
