@@ -122,12 +122,14 @@ def _cmd_linearize(args) -> int:
     if not (math.isfinite(op.residual) and np.all(np.isfinite(op.x))):     # e.g. an absurd --sprung-mass
         raise EquilibriumError(f"{plant.name}: no finite equilibrium (residual {op.residual}) with these parameters")
     G = plant.linearize(op)
-    shown = plant.linearize(op, units=args.units)          # the A, B, C, D printed
+    if args.units == "engineering" and args.states == "si":
+        raise UsageError("hasctl linearize: --states si goes with --units si")
+    shown = plant.linearize(op, units=args.units, states=args.states)          # the A, B, C, D printed
     modes = modal_analysis(G)
     scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
     obj = {"plant": plant.name, "params": params.name, "state_names": list(plant.state_names),
            "input_names": list(plant.input_names), "output_names": list(plant.output_names),
-           "units_system": args.units, "units": shown.units,
+           "units_system": args.units, "state_units_system": args.states, "units": shown.units,
            "A": shown.A, "B": shown.B, "C": shown.C, "D": shown.D, "operating_point": op.as_dict(),
            "modes": [m.as_dict() for m in modes],
            "condition": {"A_si": scaled["units"]["cond_A_before"],
@@ -509,8 +511,11 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="load [kg] (default the parameter set's, 290 kg in every named set)")
     add_params(p)
     p.add_argument("--units", choices=("si", "engineering"), default="si",
-                   help="units of the printed A, B, C, D: si (default) or engineering (mm, MPa, kN, L/s: the "
-                        "well-conditioned realisation python-control's tools get right)")
+                   help="units of the inputs and outputs: si (default) or engineering (mm, MPa, kN, L/s)")
+    p.add_argument("--states", choices=("engineering", "si"), default="engineering",
+                   help="units of the states: engineering (default; mm, MPa, L/s, the well-conditioned "
+                        "realisation python-control's tools get right) or si (the raw Jacobians, cond(A) ~1e20; "
+                        "needs --units si)")
     p.add_argument("--reduce", type=int, metavar="N",
                    help="also reduce the scaled model to N states by balanced truncation and report the error bound")
     add_json(p)

@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import hasctl
@@ -189,14 +190,25 @@ def test_every_plant_signal_has_an_si_unit():
 def test_linearize_json_gives_units(plant, capsys):
     assert main(["linearize", "--plant", plant, "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
-    units = obj["units"]
+    assert main(["linearize", "--plant", plant, "--states", "si", "--json"]) == 0
+    raw = json.loads(capsys.readouterr().out)
+    si = {"m", "m/s", "m/s^2", "N", "Pa", "m^3/s", "-"}
     for kind in ("states", "inputs", "outputs"):
-        assert list(units[kind]) == obj[f"{kind[:-1]}_names"]
-        assert all(u in {"m", "m/s", "m/s^2", "N", "Pa", "m^3/s", "-"} for u in units[kind].values()), units[kind]
-    assert units["states"]["v_body"] == "m/s" and units["outputs"]["tyre_force_dyn"] == "N"
+        assert list(obj["units"][kind]) == obj[f"{kind[:-1]}_names"]
+        assert all(u in si for u in raw["units"][kind].values()), raw["units"][kind]
+    assert all(u in si for kind in ("inputs", "outputs") for u in obj["units"][kind].values())
+    assert obj["units"]["states"]["spring_ext"] == "mm" and raw["units"]["states"]["spring_ext"] == "m"
+    assert obj["units"]["states"]["v_body"] == "m/s" and obj["units"]["outputs"]["tyre_force_dyn"] == "N"
+    assert obj["state_units_system"] == "engineering" and raw["state_units_system"] == "si"
+    # the same transfer functions: C and B rescale by the state units, D not at all
+    assert np.allclose(np.array(obj["D"]), np.array(raw["D"]))
     if plant == "hydraulic":
-        assert units["states"]["p_supply"] == "Pa" and units["states"]["q_line_a"] == "m^3/s"
-        assert units["inputs"]["valve_command"] == "-"
+        assert obj["units"]["states"]["p_supply"] == "MPa" and raw["units"]["states"]["q_line_a"] == "m^3/s"
+        assert obj["units"]["inputs"]["valve_command"] == "-"
+        i = obj["state_names"].index("p_a")
+        assert np.allclose(np.array(obj["C"])[:, i], np.array(raw["C"])[:, i] * 1e6)
+    assert main(["linearize", "--plant", plant, "--units", "engineering", "--states", "si"]) == 2
+    assert "--states si goes with --units si" in capsys.readouterr().err
 
 
 def test_simulate_json_gives_units_of_every_metric(capsys):
@@ -255,11 +267,9 @@ def test_sprung_mass_help_holds_for_every_named_set(capsys):
 
 
 def test_linearize_in_engineering_units(capsys):
-    import numpy as np
-
     assert main(["linearize", "--params", "thesis", "--units", "engineering", "--json"]) == 0
     eng = json.loads(capsys.readouterr().out)
-    assert main(["linearize", "--params", "thesis", "--json"]) == 0
+    assert main(["linearize", "--params", "thesis", "--states", "si", "--json"]) == 0
     si = json.loads(capsys.readouterr().out)
     assert eng["units_system"] == "engineering" and si["units_system"] == "si"
     assert eng["units"]["outputs"]["susp_travel"] == "mm" and si["units"]["outputs"]["susp_travel"] == "m"

@@ -36,7 +36,7 @@ def central_differences(plant, x, u):
 @pytest.mark.parametrize("cmd", [0.0, 0.3])
 def test_jacobian_matches_central_differences(hydraulic, cmd):
     op = hydraulic.equilibrium(valve_command=cmd)
-    G = hydraulic.linearize(op)
+    G = hydraulic.linearize(op, states="si")
     A, B = central_differences(hydraulic, op.x, op.u)
     # compare column-scaled: d(xdot)/d(x_k / scale_k), relative to each row's largest entry
     s = np.asarray(hydraulic.state_scale)
@@ -49,7 +49,7 @@ def test_jacobian_matches_central_differences(hydraulic, cmd):
 def test_passive_jacobian_matches_central_differences(passive):
     op = passive.equilibrium()
     A, B = central_differences(passive, op.x, op.u)
-    G = passive.linearize(op)
+    G = passive.linearize(op, states="si")
     assert np.allclose(G.A, A, rtol=1e-7, atol=1e-7) and np.allclose(G.B, B, rtol=1e-7, atol=1e-9)
 
 
@@ -58,7 +58,7 @@ def test_textbook_valve_coefficients_at_null(hydraulic, params):
     (Merritt, Hydraulic Control Systems, 1967, ch. 5), read off the linear model's port-A row."""
     p = params
     op = hydraulic.reference
-    G = hydraulic.linearize(op)
+    G = hydraulic.linearize(op, states="si")
     i = hydraulic.state_index("p_port_a")
     pva = op.state("p_port_a")
     rho_ratio = math.exp((pva - p.return_pressure) / p.oil_bulk_modulus)
@@ -83,7 +83,7 @@ def test_textbook_valve_coefficients_at_null(hydraulic, params):
 def test_hydraulic_stiffness(hydraulic, params):
     """dF/dt per piston velocity = -E A^2 (1/V_a + 1/V_b), V including half a line."""
     p = params
-    G = hydraulic.linearize()
+    G = hydraulic.linearize(states="si")
     a = p.piston_area
     va, vb = (float(v) for v in hydraulic.volumes(hydraulic.reference.state("spring_ext")))
     k_h = p.oil_bulk_modulus * a * a * (1 / va + 1 / vb)
@@ -107,7 +107,7 @@ def _static_feedback(G, gains):
                                    {"p_a": 1e-7, "body_acc": 0.02}])
 def test_invariant_point(hydraulic, params, gains):
     """|body_acc / road height| at sqrt(k_t/m_u) is k_t / m_body for any stabilising valve feedback."""
-    G = _static_feedback(hydraulic.linearize(), gains) if gains else hydraulic.linearize()
+    G = _static_feedback(hydraulic.linearize(states="si"), gains) if gains else hydraulic.linearize(states="si")
     assert np.max(np.linalg.eigvals(G.A).real) < 0
     w1, level = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
                                 body_mass=params.body_mass)
@@ -152,7 +152,7 @@ def test_modes_are_named(hydraulic, params):
 
 
 def test_scaling_conditions_and_maps_back(hydraulic):
-    G = hydraulic.linearize()
+    G = hydraulic.linearize(states="si")
     for method in ("units", "balance"):
         sm = scale_model(G, method=method)
         assert sm.cond_after < 1e-6 * sm.cond_before

@@ -1,5 +1,6 @@
-"""python-control's own tools on the model linearize() hands out in engineering units, each against an
-independent computation on the same matrices; and the hazards of the SI realisation, pinned.
+"""python-control's own tools on the models linearize() hands out (by default SI at the ports with states in
+engineering units, or engineering units throughout), each against an independent computation on the same
+matrices; and the hazards of the raw SI realisation (``states="si"``), pinned.
 
 The independent computations: G(jw) = C (jwI - A)^-1 B + D by a dense LU solve per frequency; the CARE by
 scipy; step responses by the matrix exponential; Hankel singular values by the square-root method.
@@ -25,7 +26,13 @@ F_BODY = 3.7                      # Hz, the body-and-wheel mode on the tyre with
 @pytest.fixture(scope="module")
 def models():
     plant = hasctl.HydraulicSuspension(hasctl.parameters.thesis())
-    return plant.linearize(), plant.linearize(units="engineering")
+    return plant.linearize(states="si"), plant.linearize(units="engineering")
+
+
+@pytest.fixture(scope="module")
+def default():
+    """What ``linearize()`` hands out: SI at the inputs and outputs, states in mm, MPa, L/s."""
+    return hasctl.HydraulicSuspension(hasctl.parameters.thesis()).linearize()
 
 
 def _direct(G, out, inp, w):
@@ -188,3 +195,41 @@ def test_disk_margin_of_a_design_at_the_valve():
     ref = 1.0 / np.max(np.abs((1 - Lz) / (2 * (1 + Lz))))
     assert dm == pytest.approx(ref, rel=1e-6)
     assert 0 < dm < 2 and dgm > 0 and dpm > 0
+
+
+def test_default_model_has_si_ports_and_the_raw_si_transfer_functions(models, default):
+    G, _ = models
+    assert default.units["inputs"]["road_velocity"] == "m/s" and default.units["outputs"]["p_a"] == "Pa"
+    assert default.units["outputs"]["susp_travel"] == "m" and default.units["states"]["p_a"] == "MPa"
+    assert default.units["states"]["spring_ext"] == "mm"
+    assert np.allclose(default.D, G.D, rtol=0, atol=0)
+    assert np.linalg.cond(default.A) < 1e-12 * np.linalg.cond(G.A)
+    raw = to_si(default)
+    for M, M0 in ((raw.A, G.A), (raw.B, G.B), (raw.C, G.C)):
+        assert np.allclose(M, M0, rtol=1e-12, atol=0)
+    w = 2 * np.pi * np.logspace(-1, 2, 50)
+    for out, inp in (("body_acc", "road_velocity"), ("p_a", "valve_command"), ("susp_travel", "road_velocity")):
+        assert np.allclose(_direct(default, out, inp, w), _direct(G, out, inp, w), rtol=1e-7)
+    with pytest.raises(ValueError, match="units='engineering' takes states='engineering'"):
+        hasctl.HydraulicSuspension(hasctl.parameters.thesis()).linearize(units="engineering", states="si")
+    with pytest.raises(ValueError, match="states 'mm' is not one of"):
+        hasctl.HydraulicSuspension(hasctl.parameters.thesis()).linearize(states="mm")
+
+
+def test_python_control_tools_are_right_on_the_default_model(default):
+    """bode, lqr, balred and hsvd as a user calls them on ``plant.linearize()``, without conversions."""
+    w = 2 * np.pi * np.logspace(-1, 2, 300)
+    ref = _direct(default, "body_acc", "road_velocity", w)
+    mag = np.abs(control.frequency_response(default["body_acc", "road_velocity"], w).magnitude).ravel()
+    assert np.allclose(mag, np.abs(ref), rtol=1e-8)
+    k = np.argmin(np.abs(w - 2 * np.pi * F_BODY))
+    assert 100 < abs(ref[k]) < 140
+    sub = default[:, "valve_command"]
+    Q, R = np.eye(sub.nstates), np.eye(1)
+    _, S, _ = control.lqr(sub, Q, R)
+    P = scipy.linalg.solve_continuous_are(sub.A, sub.B, Q, R)
+    assert np.allclose(S, P, rtol=1e-6, atol=1e-9 * np.abs(P).max())
+    road = default[:, "road_velocity"]
+    Gr = control.balred(road, 8)
+    hsv = hankel_singular_values(road)
+    assert hasctl.linear.reduction.hinf_error(road, Gr) <= 2 * hsv[8:].sum() * (1 + 1e-6)

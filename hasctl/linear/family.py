@@ -69,5 +69,5 @@ def linear_family(params: Parameters, *, plant: str = "hydraulic", valve_command
             op = pl.equilibrium(**inputs)
             label = ", ".join([f"{k}={v:g}" for k, v in {**changes, **inputs}.items()]) or "nominal"
             members.append(FamilyMember(label=label, changes=changes, inputs=inputs, plant=pl, op=op,
-                                        model=pl.linearize(op)))
+                                        model=pl.linearize(op, states="si")))
     return members

@@ -33,7 +33,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..model.units import SIGNALS
+from ..model.units import SIGNALS, to_si
 
 __all__ = ["UNITS", "ScaledModel", "scale_model", "unit_of"]
 
@@ -112,9 +112,15 @@ class ScaledModel:
 
 
 def scale_model(G: control.StateSpace, *, method: Literal["units", "balance"] = "units") -> ScaledModel:
-    """Scale a named ``control.StateSpace`` for synthesis (see the module docstring)."""
+    """Scale a named ``control.StateSpace`` for synthesis (see the module docstring).
+
+    ``G`` may be in any units that it carries as ``G.units`` (as :meth:`Plant.linearize` hands it out);
+    ``physical`` is then the same model in SI, states included.  A model without ``units`` is taken as SI.
+    """
     if method not in ("units", "balance"):
         raise ValueError(f"method: {method!r} is not one of 'units', 'balance'")
+    if getattr(G, "units", None) is not None:
+        G = to_si(G)
     states, inputs, outputs = list(G.state_labels), list(G.input_labels), list(G.output_labels)
     sx = np.array([unit_of(n)[0] for n in states])
     su = np.array([unit_of(n)[0] for n in inputs])

@@ -19,7 +19,7 @@ import numpy as np
 from .operating import OperatingPoint, equilibrium, linearize
 from .parameters import Parameters
 from .quarter_car import TyreContact
-from .units import to_engineering, units_of
+from .units import to_engineering, to_si, units_of
 
 __all__ = ["Plant"]
 
@@ -136,22 +136,35 @@ class Plant:
         guess = self.reference.x if not inputs else self._initial_guess(u)
         return equilibrium(self, u, guess)
 
-    def linearize(self, op: OperatingPoint | None = None, *, units: str = "si") -> control.StateSpace:
+    def linearize(self, op: OperatingPoint | None = None, *, units: str = "si",
+                  states: str = "engineering") -> control.StateSpace:
         """Exact linear model at ``op`` (default: the reference equilibrium), from CasADi Jacobians.
 
-        ``units="si"`` (default) gives the SI realisation the contract names (m, m/s, Pa, N, m^3/s).
-        Its A matrix spans about 26 orders of magnitude on the hydraulic plant (cond(A) about 7e20), and
-        python-control's tools are unreliable on it: its frequency responses are tens of percent off
-        near the body resonance, ``control.lqr`` and ``control.balred`` fail.  ``units="engineering"``
-        gives the same model in mm, MPa, kN and L/s (:mod:`hasctl.model.units`; ``to_si`` converts
-        back), on which python-control's ``bode_plot``, ``frequency_response``, ``lqr``, ``balred``,
-        ``step_response`` and ``nyquist_response`` give the right answers.
+        ``units`` sets the inputs and outputs: ``"si"`` (default; m, m/s, m/s^2, Pa, N, as the contract
+        names them) or ``"engineering"`` (mm, MPa, kN, L/s).  ``states`` sets the state coordinates:
+        ``"engineering"`` (default) holds travels in mm, pressures in MPa and flows in L/s, which makes the
+        realisation well conditioned, so python-control's ``bode_plot``, ``frequency_response``, ``lqr``,
+        ``balred``, ``step_response`` and ``nyquist_response`` give the right answers on it
+        (``tests/test_units.py``; for Hankel singular values use
+        :func:`hasctl.linear.reduction.hankel_singular_values`, which guards ``control.hsvd``).
+        ``states="si"`` gives the raw SI Jacobians, whose A matrix spans about 26 orders of magnitude on the hydraulic plant (cond(A) about 7e20): python-control's frequency
+        responses are tens of percent off near the body resonance on it, and ``lqr`` and ``balred`` fail.
+        Use it only where the states must be the simulator's SI states.  The model carries its units as
+        ``G.units`` (``{"states", "inputs", "outputs"}`` -> name -> unit); a state-feedback gain designed
+        on the default model acts on states in engineering units (:func:`hasctl.model.units.to_si`
+        converts the model).
         """
         if units not in ("si", "engineering"):
             raise ValueError(f"units {units!r} is not one of 'si', 'engineering'")
+        if states not in ("si", "engineering"):
+            raise ValueError(f"states {states!r} is not one of 'si', 'engineering'")
+        if units == "engineering" and states == "si":
+            raise ValueError("units='engineering' takes states='engineering'; SI states go with units='si'")
         G = linearize(self, self.reference if op is None else op)
         G.units_system, G.units = "si", units_of(G, system="si")
-        return to_engineering(G) if units == "engineering" else G
+        if units == "engineering":
+            return to_engineering(G)
+        return to_si(G, states="engineering") if states == "engineering" else G
 
     def jacobians(self, x, u):
         """Exact ``(A, B, C, D)`` at ``(x, u)`` as CasADi DMs."""

@@ -5,19 +5,22 @@ between them (:data:`SIGNALS`).  A hydraulic model in SI mixes pressures of 1e7 
 1e-2 m: its A matrix spans 26 orders of magnitude (cond(A) about 7e20), and python-control's own tools
 lose their digits on it (frequency responses through SLICOT's TB05AD, which is called without
 balancing, are tens of percent off near the body resonance; ``lqr`` and ``balred`` fail).  The same
-model in engineering units is well conditioned and those tools give the right answers on it
-(``tests/test_units.py`` compares each with an independent computation).
+model with its *states* in engineering units is well conditioned (cond(A) about 3e6) and those tools give
+the right answers on it (``tests/test_units.py`` compares each with an independent computation); the
+units of the inputs and outputs do not matter to them.
 
-:func:`to_engineering` (also called :func:`from_si`) and :func:`to_si` convert a named ``control.StateSpace`` between the two;
-``Plant.linearize(op, units="engineering")`` hands out the engineering form directly.  The converted
-model carries its units as ``sys.units`` (``{"states": {...}, "inputs": {...}, "outputs": {...}}``); an
-indexed or combined model loses that attribute (python-control copies no metadata), but the units
-follow from the signal names: :func:`units_of`.
+``Plant.linearize(op)`` therefore hands out SI inputs and outputs (the units the contract names) with the
+states in engineering units; ``linearize(op, units="engineering")`` everything in engineering units;
+``linearize(op, states="si")`` the raw SI Jacobians.  :func:`to_engineering` (also called
+:func:`from_si`) and :func:`to_si` convert between them.  Each model carries its units as ``sys.units``
+(``{"states": {...}, "inputs": {...}, "outputs": {...}}``); an indexed or combined model loses that
+attribute (python-control copies no metadata): the conversions then take it as SI throughout, and the
+units a name has in either system follow from the signal names: :func:`units_of`.
 
 Examples
 --------
 >>> import hasctl
->>> G = hasctl.HydraulicSuspension(hasctl.parameters.thesis()).linearize()
+>>> G = hasctl.HydraulicSuspension(hasctl.parameters.thesis()).linearize(states="si")
 >>> Ge = to_engineering(G)
 >>> Ge.units["outputs"]["susp_travel"], Ge.units["states"]["p_a"]
 ('mm', 'MPa')
@@ -83,29 +86,52 @@ def _rescale(sys: control.StateSpace, sx, su, sy, name: str) -> control.StateSpa
                       outputs=list(sys.output_labels), name=name)
 
 
-def _scales(sys):
-    return (np.array([scale_of(n) for n in sys.state_labels]), np.array([scale_of(n) for n in sys.input_labels]),
-            np.array([scale_of(n) for n in sys.output_labels]))
+def _current(sys, kind: str, names) -> np.ndarray:
+    """SI value of one current unit of each signal, read from ``sys.units`` (SI when it has none)."""
+    units = getattr(sys, "units", None) or {}
+    now = units.get(kind, {})
+    return np.array([scale_of(n) if now.get(n, si_unit(n)) == engineering_unit(n) else 1.0 for n in names])
+
+
+def _convert(sys: control.StateSpace, *, states: str, ports: str, name: str) -> control.StateSpace:
+    """``sys`` with its states in ``states`` units and inputs/outputs in ``ports`` units."""
+    def target(names, system):
+        return np.array([scale_of(n) if system == "engineering" else 1.0 for n in names])
+    xs, us, ys = sys.state_labels, sys.input_labels, sys.output_labels
+    # new = old * (SI per old unit) / (SI per new unit)
+    sx = target(xs, states) / _current(sys, "states", xs)
+    su = target(us, ports) / _current(sys, "inputs", us)
+    sy = target(ys, ports) / _current(sys, "outputs", ys)
+    out = _rescale(sys, sx, su, sy, name=name)
+    st, pt = units_of(sys, system=states), units_of(sys, system=ports)
+    out.units_system = ports
+    out.units = {"states": st["states"], "inputs": pt["inputs"], "outputs": pt["outputs"]}
+    return out
 
 
 def to_engineering(sys: control.StateSpace) -> control.StateSpace:
-    """An SI model in engineering units (same names; ``units`` attribute set)."""
-    if getattr(sys, "units_system", "si") != "si":
-        raise ValueError(f"model {sys.name!r} is already in {sys.units_system} units")
-    out = _rescale(sys, *_scales(sys), name=f"{sys.name}_eng")
-    out.units_system, out.units = "engineering", units_of(sys, system="engineering")
-    return out
+    """The model with states, inputs and outputs in engineering units (same names; ``units`` set).
+
+    The current units are read from ``sys.units`` (set by :meth:`Plant.linearize` and by these
+    conversions); a model without that attribute (an indexed or combined one) is taken as SI throughout.
+    """
+    if getattr(sys, "units_system", "si") == "engineering":
+        raise ValueError(f"model {sys.name!r} is already in engineering units")
+    return _convert(sys, states="engineering", ports="engineering", name=f"{sys.name.removesuffix('_si')}_eng")
 
 
-def to_si(sys: control.StateSpace) -> control.StateSpace:
-    """A model in engineering units back in SI (same names; ``units`` attribute set)."""
-    if getattr(sys, "units_system", None) != "engineering":
-        raise ValueError(f"model {sys.name!r} is not marked as being in engineering units "
-                         f"(made by to_engineering or linearize(units='engineering'))")
-    sx, su, sy = _scales(sys)
-    out = _rescale(sys, 1.0 / sx, 1.0 / su, 1.0 / sy, name=sys.name.removesuffix("_eng"))
-    out.units_system, out.units = "si", units_of(sys, system="si")
-    return out
+def to_si(sys: control.StateSpace, *, states: str = "si") -> control.StateSpace:
+    """The model with inputs and outputs in SI; states in SI (default) or ``states="engineering"``.
+
+    ``states="engineering"`` gives the realisation :meth:`Plant.linearize` hands out by default (SI at
+    the ports, well-conditioned states); ``states="si"`` the raw SI Jacobians.  The model must carry its
+    units (``sys.units``, set by :meth:`Plant.linearize` and :func:`to_engineering`).
+    """
+    if states not in ("si", "engineering"):
+        raise ValueError(f"states {states!r} is not one of 'si', 'engineering'")
+    if getattr(sys, "units", None) is None:
+        raise ValueError(f"model {sys.name!r} carries no units (made by to_engineering or Plant.linearize)")
+    return _convert(sys, states=states, ports="si", name=sys.name.removesuffix("_eng"))
 
 
 #: :func:`to_engineering` under the name that says where it starts from
