@@ -187,7 +187,7 @@ def record_sequence(quick: bool = False) -> dict:
 
     mpc.step = recording_step
     t0 = time.perf_counter()
-    res = simulate(plant, ctrl, scenario_road(SCENARIO))
+    res = simulate(plant, ctrl, scenario_road(SCENARIO), engine="python")    # the Python MPC's own QPs, recorded
     wall = time.perf_counter() - t0
     del mpc.step
     M = np.array(states)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["compiled", "compile_info", "cache_dir", "FLAGS"]
+__all__ = ["compiled", "compile_info", "compile_sources", "jit_disabled", "cache_dir", "FLAGS"]
 
 FLAGS = ("-O2", "-fPIC", "-shared")
 
@@ -39,6 +39,54 @@ FLAGS = ("-O2", "-fPIC", "-shared")
 def cache_dir() -> Path:
     """Where compiled libraries are kept."""
     return Path(os.environ.get("HASCTL_CACHE", Path.home() / ".cache" / "hasctl")) / "jit"
+
+
+def jit_disabled() -> str | None:
+    """Why nothing is compiled (``HASCTL_JIT`` off), or None."""
+    if os.environ.get("HASCTL_JIT", "").lower() in ("0", "off", "no"):
+        return "HASCTL_JIT off"
+    return None
+
+
+def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") -> tuple[str | None, dict]:
+    """Build C sources (``files``: file name -> text; every ``.c`` is compiled) into one cached shared
+    library; ``(path or None, {"name", "cache_hit", "compile_s", "path" or "reason"})``.
+
+    The cache key is the SHA-256 of the sources, the flags and the CasADi version, as for :func:`compiled`.
+    """
+    off = jit_disabled()
+    cc = shutil.which(compiler)
+    if off or cc is None:
+        reason = off or f"{compiler} not found"
+        return None, dict(name=name, cache_hit=False, compile_s=0.0, reason=reason)
+    flags = tuple(flags)
+    key = hashlib.sha256("\0".join([*(f"{k}\0{v}" for k, v in sorted(files.items())), " ".join(FLAGS + flags),
+                                    ca.__version__]).encode()).hexdigest()[:24]
+    target = cache_dir() / f"{name}-{key}.so"
+    hit = target.exists()
+    t0 = time.perf_counter()
+    if not hit:
+        with tempfile.TemporaryDirectory() as tmp:
+            for fname, text in files.items():
+                (Path(tmp) / fname).write_text(text)
+            srcs = [str(Path(tmp) / f) for f in files if f.endswith(".c")]
+            out = Path(tmp) / f"{name}.so"
+            res = subprocess.run([cc, *FLAGS, f"-I{tmp}", *srcs, "-o", str(out), *flags], capture_output=True,
+                                 text=True)
+            if res.returncode != 0:
+                return None, dict(name=name, cache_hit=False, compile_s=0.0,
+                                  reason=f"{compiler} failed: {res.stderr.strip()[:300]}")
+            _install(out, target)
+    return str(target), dict(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
+
+
+def _install(built: Path, target: Path) -> None:
+    """Copy a built library into the cache atomically (a concurrent reader never sees half a file)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
+    os.close(fd)
+    shutil.copyfile(built, part)
+    os.replace(part, target)
 
 
 def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
@@ -49,7 +97,7 @@ def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
 def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Function, dict]:
     """:func:`compiled` and what it did: ``{"name", "cache_hit", "compile_s", "path" or "reason"}``."""
     name = fun.name()
-    if os.environ.get("HASCTL_JIT", "").lower() in ("0", "off", "no"):
+    if jit_disabled():
         return fun, dict(name=name, cache_hit=False, compile_s=0.0, reason="HASCTL_JIT off: CasADi VM")
     cc = shutil.which(compiler)
     if cc is None:
@@ -70,15 +118,11 @@ def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Functio
         hit = target.exists()
         t0 = time.perf_counter()
         if not hit:
-            target.parent.mkdir(parents=True, exist_ok=True)
             out = Path(tmp) / f"{name}.so"
             res = subprocess.run([cc, *FLAGS, str(src), "-o", str(out), "-lm"], capture_output=True, text=True)
             if res.returncode != 0:
                 return fun, dict(name=name, cache_hit=False, compile_s=0.0,
                                  reason=f"{compiler} failed: {res.stderr.strip()[:200]}")
-            fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
-            os.close(fd)
-            shutil.copyfile(out, part)
-            os.replace(part, target)
+            _install(out, target)
     info = dict(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
     return ca.external(name, str(target)), info

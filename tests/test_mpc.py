@@ -74,11 +74,26 @@ def test_infeasible_constraints_stay_feasible_and_are_reported(setup):
     plant, c = setup
     mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
                     settings=MPCSettings(travel_budget=1e-4))
-    res = simulate(plant, mpc, bump(0.05, speed=60 / 3.6, duration=0.8))
+    road = bump(0.05, speed=60 / 3.6, duration=0.8)
+    res = simulate(plant, mpc, road, engine="python")                 # qpOASES
     assert mpc.info["fallbacks"] == 0 and mpc.info["kkt_max"] < 1e-6
     assert mpc.info["active_travel"] > 0
     assert res.metrics["susp_travel_peak"] > 1e-3
     assert res.info["mpc_fallbacks"] == 0
+    # the compiled loop (DAQP, primal tolerance 1e-9): the same moves, no fallback, the slack in use; its
+    # residual (3e-6 here) is inside the controller's own test, kkt_tol relative to the linear term
+    if not _has_compiled_loop(mpc):
+        pytest.skip("no compiler for the compiled loop")
+    cres = simulate(plant, mpc, road, engine="compiled")
+    assert cres.info["engine"] == "compiled" and cres.info["mpc_fallbacks"] == 0
+    assert mpc.info["active_travel"] > 0 and mpc.info["kkt_max"] < 1e-5
+    assert np.max(np.abs(cres.u[:, 0] - res.u[:, 0])) <= 1e-7
+
+
+def _has_compiled_loop(controller) -> bool:
+    from hasctl.simulation.compiled import native_controller
+
+    return native_controller(controller)[0] is not None
 
 
 def test_settings_are_validated():

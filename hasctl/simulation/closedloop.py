@@ -8,8 +8,11 @@ hold).  Three engines share that definition:
 * ``"fused"`` (default for linear controllers and for none): controller, noise, delay and plant
   step are one CasADi MX loop (``mapaccum`` over 1 s chunks) around the plant step compiled with gcc
   (:mod:`hasctl.jit`, cached);
+* ``"compiled"`` (default for a controller with generated C, the linear MPCs): the whole loop in C,
+  the controller's exported move between the same compiled measurement and plant step
+  (:mod:`hasctl.simulation.compiled`);
 * ``"python"``: any :class:`~hasctl.synthesis.controllers.Controller` (``reset``/``step``) in a Python loop
-  around the same compiled plant step;
+  around the same compiled plant step, called through ctypes;
 * ``"reference"``: the Python loop with CVODES at rtol 1e-10 per interval (slow; the accuracy
   reference that ``tests/test_simulate.py`` holds the others to).
 
@@ -40,6 +43,7 @@ import numpy as np
 from ..synthesis.controllers import ConstantController, Controller, LinearController
 from ..errors import SimulationError
 from .cache import CACHE
+from .compiled import Buffered, native, native_controller, run_compiled, NativeFunction
 from .integrators import cvodes_step, rosenbrock_step
 from ..jit import compile_info, compiled
 from .metrics import time_metrics
@@ -49,7 +53,7 @@ from ..model.roads import Road
 
 __all__ = ["simulate", "plant_step", "PlantStepper", "ENGINES"]
 
-ENGINES = ("auto", "fused", "python", "reference")
+ENGINES = ("auto", "fused", "compiled", "python", "reference")
 CHUNK = 1000
 #: ROS2 steps per control interval; one Jacobian per interval (measured: metrics within 0.15 % of
 #: CVODES at rtol 1e-10 on an ISO 8608 class C road at 60 km/h with a saturating LQR)
@@ -90,6 +94,8 @@ class PlantStepper:
     def __init__(self, plant: Plant, *, dt: float, substeps: int = SUBSTEPS, reference: bool = False) -> None:
         self.plant, self.dt = plant, dt
         self._step, self.info = plant_step(plant, dt=dt, substeps=substeps, reference=reference)
+        key = (dt, substeps, substeps, reference)
+        self._native = None if reference else native_step(plant, key)
         self._scale = np.asarray(plant.state_scale, float)
         self.reset()
 
@@ -98,6 +104,9 @@ class PlantStepper:
         self._z = x0 / self._scale
 
     def step(self, u) -> np.ndarray:
+        if self._native is not None:
+            self._z = self._native(self._z, u)
+            return self._z * self._scale
         try:
             self._z = np.asarray(self._step(self._z, np.asarray(u, float))).ravel()
         except RuntimeError as exc:
@@ -107,9 +116,31 @@ class PlantStepper:
         return self._z * self._scale
 
 
-def _measurement_function(plant: Plant, names: tuple[str, ...]) -> ca.Function:
-    x = ca.MX.sym("x", len(plant.state_names))
-    u = ca.MX.sym("u", len(plant.input_names))
+def native_step(plant: Plant, step_key) -> NativeFunction | None:
+    """The compiled plant step of :func:`plant_step` called through ctypes (None without a compiler)."""
+    cache = CACHE.entry(plant).setdefault("native_step", {})
+    if step_key not in cache:
+        fun, info = plant_step(plant, dt=step_key[0], substeps=step_key[1], jacobian_every=step_key[2],
+                               reference=step_key[3])
+        ok = "path" in info and fun.sparsity_out(0).is_dense()
+        cache[step_key] = NativeFunction(fun, info["path"]) if ok else None
+    return cache[step_key]
+
+
+def native_measurement(plant: Plant, names: tuple[str, ...]) -> NativeFunction | None:
+    """:func:`_measurement_function` compiled and called through ctypes (None without a compiler)."""
+    cache = CACHE.entry(plant).setdefault("native_meas", {})
+    if names not in cache:
+        x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
+        m = ca.densify(_measurement_function(plant, names, sym=ca.SX)(x, u))
+        tag = "_".join([plant.name.replace("-", "_"), str(abs(hash(names)) % 10**8)])
+        cache[names] = native(ca.Function(f"measure_{tag}", [x, u], [m]))
+    return cache[names]
+
+
+def _measurement_function(plant: Plant, names: tuple[str, ...], sym=ca.MX) -> ca.Function:
+    x = sym.sym("x", len(plant.state_names))
+    u = sym.sym("u", len(plant.input_names))
     y = plant.output(x, u)
     parts = []
     for n in names:
@@ -120,7 +151,7 @@ def _measurement_function(plant: Plant, names: tuple[str, ...]) -> ca.Function:
         else:
             raise ValueError(f"controller measures {n!r}, which is neither an output nor a state of the "
                              f"{plant.name} plant (outputs: {', '.join(plant.output_names)})")
-    return ca.Function("measure", [x, u], [ca.vertcat(*parts) if parts else ca.MX(0, 1)])
+    return ca.Function("measure", [x, u], [ca.vertcat(*parts) if parts else sym(0, 1)])
 
 
 def _check_inputs(plant: Plant, controller, road: Road, delay: float):
@@ -186,10 +217,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         substeps = int(getattr(controller, "info", {}).get("substeps", SUBSTEPS))
     commands, d = _check_inputs(plant, controller, road, delay)
     lin = controller.as_linear() if isinstance(controller, ConstantController) else controller
+    lib, why_not = (None, "") if (lin is None or isinstance(lin, LinearController)) \
+        else native_controller(controller) if engine in ("auto", "compiled") else (None, "")
+    native_loop = (lib, why_not) if lib is not None else None
     if engine == "auto":
-        engine = "fused" if (lin is None or isinstance(lin, LinearController)) else "python"
+        engine = "fused" if (lin is None or isinstance(lin, LinearController)) else \
+            "compiled" if native_loop is not None else "python"
     if engine == "fused" and not (lin is None or isinstance(lin, LinearController)):
         raise ValueError(f"the fused engine needs a LinearController, not {type(controller).__name__}")
+    if engine == "compiled" and native_loop is None:
+        raise ValueError(f"the compiled engine needs a controller with generated C (a linear MPC): "
+                         f"{why_not or 'a LinearController runs on the fused engine'}")
     measurements = tuple(controller.measurements) if controller is not None else ()
     fault, k_fault, plant2, dropout = _fault_setup(fault, plant, measurements, road)
     if dropout is not None and engine == "fused":      # the frozen sensor is held in the Python loop
@@ -220,11 +258,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         plant_step(plant2, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
                    reference=engine == "reference")
         t_build = time.perf_counter() - t0
+    if engine == "compiled":
+        x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta, d, step_key, measurements,
+                               k_fault, plant2, dropout)
+        if x is None:                     # no compiled plant step after all (no gcc): the Python loop
+            engine = "python"
     if engine == "fused":
         x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress,
                             switch=(k_fault, plant2))
-    else:
-        meas = _measurement_function(plant, measurements)
+    elif engine != "compiled":
+        meas = (native_measurement(plant, measurements) if engine == "python" else None) \
+            or _measurement_function(plant, measurements)
         steppers = [PlantStepper(p_, dt=road.dt, substeps=substeps, reference=engine == "reference")
                     for p_ in ((plant,) if plant2 is None else (plant, plant2))]
         x, cmd = _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress,
@@ -267,6 +311,36 @@ def _fault_setup(fault, plant, measurements, road):
         raise ValueError(f"sensor-dropout: {target!r} is not measured by the controller "
                          f"(it measures {', '.join(measurements)})")
     return fault, k, None, measurements.index(target)
+
+
+def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measurements, k_fault, plant2, dropout):
+    """The closed loop in C (:mod:`hasctl.simulation.compiled`); ``(None, None)`` when the plant step has
+    no compiled form.  The controller's ``info`` gets the counts the Python controller keeps."""
+    lib, linfo = loop
+    step0, meas = native_step(plant, step_key), native_measurement(plant, measurements)
+    step1 = native_step(plant2, step_key) if plant2 is not None else None
+    if step0 is None or meas is None or (plant2 is not None and step1 is None):
+        return None, None
+    scale = np.asarray(plant.state_scale, float)
+    code, X, U, stats, move_s = run_compiled(lib, linfo, controller=controller, road=road, z0=x0 / scale,
+                                             scale=scale, eta=eta, d=d, step0=step0, step1=step1,
+                                             k_fault=k_fault, meas=meas, dropout=dropout)
+    k = int(stats[0])
+    moves = int(stats[2])
+    info = controller.info
+    info.update(solves=moves, fallbacks=int(stats[1]), kkt_max=float(stats[3]), solve_times=list(move_s[:moves]),
+                active_travel=int(stats[5]))
+    if "tripped_at" in info or getattr(controller, "inner", None) is not None:
+        info["tripped_at"] = float(road.t[int(stats[4])]) if stats[4] >= 0 else None
+    if code == 2:
+        raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]), state=X[k])
+    if code == 3:
+        raise SimulationError(f"controller {controller.name!r} returned a non-finite command",
+                              time=float(road.t[k]), state=X[k])
+    if code:
+        raise SimulationError(f"the compiled loop of {controller.name!r} failed to start (code {code})",
+                              time=0.0, state=x0)
+    return X, U[:, None]
 
 
 def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None):
@@ -312,6 +386,13 @@ def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None
     return cache[key]
 
 
+def _chunk(loop: ca.Function, L: int) -> ca.Function:
+    """``L`` loop steps as one call, the controller's parameters given once (not once per step)."""
+    acc = loop.mapaccum(L)
+    s, v, e, P = (ca.MX.sym(loop.name_in(i), loop.size1_in(i), L if i in (1, 2) else 1) for i in range(4))
+    return ca.Function(f"{loop.name()}_{L}", [s, v, e, P], acc(s, v, e, ca.repmat(P, 1, L)))
+
+
 def _pack(lin) -> np.ndarray:
     if lin is None:
         return np.zeros(5)
@@ -349,9 +430,9 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
         L = (starts[i0 + 1] if i0 + 1 < len(starts) else N) - k0
         loop = fused2 if plant2 is not None and k0 >= k_fault else fused
         if L not in loop["chunks"]:
-            loop["chunks"][L] = loop["loop"].mapaccum(L)
-        S, Uc = loop["chunks"][L](s, road.velocity[None, k0:k0 + L], eta[k0:k0 + L].T if nm else np.zeros((0, L)), P)
-        S, Uc = np.asarray(S), np.asarray(Uc)
+            loop["chunks"][L] = Buffered(_chunk(loop["loop"], L))
+        S, Uc = loop["chunks"][L](s, road.velocity[k0:k0 + L], eta[k0:k0 + L] if nm else np.zeros((L, 0)), P)
+        S, Uc = S.T, Uc.T                       # (loop state, sample) as the code below reads them
         bad = ~np.all(np.isfinite(S), axis=0)
         Xc = S[:n].T * scale
         if bad.any():
@@ -390,13 +471,18 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
     stepper.reset(x0)
     bar = _bar(progress, N)
     frozen = None
+    fast = isinstance(meas, NativeFunction)
+    uin = np.zeros(nu + 1)                   # (commands, road velocity), one buffer for the whole run
+    t, v = road.t.tolist(), road.velocity.tolist()
     for k in range(N):
         xk = X[k]
         if len(steppers) > 1 and k == k_fault:
             stepper = steppers[1]
             stepper.reset(xk)
+        uin[nu] = v[k]
         if controller is not None:
-            m_now = np.asarray(meas(xk, np.r_[u_prev, road.velocity[k]])).ravel() + eta[k]
+            uin[:nu] = u_prev
+            m_now = (meas(xk, uin) if fast else np.asarray(meas(xk, uin)).ravel()) + eta[k]
             if dropout is not None and k >= k_fault:
                 frozen = m_now[dropout] if frozen is None else frozen
                 m_now[dropout] = frozen
@@ -405,19 +491,19 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
                 m_used = line.pop(0)
             else:
                 m_used = m_now
-            u = np.asarray(controller.step(float(road.t[k]), m_used), float).reshape(nu)
-            if not np.all(np.isfinite(u)):
+            u = np.asarray(controller.step(t[k], m_used), float).reshape(nu)
+            if not np.isfinite(u).all():
                 raise SimulationError(f"controller {controller.name!r} returned a non-finite command {u.tolist()}",
-                                      time=float(road.t[k]), state=xk)
+                                      time=t[k], state=xk)
+            uin[:nu] = u
         else:
-            u = np.zeros(0)
+            u = _NO_COMMAND
         try:
-            x_next = stepper.step(np.r_[u, road.velocity[k]])
+            x_next = stepper.step(uin)
         except SimulationError as exc:
-            raise SimulationError(str(exc).split(" (t = ")[0], time=float(road.t[k]), state=xk) from None
-        if not np.all(np.isfinite(x_next)):
-            raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]),
-                                  state=xk)
+            raise SimulationError(str(exc).split(" (t = ")[0], time=t[k], state=xk) from None
+        if not np.isfinite(x_next).all():
+            raise SimulationError(f"non-finite state on the {plant.name} plant", time=t[k + 1], state=xk)
         X[k + 1] = x_next
         U[k] = u
         u_prev = u
@@ -425,6 +511,9 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
             bar.update(CHUNK)
     bar.close()
     return X, U
+
+
+_NO_COMMAND = np.zeros(0)
 
 
 class _NoBar:
@@ -450,11 +539,11 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
     u_in = np.column_stack([U_full, road.velocity])
     k_fault, plant2 = switch
     if plant2 is None or k_fault > N:
-        YS = np.asarray(_post_map(plant, N + 1)(X.T, u_in.T)).T
+        YS = _post_map(plant, N + 1)(X, u_in)[0]
     else:       # the faulted plant's signals (pump flow, spool, leak) from the fault on
         k = k_fault
-        parts = [np.asarray(_post_map(plant, k)(X[:k].T, u_in[:k].T)).T] if k else []
-        parts.append(np.asarray(_post_map(plant2, N + 1 - k)(X[k:].T, u_in[k:].T)).T)
+        parts = [_post_map(plant, k)(X[:k], u_in[:k])[0]] if k else []
+        parts.append(_post_map(plant2, N + 1 - k)(X[k:], u_in[k:])[0])
         YS = np.vstack(parts)
     Y, S = YS[:, :len(plant.output_names)], YS[:, len(plant.output_names):]
     sig = {k: S[:, i] for i, k in enumerate(plant.signal_names)}
@@ -490,15 +579,16 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
                             road=road, signals=sig)
 
 
-def _post_map(plant, n: int) -> ca.Function:
-    """Outputs and signals at ``n`` samples: one compiled Function, mapped, cached per car."""
+def _post_map(plant, n: int) -> Buffered:
+    """Outputs and signals at ``n`` samples: one compiled Function, mapped, called through its buffer
+    (``(X, U) -> [YS]`` with one row per sample), cached per car."""
     cache = CACHE.entry(plant).setdefault("post", {})
     if "post" not in cache:
         x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
         cache["post"] = compiled(ca.Function("post_" + plant.name.replace("-", "_"), [x, u],
                                              [ca.vertcat(plant.output(x, u), plant.signals(x, u))]))
     if n not in cache:
-        cache[n] = cache["post"].map(n)
+        cache[n] = Buffered(cache["post"].map(n))
     return cache[n]
 
 

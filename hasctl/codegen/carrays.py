@@ -1,0 +1,37 @@
+"""C text for constant arrays and the supply monitor, shared by the generated controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["c_array", "monitor_c"]
+
+
+def c_array(name: str, M, *, inf: str | None = None) -> str:
+    """``M`` (row-major) as a ``static const double`` array; infinite entries as ``+-inf`` (a C
+    expression, e.g. ``DAQP_INF``) where given, else refused."""
+    flat = np.asarray(M, float).ravel(order="C")
+    if flat.size == 0:
+        return f"static const double {name}[1] = {{0.0}};  /* empty */\n"
+    if not np.all(np.isfinite(flat)) and (inf is None or np.any(np.isnan(flat))):
+        raise ValueError(f"C array {name}: non-finite entries")
+
+    def num(v):
+        return f"{v:.17g}" if np.isfinite(v) else (inf if v > 0 else f"-{inf}")
+
+    body = ",\n    ".join(", ".join(num(v) for v in flat[i:i + 4]) for i in range(0, flat.size, 4))
+    return f"static const double {name}[{flat.size}] = {{\n    {body}\n}};\n"
+
+
+def monitor_c(mon) -> tuple[str, str]:
+    """C for the supply monitor ``(measurement index, threshold [Pa], samples to confirm, safe command)``:
+    its constants, and the latch update of :class:`hasctl.synthesis.controllers.SupplyLatch` on ``m`` and
+    ``s->below`` / ``s->tripped``."""
+    consts = (f"static const int MON_INDEX = {mon[0]}, MON_CONFIRM = {mon[2]};\n"
+              f"static const double MON_THRESHOLD = {mon[1]!r}, MON_SAFE = {mon[3]!r};\n")
+    update = """    if (!s->tripped) {
+        s->below = m[MON_INDEX] < MON_THRESHOLD ? s->below + 1 : 0;
+        if (s->below >= MON_CONFIRM) s->tripped = 1;
+    }
+"""
+    return consts, update
