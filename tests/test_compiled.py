@@ -19,7 +19,7 @@ from hasctl.studies.evaluate import scenario_road
 
 @pytest.fixture(scope="module")
 def designs():
-    out = {n: registry.design(n, upgraded()) for n in ("mpc", "mpc-preview")}
+    out = {n: registry.design(n, upgraded()) for n in ("mpc", "mpc-preview", "nmpc")}
     if native_controller(out["mpc"].controller)[0] is None:
         pytest.skip("no C compiler: the compiled loop is not available")
     return out
@@ -34,7 +34,8 @@ def _both(design, road, **kw):
 
 
 @pytest.mark.parametrize("name, road", [("mpc", scenario_road("bump8-30")),
-                                        ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3))])
+                                        ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)),
+                                        ("nmpc", scenario_road("bump8-30"))])
 def test_compiled_mpc_loop_reproduces_the_python_loop(designs, name, road):
     d = designs[name]
     a, b, ia, ib = _both(d, road, noise=d.sensor_noise, seed=4)
@@ -42,7 +43,7 @@ def test_compiled_mpc_loop_reproduces_the_python_loop(designs, name, road):
     assert np.max(np.abs(a.u[:, 0] - b.u[:, 0])) <= 1e-7
     assert np.allclose(a.x, b.x, rtol=1e-7, atol=1e-9 * np.abs(a.x).max())
     assert ia["solves"] == ib["solves"] == -(-(len(road.t) - 1) // d.controller.inner.every)
-    assert ia["fallbacks"] == ib["fallbacks"] and ia["active_travel"] == ib["active_travel"]
+    assert ia["fallbacks"] == ib["fallbacks"] and ia.get("active_travel") == ib.get("active_travel")
     assert b.info["mpc_solves"] == ib["solves"] and len(ib["solve_times"]) == ib["solves"]
     assert 0 < b.info["mpc_solve_median_s"] < 5e-3
     for k, v in a.metrics.items():
@@ -72,9 +73,18 @@ def test_compiled_engine_is_refused_clearly_where_it_does_not_apply(designs):
     road = bump(0.05, speed=60 / 3.6, duration=0.2)
     with pytest.raises(ValueError, match="the compiled engine needs a controller with generated C"):
         hasctl.simulate(lqr.build_plant(), lqr.controller, road, engine="compiled")
-    nmpc = registry.design("nmpc", upgraded())
-    with pytest.raises(ValueError, match="no generated C for a"):
-        hasctl.simulate(nmpc.build_plant(), nmpc.controller, road, engine="compiled")
+
+    class Hold:
+        name, dt, measurements, commands = "hold", 1e-3, ("susp_vel",), ("valve_command",)
+
+        def reset(self):
+            pass
+
+        def step(self, t, m):
+            return np.zeros(1)
+
+    with pytest.raises(ValueError, match="no generated C for a Hold"):
+        hasctl.simulate(lqr.build_plant(), Hold(), road, engine="compiled")
 
 
 def test_python_loop_calls_the_compiled_step_and_measurements_natively():

@@ -146,6 +146,12 @@ int {name}_init({name}_state *s);
 void {name}_free({name}_state *s);
 /* one loop sample: measurements m and the road ahead -> command u; returns 1 once the supply monitor has tripped */
 int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_NV], double u[{N}_NU]);
+/* 1 when the last move used the travel slack (the soft travel constraint was active) */
+static inline int {name}_travel_active(const {name}_state *s) {{
+    double top = 0.0;
+    for (int i = 0; i < {N}_HORIZON; ++i) top = s->x[{N}_HORIZON + i] > top ? s->x[{N}_HORIZON + i] : top;
+    return top > 1e-9;
+}}
 #endif
 """
     mon_consts, mon_code = _monitor_c(mon) if mon is not None else ("", "")

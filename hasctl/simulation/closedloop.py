@@ -328,8 +328,11 @@ def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measureme
     k = int(stats[0])
     moves = int(stats[2])
     info = controller.info
-    info.update(solves=moves, fallbacks=int(stats[1]), kkt_max=float(stats[3]), solve_times=list(move_s[:moves]),
-                active_travel=int(stats[5]))
+    info.update(solves=moves, fallbacks=int(stats[1]), solve_times=list(move_s[:moves]))
+    if linfo["linear"]:                   # what the linear MPC counts besides (the NMPC keeps its iterations)
+        info.update(kkt_max=float(stats[3]), active_travel=int(stats[5]))
+    else:
+        info.update(iterations=[1] * moves)
     if "tripped_at" in info or getattr(controller, "inner", None) is not None:
         info["tripped_at"] = float(road.t[int(stats[4])]) if stats[4] >= 0 else None
     if code == 2:

@@ -213,11 +213,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
             move_s[k / @N@_EVERY] = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
             stats[2] += 1;
             stats[3] = isfinite(s->kkt) ? fmax(stats[3], s->kkt) : INFINITY;
-            if (s->fallbacks == fb0) {
-                double top = 0.0;
-                for (i = 0; i < @N@_HORIZON; ++i) top = fmax(top, s->x[@N@_HORIZON + i]);
-                if (top > 1e-9) stats[5] += 1;
-            }
+            if (s->fallbacks == fb0 && @NAME@_travel_active(s)) stats[5] += 1;
         }
         if (tripped && stats[4] < 0) stats[4] = (double)k;
         if (!isfinite(u[0])) { code = 3; goto done; }
@@ -242,10 +238,12 @@ _LOOPS: dict = {}          # id(controller) -> (library, info); dropped when the
 
 
 def _mpc_of(controller):
+    """The linear or nonlinear MPC inside ``controller`` (or None)."""
     from ..synthesis.linear_mpc import LinearMPC
+    from ..synthesis.nonlinear_mpc import NonlinearMPC
 
     inner = getattr(controller, "inner", controller)
-    return inner if isinstance(inner, LinearMPC) else None
+    return inner if isinstance(inner, (LinearMPC, NonlinearMPC)) else None
 
 
 def native_controller(controller):
@@ -255,6 +253,8 @@ def native_controller(controller):
     sources' hash, so the same design in a new process loads its library without compiling.
     """
     from ..codegen.mpc import daqp_build_flags, mpc_sources
+    from ..codegen.nmpc import nmpc_sources
+    from ..synthesis.nonlinear_mpc import NonlinearMPC
 
     mpc = _mpc_of(controller)
     if mpc is None:
@@ -267,7 +267,7 @@ def native_controller(controller):
     if controller is not mpc and tuple(controller.measurements) != tuple(mpc.measurements):
         return None, "its supply monitor measures a signal the MPC does not"
     try:
-        src = mpc_sources(controller, name="ctl")
+        src = (nmpc_sources if isinstance(mpc, NonlinearMPC) else mpc_sources)(controller, name="ctl")
     except ValueError as exc:
         return None, str(exc)
     files = dict(src.files)
@@ -281,7 +281,7 @@ def native_controller(controller):
     fn.argtypes = [ctypes.c_long] * 5 + [_P, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                                          ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, _P, ctypes.c_long,
                                          ctypes.c_double, _P, _P, _P, _P]
-    info = dict(info, every=src.every, nv=src.nv, nm=src.nm)
+    info = dict(info, every=src.every, nv=src.nv, nm=src.nm, linear=not isinstance(mpc, NonlinearMPC))
     _LOOPS[key] = (lib, info)
     weakref.finalize(controller, _LOOPS.pop, key, None)
     return lib, info
@@ -323,6 +323,7 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
     code = lib.hasctl_loop(N, n, E.shape[1], d, nv, _ptr(np.ascontiguousarray(scale, float)), step0.address,
                            step1.address if step1 is not None else None, min(int(k_fault), N),
                            meas.address, iw.ctypes.data, w.ctypes.data, _ptr(z), _ptr(v), _ptr(E),
-                           _ptr(np.ascontiguousarray(R)), -1 if dropout is None else int(dropout), 0.0,
+                           _ptr(np.ascontiguousarray(R)), -1 if dropout is None else int(dropout),
+                           float(np.ravel(getattr(controller, "u0", [0.0]))[0]),
                            _ptr(X), _ptr(U), _ptr(move_s), _ptr(stats))
     return code, X, U, stats, move_s

@@ -47,6 +47,8 @@ class RTISolver:
         zn, r = F(z, u, v), resid(z, u, v)
         lin = ca.Function("lin", [z, u, v], [zn, ca.jacobian(zn, z), ca.jacobian(zn, u), r, ca.jacobian(r, z),
                                              ca.jacobian(r, u)])
+        self._lin_sx = lin
+        self._F_sx = ca.Function("F", [z, u, v], [zn])
         self._lin = compiled(lin.map(N))          # gcc-compiled and cached (hasctl.jit): 10x the CasADi VM
         self.nr = r.shape[0]
         nz = N + (N - 1)                                       # moves, then slacks of stages 1..N-1
@@ -106,3 +108,107 @@ class RTISolver:
         du = w[:N]
         z_plan = zg + q + np.einsum("kij,j->ki", Z, du)
         return {"u": ug + du, "z": z_plan, "success": ok, "kkt": kkt, "time": time.perf_counter() - t0}
+
+    def step_functions(self, *, nm: int, xref: np.ndarray, sx: np.ndarray, idx, K: np.ndarray, name: str):
+        """The RTI move as CasADi Functions for generated C (:mod:`hasctl.codegen.nmpc`), by the same
+        arithmetic as :meth:`solve` and the controller's guess:
+
+        * ``prep(m, v, plan_u, plan_z, has_plan) -> (z0, ug, zg, H, g, A, uba, lbx, ubx, Z, q)``: the
+          measured scaled state, the shifted plan (or zero moves simulated from ``z0``), the condensed
+          QP (``lba = -inf``; ``Z`` the condensing matrices stacked, ``q`` the free responses);
+        * ``post(z0, ug, zg, Z, q, H, g, A, uba, lbx, ubx, w, lam_x, lam_a, solved) -> (u, ok, kkt, plan_u,
+          plan_z)``: the KKT test of :func:`~hasctl.synthesis.mpc_qp.kkt_residual` (relative to the
+          moves' linear term, as in :meth:`solve`), the first move (the LQR move ``-K z0`` when the check
+          fails), clipped to [-1, 1], and the new plan.
+
+        Every output is dense (generated C writes a matrix's structural zeros too).
+
+        ``m`` is the plant's measured state, ``xref``, ``sx`` and ``idx`` map it to the scaled reduced
+        state; ``v`` the previewed road over the horizon [m/s].
+        """
+        N, n, nr = self.N, self.n, self.nr
+        MX = ca.MX
+        m, v = MX.sym("m", nm), MX.sym("v", N)
+        plan_u, plan_z, has_plan = MX.sym("plan_u", N), MX.sym("plan_z", n, N + 1), MX.sym("has_plan")
+        z0 = (m[list(idx)] - xref) / sx
+        F = self._F_sx
+        # the guess: the plan shifted by one interval, or zero moves simulated from z0
+        ug_shift = ca.vertcat(plan_u[1:], plan_u[N - 1])
+        zg_shift = ca.horzcat(plan_z[:, 1:], F(plan_z[:, N], ug_shift[N - 1], v[N - 1]))
+        cols = [z0]
+        for k in range(N):
+            cols.append(F(cols[-1], 0.0, v[k]))
+        zg_roll = ca.horzcat(*cols)
+        ug = ca.if_else(has_plan > 0.5, ug_shift, ca.DM.zeros(N), True)       # short-circuit: one branch runs
+        zg = ca.if_else(has_plan > 0.5, zg_shift, zg_roll, True)
+        zn, A, B, r, Jz, Ju = self._lin_sx.map(N)(zg[:, :N], ug.T, v.T)
+        gaps = zn - zg[:, 1:]
+        Zs, qs = [MX.zeros(n, N)], [z0 - zg[:, 0]]
+        E = ca.DM.eye(N)
+        for k in range(N):
+            Ak = A[:, k * n:(k + 1) * n]
+            Zs.append(ca.mtimes(Ak, Zs[k]) + ca.mtimes(B[:, k], E[k, :]))
+            qs.append(ca.mtimes(Ak, qs[k]) + gaps[:, k])
+        H, g = MX.zeros(N, N), MX.zeros(N)
+        for k in range(N):
+            Jzk = Jz[:, k * n:(k + 1) * n]
+            G = ca.mtimes(Jzk, Zs[k]) + ca.mtimes(Ju[:, k], E[k, :])
+            rk = r[:, k] + ca.mtimes(Jzk, qs[k])
+            H += ca.mtimes(G.T, G)
+            g += ca.mtimes(G.T, rk)
+        P = ca.DM(self.P)
+        zN = zg[:, N] + qs[N]
+        H += ca.mtimes([Zs[N].T, P, Zs[N]])
+        g += ca.mtimes([Zs[N].T, P, zN])
+        Hq = ca.blockcat([[2.0 * H, MX.zeros(N, N - 1)], [MX.zeros(N - 1, N), 2.0 * ca.DM.eye(N - 1)]])
+        gq = ca.vertcat(2.0 * g, self.penalty * ca.DM.ones(N - 1))
+        trow = ca.DM(self.travel)
+        T = ca.vertcat(*[ca.mtimes(trow, Zs[k]) for k in range(1, N)])
+        t_hat = ca.vertcat(*[ca.mtimes(trow, zg[:, k] + qs[k]) for k in range(1, N)])
+        I = ca.DM.eye(N - 1)
+        Aq = ca.blockcat([[T, -I], [-T, -I]])
+        uba = ca.vertcat(self.budget - t_hat, self.budget + t_hat)
+        lbx = ca.vertcat(-1.0 - ug, ca.DM.zeros(N - 1))
+        ubx = ca.vertcat(1.0 - ug, ca.inf * ca.DM.ones(N - 1))
+        Zst = ca.horzcat(*Zs)                        # n x (N+1)N
+        q = ca.horzcat(*qs)                          # n x (N+1)
+        prep = ca.Function(f"{name}_prep", [m, v, plan_u, plan_z, has_plan],
+                           [ca.densify(e) for e in (z0, ug, zg, Hq, gq, Aq, uba, lbx, ubx, Zst, q)],
+                           ["m", "v", "plan_u", "plan_z", "has_plan"],
+                           ["z0", "ug", "zg", "H", "g", "A", "uba", "lbx", "ubx", "Z", "q"])
+        # post
+        nz, na = 2 * N - 1, 2 * (N - 1)
+        z0s, ugs, zgs = MX.sym("z0", n), MX.sym("ug", N), MX.sym("zg", n, N + 1)
+        Zss, qss = MX.sym("Z", n, (N + 1) * N), MX.sym("q", n, N + 1)
+        Hs, gs, As = MX.sym("H", nz, nz), MX.sym("g", nz), MX.sym("A", na, nz)
+        ubas, lbxs, ubxs = MX.sym("uba", na), MX.sym("lbx", nz), MX.sym("ubx", nz)
+        w, lam_x, lam_a, solved = MX.sym("w", nz), MX.sym("lam_x", nz), MX.sym("lam_a", na), MX.sym("solved")
+        kkt = _kkt_moves_bounded(Hs, gs, As, ubas, lbxs, ubxs, N, w, lam_a, lam_x)
+        finite = ca.mmax(ca.fabs(w)) < 1e300             # false for a NaN as well
+        ok = ca.logic_and(ca.logic_and(solved > 0.5, finite),
+                          kkt <= self.kkt_tol * ca.fmax(1.0, ca.norm_inf(gs[:N])))
+        du = w[:N]
+        plan_z_new = zgs + qss + ca.horzcat(*[ca.mtimes(Zss[:, k * N:(k + 1) * N], du) for k in range(N + 1)])
+        u_rti = ugs[0] + du[0]
+        u_lqr = -ca.mtimes(ca.DM(K).reshape((1, n)), z0s)
+        u = ca.fmin(ca.fmax(ca.if_else(ok, u_rti, u_lqr), -1.0), 1.0)
+        post = ca.Function(f"{name}_post", [z0s, ugs, zgs, Zss, qss, Hs, gs, As, ubas, lbxs, ubxs, w, lam_x, lam_a,
+                                            solved],
+                           [ca.densify(e) for e in (u, ok, kkt, ugs + du, plan_z_new)],
+                           ["z0", "ug", "zg", "Z", "q", "H", "g", "A", "uba", "lbx", "ubx", "w", "lam_x", "lam_a",
+                            "solved"], ["u", "ok", "kkt", "plan_u", "plan_z"])
+        return prep, post
+
+
+def _kkt_moves_bounded(H, g, A, uba, lbx, ubx, N, z, lam_a, lam_x):
+    """:func:`~hasctl.synthesis.mpc_qp.kkt_residual` in CasADi symbols for the RTI QP: ``lba = -inf``,
+    ``lbx`` finite, ``ubx`` finite on the ``N`` moves and infinite on the slacks after them."""
+    az = ca.mtimes(A, z)
+    ns = z.shape[0] - N
+    stat = ca.norm_inf(ca.mtimes(H, z) + g + ca.mtimes(A.T, lam_a) + lam_x)
+    gap_hi = ca.vertcat(ubx[:N] - z[:N], ca.MX.zeros(ns))        # an infinite bound cannot be active
+    gap_lo = z - lbx
+    prim = ca.fmax(ca.mmax(az - uba), ca.fmax(ca.mmax(-gap_lo), ca.mmax(-gap_hi)))
+    comp_a = ca.mmax(ca.fabs(ca.if_else(lam_a > 0, lam_a * (uba - az), 0)))
+    comp_x = ca.mmax(ca.fabs(ca.if_else(lam_x > 0, lam_x * gap_hi, -lam_x * gap_lo)))
+    return ca.fmax(ca.fmax(stat, ca.fmax(prim, 0.0)), ca.fmax(comp_a, comp_x))
