@@ -35,6 +35,7 @@ from .synthesis.loopshaping import ncfmargin, ncfsyn
 from . import synthesis, registry
 from .simulation import metrics
 from .simulation.closedloop import simulate
+from .simulation.batch import simulate_many
 from .simulation.openloop import simulate_open_loop
 from .simulation.result import SimulationResult
 from .studies.acceptance import ACCEPTANCE, Acceptance, Verdict
@@ -55,7 +56,7 @@ __version__ = "0.1.0"
 __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "HydraulicSuspension",
            "PassiveSuspension", "IdealForceSuspension", "SimulationError", "simulate_open_loop",
            "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
-           "scale_model", "metrics", "roads", "faults", "registry", "synthesis", "simulate", "SimulationResult",
+           "scale_model", "metrics", "roads", "faults", "registry", "synthesis", "simulate", "simulate_many", "SimulationResult",
            "Controller", "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "Design", "evaluate",
            "Evaluation", "SCENARIOS", "ACCEPTANCE", "Acceptance", "Verdict", "report", "sweep", "export",
            "__version__"]

@@ -246,7 +246,7 @@ def _hinf_ls(params, dt):
                        summary=CATALOGUE["hinf-ls"].summary)
 
 
-@register("nmpc", summary="nonlinear MPC (5 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
+@register("nmpc", summary="nonlinear MPC (2 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
                           "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move",
           weights="lqr")
 def _nmpc(params, dt):

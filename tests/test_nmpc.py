@@ -71,12 +71,14 @@ def test_nmpc_keeps_the_travel_budget(setup, solver):
     """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC at most 42 mm, no fallback storm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0)
-    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
-                     settings=NMPCSettings(solver=solver))
+    # ipopt (tens of ms a solve) at 5 ms moves, to keep the run short; the RTI at its default 2 ms
+    settings = NMPCSettings(solver=solver) if solver == "rti" else NMPCSettings(solver=solver, ts=5e-3, substeps=4)
+    K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], settings=settings)
     res = simulate(plant, K, road)
+    moves = -(-(len(road.t) - 1) // K.every)
     assert res.metrics["susp_travel_peak"] <= 0.042
-    assert K.info["solves"] == 200 and K.info["fallbacks"] <= 5
-    assert res.info["mpc_solves"] == 200
+    assert K.info["solves"] == moves and K.info["fallbacks"] <= 5
+    assert res.info["mpc_solves"] == moves
 
 
 def test_linear_equivalent_is_the_small_signal_move(setup):
@@ -94,8 +96,9 @@ def test_rti_iterated_converges_to_the_nlp_solution(setup):
     law matter) converge to ipopt's solution of the same NLP: first move to 1e-4."""
     plant, c = setup
     kw = dict(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
-    rti = NonlinearMPC(**kw, settings=NMPCSettings(solver="rti"))
-    nlp = NonlinearMPC(**kw, settings=NMPCSettings(solver="ipopt", tol=1e-10, max_iter=200))
+    # 5 ms moves: over that interval one Gauss-Newton step is visibly short of the NLP's solution
+    rti = NonlinearMPC(**kw, settings=NMPCSettings(solver="rti", ts=5e-3, substeps=4))
+    nlp = NonlinearMPC(**kw, settings=NMPCSettings(solver="ipopt", tol=1e-10, max_iter=200, ts=5e-3, substeps=4))
     x = plant.reference.x.copy()
     x[plant.state_index("v_wheel")] += 1.5
     x[plant.state_index("spring_ext")] += 0.03
@@ -121,8 +124,10 @@ def test_time_budget_falls_back_and_is_reported(setup):
     K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
                      settings=NMPCSettings(time_budget=1e-9, horizon=5))
     res = simulate(plant, K, bump(0.05, speed=60 / 3.6, duration=0.1))
-    assert K.info["fallbacks"] == K.info["solves"] == 20
-    assert any("fell back to the LQR move in 20 of 20" in w for w in res.warnings)
+    moves = 100 // K.every
+    assert res.info["engine"] == "python"            # a wall-clock budget is the Python loop's to check
+    assert K.info["fallbacks"] == K.info["solves"] == moves
+    assert any(f"fell back to the LQR move in {moves} of {moves}" in w for w in res.warnings)
 
 
 def test_settings_validation(setup):

@@ -119,7 +119,7 @@ class HydraulicSuspension(Plant):
                                                 null_conductance=p.null_leakage_conductance, **orf)
         w_pump = p.pump_flow * (1.0 - self.fault.severity if fault == "pump-loss" else 1.0)
         # a burst supply line: an orifice to tank passing severity x the pump flow at the relief setting
-        a_burst = (self.fault.severity * p.pump_flow / (p.discharge_coefficient * np.sqrt(
+        a_burst = (self.fault.severity * p.pump_flow / (p.discharge_coefficient * ca.sqrt(
             2.0 * p.relief_cracking_pressure / p.oil_density))) if fault == "supply-leak" else 0.0
         w_burst = orifice_flow(a_burst, ps - p0, **orf) if fault == "supply-leak" else 0 * ps
         w_relief = relief_flow(ps - p0, cracking=p.relief_cracking_pressure,

@@ -1,8 +1,10 @@
 """The simulator's caches: compiled plant steps, fused loops, output maps and faulted plants.
 
 They are keyed by what a plant *is* (its class, parameters, tyre contact and fault), not by the plant
-object, so every plant built for the same car (a Design builds a fresh one per evaluation) shares one
-compiled step.  Nothing is stored on plant objects.  The cache holds the most recently used
+object, so every plant built for the same car (a Design builds a fresh one per evaluation) shares its
+entries.  The compiled functions themselves take the car's parameters as a run-time input
+(:mod:`hasctl.model.parametric`) and are kept per *model* (:meth:`SimulationCache.model`): every car of a
+sweep runs the one compiled plant step.  Nothing is stored on plant objects.  The cache holds the most recently used
 ``maxsize`` cars; :meth:`SimulationCache.clear` empties it.
 
 Examples
@@ -32,6 +34,14 @@ class SimulationCache:
     def __init__(self, maxsize: int = 32) -> None:
         self.maxsize = int(maxsize)
         self._cars: OrderedDict = OrderedDict()
+        self._models: dict = {}
+
+    def model(self, plant) -> dict:
+        """The cache dictionary of ``plant``'s *model* (class, tyre contact, fault; any parameter values):
+        the compiled parametric functions every car of the model shares."""
+        from ..model.parametric import model_key
+
+        return self._models.setdefault(model_key(plant), {})
 
     def entry(self, plant) -> dict:
         """The cache dictionary of ``plant``'s car (created empty on first use)."""
@@ -54,6 +64,7 @@ class SimulationCache:
 
     def clear(self) -> None:
         self._cars.clear()
+        self._models.clear()
 
     def __len__(self) -> int:
         return len(self._cars)

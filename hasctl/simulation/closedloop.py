@@ -33,6 +33,7 @@ True
 
 from __future__ import annotations
 
+import hashlib
 import math
 import sys
 import time
@@ -43,10 +44,11 @@ import numpy as np
 from ..synthesis.controllers import ConstantController, Controller, LinearController
 from ..errors import SimulationError
 from .cache import CACHE
-from .compiled import Buffered, native, native_controller, run_compiled, NativeFunction
-from .integrators import cvodes_step, rosenbrock_step
+from .compiled import Buffered, native_controller, run_compiled, NativeFunction
+from .integrators import cvodes_step, rosenbrock_step_parametric
 from ..jit import compile_info, compiled
 from .metrics import time_metrics
+from ..model.parametric import output_offsets, parametric_model, theta_of
 from ..model.plant import Plant
 from .result import SimulationResult
 from ..model.roads import Road
@@ -62,8 +64,12 @@ SUBSTEPS = 8
 
 def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_every: int | None = None,
                reference: bool = False) -> ca.Function:
-    """The compiled one-interval plant step ``Phi(z, u) -> z+`` (scaled states), cached per car
-    (:mod:`hasctl.simulation.cache`)."""
+    """The one-interval plant step ``Phi(z, u) -> z+`` (scaled states) and what compiling it did.
+
+    The compiled function is the model's parametric step (:func:`parametric_step`), shared by every car
+    of the model; ``Phi`` is it with this car's parameters put in, cached per car
+    (:mod:`hasctl.simulation.cache`).  ``reference=True``: CVODES at a tight tolerance instead.
+    """
     jacobian_every = substeps if jacobian_every is None else jacobian_every
     cache = CACHE.entry(plant).setdefault("step", {})
     key = (dt, substeps, jacobian_every, reference)
@@ -71,7 +77,26 @@ def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_ev
         if reference:
             cache[key] = (cvodes_step(plant, dt=dt), {"compile_s": 0.0, "cache_hit": True})
         else:
-            cache[key] = compile_info(rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every))
+            fun, info = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=jacobian_every)
+            z, u = ca.MX.sym("z", len(plant.state_names)), ca.MX.sym("u", len(plant.input_names))
+            car = ca.Function("plant_step", [z, u], [fun(z, u, car_vector(plant))], ["z", "u"], ["z_next"])
+            cache[key] = (car, info)
+    return cache[key]
+
+
+def car_vector(plant: Plant) -> np.ndarray:
+    """The run-time input of the parametric step: the car's parameters, then its state scales."""
+    return np.r_[theta_of(plant.params), np.asarray(plant.state_scale, float)]
+
+
+def parametric_step(plant: Plant, *, dt: float, substeps: int, jacobian_every: int) -> tuple[ca.Function, dict]:
+    """``Phi(z, u, p) -> z+`` (:func:`~hasctl.simulation.integrators.rosenbrock_step_parametric`) compiled
+    once per model and sample time (:meth:`SimulationCache.model`), and what compiling it did."""
+    cache = CACHE.model(plant).setdefault("step", {})
+    key = (dt, substeps, jacobian_every)
+    if key not in cache:
+        cache[key] = compile_info(rosenbrock_step_parametric(plant, dt=dt, substeps=substeps,
+                                                              jacobian_every=jacobian_every))
     return cache[key]
 
 
@@ -117,25 +142,54 @@ class PlantStepper:
 
 
 def native_step(plant: Plant, step_key) -> NativeFunction | None:
-    """The compiled plant step of :func:`plant_step` called through ctypes (None without a compiler)."""
+    """The compiled parametric plant step with this car's parameters, called through ctypes (None
+    without a compiler); ``step(z, u) -> z+``."""
     cache = CACHE.entry(plant).setdefault("native_step", {})
     if step_key not in cache:
-        fun, info = plant_step(plant, dt=step_key[0], substeps=step_key[1], jacobian_every=step_key[2],
-                               reference=step_key[3])
-        ok = "path" in info and fun.sparsity_out(0).is_dense()
-        cache[step_key] = NativeFunction(fun, info["path"]) if ok else None
+        dt, substeps, jac, reference = step_key
+        native_fn = None
+        if not reference:
+            jac = substeps if jac is None else jac
+            fun, info = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=jac)
+            if "path" in info:
+                native_fn = NativeFunction(fun, info["path"])
+                native_fn.inputs[2][:] = car_vector(plant)
+        cache[step_key] = native_fn
     return cache[step_key]
 
 
 def native_measurement(plant: Plant, names: tuple[str, ...]) -> NativeFunction | None:
-    """:func:`_measurement_function` compiled and called through ctypes (None without a compiler)."""
+    """:func:`_measurement_function` of this car, compiled once per model (the car's parameters and
+    output offsets are run-time inputs) and called through ctypes; None without a compiler."""
     cache = CACHE.entry(plant).setdefault("native_meas", {})
     if names not in cache:
-        x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
-        m = ca.densify(_measurement_function(plant, names, sym=ca.SX)(x, u))
-        tag = "_".join([plant.name.replace("-", "_"), str(abs(hash(names)) % 10**8)])
-        cache[names] = native(ca.Function(f"measure_{tag}", [x, u], [m]))
+        mcache = CACHE.model(plant).setdefault("meas", {})
+        if names not in mcache:
+            mcache[names] = _parametric_measurement(plant, names)
+        fun, path = mcache[names]
+        native_fn = None
+        if path is not None:
+            native_fn = NativeFunction(fun, path)
+            native_fn.inputs[2][:] = theta_of(plant.params)
+            native_fn.inputs[3][:] = output_offsets(plant)
+        cache[names] = native_fn
     return cache[names]
+
+
+def _parametric_measurement(plant: Plant, names: tuple[str, ...]):
+    """``meas(x, u, theta, offsets) -> m`` for the measured ``names`` (outputs or states), compiled."""
+    for n in names:
+        if n not in plant.output_names and n not in plant.state_names:
+            _measurement_function(plant, names)          # raises the one-line error
+    x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
+    theta, off = ca.SX.sym("theta", len(theta_of(plant.params))), ca.SX.sym("off", len(plant.output_names))
+    raw = parametric_model(plant).outputs(x, u, theta)[:len(plant.output_names)] - off
+    parts = [raw[plant.output_names.index(n)] if n in plant.output_names else x[plant.state_names.index(n)]
+             for n in names]
+    tag = "_".join([plant.name.replace("-", "_"), hashlib.sha256(repr(names).encode()).hexdigest()[:8]])
+    fun = ca.Function(f"measure_{tag}", [x, u, theta, off], [ca.densify(ca.vertcat(*parts))])
+    _, info = compile_info(fun)
+    return fun, info.get("path")
 
 
 def _measurement_function(plant: Plant, names: tuple[str, ...], sym=ca.MX) -> ca.Function:
@@ -583,16 +637,29 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
 
 
 def _post_map(plant, n: int) -> Buffered:
-    """Outputs and signals at ``n`` samples: one compiled Function, mapped, called through its buffer
-    (``(X, U) -> [YS]`` with one row per sample), cached per car."""
+    """Outputs and signals at ``n`` samples, ``(X, U) -> [YS]`` with one row per sample: the model's
+    parametric output function (compiled once per model) mapped, with this car's parameters and output
+    offsets, called through its buffer; cached per car."""
     cache = CACHE.entry(plant).setdefault("post", {})
-    if "post" not in cache:
-        x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
-        cache["post"] = compiled(ca.Function("post_" + plant.name.replace("-", "_"), [x, u],
-                                             [ca.vertcat(plant.output(x, u), plant.signals(x, u))]))
     if n not in cache:
-        cache[n] = Buffered(cache["post"].map(n))
+        mcache = CACHE.model(plant)
+        if "post" not in mcache:
+            mcache["post"] = compiled(ca.Function("post_" + plant.name.replace("-", "_"),
+                                                  *_sx_io(parametric_model(plant).outputs)))
+        post = mcache["post"]
+        nx, nu = len(plant.state_names), len(plant.input_names)
+        X, U = ca.MX.sym("X", nx, n), ca.MX.sym("U", nu, n)
+        theta = ca.DM(theta_of(plant.params))
+        off = ca.vertcat(ca.DM(output_offsets(plant)), ca.DM.zeros(len(plant.signal_names)))
+        ys = post.map(n)(X, U, ca.repmat(theta, 1, n)) - ca.repmat(off, 1, n)
+        cache[n] = Buffered(ca.Function(f"post_{n}", [X, U], [ys]))
     return cache[n]
+
+
+def _sx_io(fun: ca.Function):
+    """``fun``'s inputs and outputs as new SX symbols and expressions (to rename it)."""
+    ins = [ca.SX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+    return ins, fun.call(ins)
 
 
 def _warnings(plant, road, sig, metrics, limit, *, fault=None, fault_time=None) -> list[str]:

@@ -10,8 +10,9 @@ MPCs, :mod:`hasctl.codegen.mpc`): the measurements (with their noise, delay and 
 the controller's move (the exported ``NAME_step``: DAQP set up once and warm-started, the KKT test,
 the LQR fallback, the supply monitor), the plant step and the switch to a faulted plant are one call,
 written in C once in :data:`LOOP_C` and compiled with the controller's sources into one cached
-library.  The plant step and the measurement function are the ones the other engines use, passed in
-as function pointers, so a new controller compiles only its own code.  The loop stops at the first
+library.  The plant step and the measurement function are the ones the other engines use (compiled once per
+model, the car's parameters a run-time input: :mod:`hasctl.model.parametric`), passed in as function
+pointers with the car's vectors, so a new controller compiles only its own code.  The loop stops at the first
 non-finite state or command and says where.
 
 Examples
@@ -164,12 +165,12 @@ typedef int (*cfun)(const double **arg, double **res, cint *iw, double *w, int m
 int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, void *step0p, void *step1p,
                 long k_fault, void *measp, cint *iw, double *w, double *z, const double *v, const double *eta,
                 const double *road, long dropout, double u_init, double *X, double *U, double *move_s,
-                double *stats) {
+                double *stats, const double *car, const double *theta, const double *offsets) {
     cfun step0 = (cfun)step0p, step1 = (cfun)step1p, meas = (cfun)measp;
     @NAME@_state *s = malloc(sizeof *s);
     double *line = d > 0 ? malloc((size_t)(d * nm) * sizeof(double)) : NULL;
     double x[MAXN], zn[MAXN], m[MAXM], old[MAXM], uin[2], u[1] = {0.0}, frozen = 0.0;
-    const double *arg[2];
+    const double *arg[4];
     double *res[1];
     int code = 0, inited = 0, frozen_set = 0;
     long k, i, head = 0;
@@ -182,7 +183,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
     if (d > 0) {                 /* the delay line starts full of the measurement at rest */
         for (i = 0; i < n; ++i) x[i] = scale[i] * z[i];
         uin[1] = 0.0;
-        arg[0] = x; arg[1] = uin; res[0] = m;
+        arg[0] = x; arg[1] = uin; arg[2] = theta; arg[3] = offsets; res[0] = m;
         meas(arg, res, iw, w, 0);
         for (i = 0; i < d; ++i) memcpy(line + i * nm, m, (size_t)nm * sizeof(double));
     }
@@ -193,7 +194,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         struct timespec t0, t1;
         for (i = 0; i < n; ++i) x[i] = scale[i] * z[i];
         uin[1] = v[k];
-        arg[0] = x; arg[1] = uin; res[0] = m;
+        arg[0] = x; arg[1] = uin; arg[2] = theta; arg[3] = offsets; res[0] = m;
         meas(arg, res, iw, w, 0);
         for (i = 0; i < nm; ++i) m[i] += eta[k * nm + i];
         if (dropout >= 0 && k >= k_fault) {
@@ -218,7 +219,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         if (tripped && stats[4] < 0) stats[4] = (double)k;
         if (!isfinite(u[0])) { code = 3; goto done; }
         uin[0] = u[0];
-        arg[0] = z; arg[1] = uin; res[0] = zn;
+        arg[0] = z; arg[1] = uin; arg[2] = car; res[0] = zn;
         ((k >= k_fault && step1) ? step1 : step0)(arg, res, iw, w, 0);
         for (i = 0; i < n; ++i) if (!isfinite(zn[i])) { code = 2; goto done; }
         memcpy(z, zn, (size_t)n * sizeof(double));
@@ -280,7 +281,7 @@ def native_controller(controller):
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_long] * 5 + [_P, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                                          ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, _P, ctypes.c_long,
-                                         ctypes.c_double, _P, _P, _P, _P]
+                                         ctypes.c_double, _P, _P, _P, _P, _P, _P, _P]
     info = dict(info, every=src.every, nv=src.nv, nm=src.nm, linear=not isinstance(mpc, NonlinearMPC))
     _LOOPS[key] = (lib, info)
     weakref.finalize(controller, _LOOPS.pop, key, None)
@@ -325,5 +326,6 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
                            meas.address, iw.ctypes.data, w.ctypes.data, _ptr(z), _ptr(v), _ptr(E),
                            _ptr(np.ascontiguousarray(R)), -1 if dropout is None else int(dropout),
                            float(np.ravel(getattr(controller, "u0", [0.0]))[0]),
-                           _ptr(X), _ptr(U), _ptr(move_s), _ptr(stats))
+                           _ptr(X), _ptr(U), _ptr(move_s), _ptr(stats), _ptr(step0.inputs[2]),
+                           _ptr(meas.inputs[2]), _ptr(meas.inputs[3]))
     return code, X, U, stats, move_s

@@ -28,7 +28,7 @@ import casadi as ca
 
 from ..model.plant import Plant
 
-__all__ = ["GAMMA", "rosenbrock_step", "cvodes_step"]
+__all__ = ["GAMMA", "rosenbrock_step", "rosenbrock_step_parametric", "cvodes_step"]
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
@@ -39,25 +39,54 @@ def rosenbrock_step(plant: Plant, *, dt: float, substeps: int = 4, jacobian_ever
     ``jacobian_every``: substeps that share one Jacobian and factorisation (ROS2 is a W-method,
     second order for any J; reuse trades accuracy for speed).
     """
+    _check(dt, substeps)
+    n, m = len(plant.state_names), len(plant.input_names)
+    scale = ca.DM(plant.state_scale)
+    z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
+    zk = _ros2(lambda zz: plant.rhs(scale * zz, u) / scale, z, [u], dt=dt, substeps=substeps,
+               jacobian_every=jacobian_every)
+    return ca.Function("plant_step", [z, u], [zk], ["z", "u"], ["z_next"])
+
+
+def rosenbrock_step_parametric(plant: Plant, *, dt: float, substeps: int = 4, jacobian_every: int = 1) -> ca.Function:
+    """``Phi(z, u, p) -> z+`` as :func:`rosenbrock_step` with the car as a run-time input: ``p`` is the
+    parameter vector (:func:`hasctl.model.parametric.theta_of`) followed by the state scales, so one
+    compiled step serves every car of the same model (:func:`hasctl.model.parametric.model_key`)."""
+    from ..model.parametric import THETA_NAMES, parametric_model
+
+    _check(dt, substeps)
+    n, m = len(plant.state_names), len(plant.input_names)
+    rhs = parametric_model(plant).rhs
+    z, u, p = ca.SX.sym("z", n), ca.SX.sym("u", m), ca.SX.sym("p", len(THETA_NAMES) + n)
+    theta, scale = p[:len(THETA_NAMES)], p[len(THETA_NAMES):]
+    zk = _ros2(lambda zz: rhs(scale * zz, u, theta) / scale, z, [u, p], dt=dt, substeps=substeps,
+               jacobian_every=jacobian_every)
+    return ca.Function("plant_step_p", [z, u, p], [zk], ["z", "u", "p"], ["z_next"])
+
+
+def _check(dt, substeps):
     if not (isinstance(substeps, int) and substeps >= 1):
         raise ValueError(f"substeps: {substeps!r} must be a positive integer")
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt: {dt!r} s must be positive and finite")
-    n, m = len(plant.state_names), len(plant.input_names)
-    scale = ca.DM(plant.state_scale)
-    z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
-    f = ca.Function("f", [z, u], [plant.rhs(scale * z, u) / scale])
-    jac = ca.Function("J", [z, u], [ca.jacobian(f(z, u), z)])
+
+
+def _ros2(f, z, held, *, dt, substeps, jacobian_every):
+    """``substeps`` ROS2 steps of ``z' = f(z)`` from the symbol ``z``, the symbols ``held`` constant
+    (module docstring)."""
+    n = z.shape[0]
+    J = ca.Function("J", [z, *held], [ca.jacobian(f(z), z)])
+    jac = lambda zz: J(zz, *held)     # noqa: E731
     h = dt / substeps
     zk = z
     eye = ca.DM.eye(n)
     for i in range(substeps):
         if i % jacobian_every == 0:
-            w_inv = ca.inv(eye - GAMMA * h * jac(zk, u))
-        k1 = w_inv @ f(zk, u)
-        k2 = w_inv @ (f(zk + h * k1, u) - 2.0 * k1)
+            w_inv = ca.inv(eye - GAMMA * h * jac(zk))
+        k1 = w_inv @ f(zk)
+        k2 = w_inv @ (f(zk + h * k1) - 2.0 * k1)
         zk = zk + h * (1.5 * k1 + 0.5 * k2)
-    return ca.Function("plant_step", [z, u], [zk], ["z", "u"], ["z_next"])
+    return zk
 
 
 def cvodes_step(plant: Plant, *, dt: float, rtol: float = 1e-10, atol: float = 1e-12) -> ca.Function:

@@ -15,8 +15,8 @@ FIELD=LO:HI`` uniform multipliers, ``samples`` draws from ``seed``).  Execution:
 (default), or Dask distributed when a scheduler address is given.  Every finished case is appended to
 ``results.csv`` at once (failed runs with their error), so an interrupted sweep resumes where it
 stopped (``resume=True`` skips the case ids already there); ``results.npz`` holds the same table.
-Plant steps run in CasADi's VM in the workers (``HASCTL_JIT=off``): every perturbed car would
-otherwise compile its own step (2 s of gcc for a 0.4 s run).
+Every perturbed car runs the one compiled plant step of its model, with its parameters as a run-time
+input (:mod:`hasctl.model.parametric`): nothing is compiled per car.
 
 Examples
 --------
@@ -196,15 +196,9 @@ def _init_worker(designs) -> None:
 def run_case(case: dict, spec: SweepSpec, designs=None) -> dict:
     """One case: the design (built for its nominal car) on the perturbed car and road; never raises —
     a failure is returned in ``error``."""
-    old = os.environ.get("HASCTL_JIT")
-    os.environ["HASCTL_JIT"] = "off" if old is None else old
-    try:
-        pool = {d.name: d for d in designs} if designs is not None else (
-            {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
-        return _run_case(case, spec, pool)
-    finally:
-        if old is None:
-            os.environ.pop("HASCTL_JIT", None)
+    pool = {d.name: d for d in designs} if designs is not None else (
+        {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
+    return _run_case(case, spec, pool)
 
 
 def _run_case(case: dict, spec: SweepSpec, pool: dict) -> dict:

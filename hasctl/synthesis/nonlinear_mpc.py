@@ -25,12 +25,11 @@ than in the plant (:data:`NLP_EDGE_SMOOTHING`, :data:`NLP_TRANSITION_PRESSURE`):
 near-kinks ipopt stalled (maximum iterations) whenever the spool crossed null, 31 of 200 solves on the
 8 cm bump, even with 1000 iterations.
 
-Measured (``tests/test_nmpc.py``, ``python benchmarks/mpc_realtime.py``; upgraded set,
-``bump:0.08:2`` at 30 km/h): peak travel 40.05 mm within the 40 mm budget with either solver, and the
-same RMS body acceleration to 0.1 %.  RTI takes about 1.4 ms per move (the linearisation compiled
-by gcc, :mod:`hasctl.jit`), so ``nmpc`` runs faster than real time; ipopt takes about 50 ms per
-solve, ten times the 5 ms sample time (``fatrop``: 21 ms, but 47 of 300 solves failed and the travel
-reached 83 mm).
+The simulator runs the RTI move as generated C around DAQP (:mod:`hasctl.codegen.nmpc`, the same
+moves as this module's Python to 1e-12, ``tests/test_compiled.py``); ``python benchmarks/mpc_realtime.py``
+prints its time per move and the closed loop's real-time factor.  ipopt and fatrop, to convergence,
+take tens of milliseconds per solve, far beyond the sample time: they are references, not real-time
+solvers.
 """
 
 from __future__ import annotations
@@ -62,9 +61,11 @@ SOLVERS = ("ipopt", "fatrop", "rti")
 class NMPCSettings:
     """Settings of :class:`NonlinearMPC` (SI)."""
 
-    ts: float = 5e-3
+    #: 2 ms moves, 20 of them (a 40 ms horizon), two RK4 steps of 1 ms each: one move of the compiled RTI
+    #: takes about 0.16 ms (``benchmarks/mpc_realtime.py``), and the 2 ms hold costs less than 5 ms
+    ts: float = 2e-3
     horizon: int = 20
-    substeps: int = 4
+    substeps: int = 2
     travel_budget: float = 0.04
     penalty: float = 1e3
     #: "rti" (default: one real-time iteration per move, :mod:`hasctl.synthesis.rti`), or "ipopt" /

@@ -126,7 +126,7 @@ class RTISolver:
         ``m`` is the plant's measured state, ``xref``, ``sx`` and ``idx`` map it to the scaled reduced
         state; ``v`` the previewed road over the horizon [m/s].
         """
-        N, n, nr = self.N, self.n, self.nr
+        N, n = self.N, self.n
         MX = ca.MX
         m, v = MX.sym("m", nm), MX.sym("v", N)
         plan_u, plan_z, has_plan = MX.sym("plan_u", N), MX.sym("plan_z", n, N + 1), MX.sym("has_plan")

@@ -1,0 +1,148 @@
+"""Many closed loops of one LTI design at once: :func:`simulate_many`.
+
+The fused loop of :mod:`hasctl.simulation.closedloop` (the controller and the compiled plant step in
+one CasADi graph, 1 s chunks) is mapped over the roads: one call per chunk advances every run, on
+``threads`` threads of CasADi's own thread map, without a process per run and without a Python round
+trip per run.  Each run is the single-run engine's to the last digit (``tests/test_batch.py``): the
+same road, noise draw (``seed + i`` for road ``i``), delay and supply monitor.
+
+Examples
+--------
+>>> import hasctl
+>>> d = hasctl.registry.design("lqr", hasctl.parameters.upgraded())
+>>> roads = [hasctl.roads.iso8608("C", speed=60 / 3.6, duration=0.5, seed=s) for s in range(3)]
+>>> runs = simulate_many(d, roads)
+>>> len(runs), runs[0].info["engine"]
+(3, 'fused-batch')
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.roads import Road
+from ..synthesis.controllers import ConstantController, LinearController
+from .closedloop import CHUNK, SUBSTEPS, _check_inputs, _chunk, _fused_loop, _pack, _result, plant_step
+from .compiled import Buffered
+
+__all__ = ["simulate_many"]
+
+
+def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed: int = 0, delay: float = 0.0,
+                  threads: int = 2, name: str = "") -> list:
+    """Run ``design`` (an LTI :class:`~hasctl.Design`, or one without a controller) on each road.
+
+    Parameters
+    ----------
+    design : hasctl.Design
+        Its controller must be a :class:`~hasctl.synthesis.controllers.LinearController` (the fused engine's
+        kind) or None; the MPCs run one at a time in their compiled loop (:func:`hasctl.simulate`).
+    roads : sequence of Road
+        On one time grid (the same ``dt`` and duration); any surfaces and speeds.
+    params : Parameters, optional
+        The car (default the design's own).
+    noise : dict, optional
+        Measurement noise per signal (default the design's sensor noise); road ``i`` draws with ``seed + i``.
+    threads : int
+        Threads of the mapped call (1: serial).
+
+    Returns
+    -------
+    list of SimulationResult, in the order of ``roads``.
+    """
+    from ..synthesis.design import Design
+
+    if not isinstance(design, Design):
+        raise ValueError(f"simulate_many takes a hasctl.Design, not {type(design).__name__}")
+    roads = list(roads)
+    if not roads or not all(isinstance(r, Road) for r in roads):
+        raise ValueError("roads must be a non-empty sequence of hasctl.roads.Road")
+    t0 = roads[0].t
+    for r in roads[1:]:
+        if r.t.shape != t0.shape or not np.allclose(r.t, t0, rtol=0, atol=1e-12):
+            raise ValueError(f"road {r.name!r} is on another time grid than {roads[0].name!r}: simulate_many "
+                             f"needs one grid (same dt and duration)")
+    if not (isinstance(threads, int) and threads >= 1):
+        raise ValueError(f"threads {threads!r} must be a positive integer")
+    controller = design.controller
+    lin = controller.as_linear() if isinstance(controller, ConstantController) else controller
+    if not (lin is None or isinstance(lin, LinearController)):
+        raise ValueError(f"simulate_many runs LTI designs; {design.name!r} has a {type(controller).__name__} "
+                         f"(run it with hasctl.simulate or hasctl.evaluate)")
+    plant = design.build_plant(params)
+    commands, d = _check_inputs(plant, lin, roads[0], delay)
+    noise = dict(design.sensor_noise if noise is None else noise)
+    measurements = tuple(lin.measurements) if lin is not None else ()
+    for k, v in noise.items():
+        if k not in measurements:
+            raise ValueError(f"noise on {k!r}, which design {design.name!r} does not measure")
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
+    n, N, R = len(plant.state_names), len(t0) - 1, len(roads)
+    nm, nu = len(measurements), len(commands)
+    nk = lin.nstates if lin is not None else 0
+    substeps = int(getattr(lin, "info", {}).get("substeps", SUBSTEPS)) if lin is not None else SUBSTEPS
+    tb = time.perf_counter()
+    step_fun, jit_info = plant_step(plant, dt=roads[0].dt, substeps=substeps)
+    step_key = (roads[0].dt, substeps, None, False)
+    monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
+    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor)
+    sigma = np.array([noise.get(k, 0.0) for k in measurements])
+    noisy = np.flatnonzero(sigma > 0)
+    eta = np.zeros((R, N, nm))
+    for i in range(R):
+        eta[i][:, noisy] = np.random.default_rng(seed + i).standard_normal((N, len(noisy))) * sigma[noisy]
+    x0 = plant.reference.x
+    scale = np.asarray(plant.state_scale, float)
+    s = np.concatenate([x0 / scale, np.zeros(nk), lin.u0 if lin is not None else [], np.zeros(nm * d), np.zeros(2)])
+    if lin is not None and d:
+        m0 = np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel()
+        s[n + nk + nu:n + nk + nu + nm * d] = np.tile(m0, d)
+    S0 = np.tile(s, (R, 1))
+    P = np.tile(_pack(lin), (R, 1))
+    V = np.stack([r.velocity for r in roads])
+    X = np.empty((R, N + 1, n))
+    X[:, 0] = x0
+    U = np.empty((R, N, nu))
+    trip = np.full(R, -1)
+    maps = fused.setdefault("batch", {})
+    build = time.perf_counter() - tb
+    tw = time.perf_counter()
+    for k0 in range(0, N, CHUNK):
+        L = min(CHUNK, N - k0)
+        key = (L, R, threads)
+        if key not in maps:
+            maps[key] = Buffered(_chunk(fused["loop"], L).map(R, "thread", threads) if threads > 1
+                                 else _chunk(fused["loop"], L).map(R))
+        Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L] if nm else np.zeros((R, L, 0)), P)
+        Sc, Uc = Sc.reshape(R, L, -1), Uc.reshape(R, L, nu + 1)
+        bad = ~np.all(np.isfinite(Sc), axis=2)
+        if bad.any():
+            i, j = map(int, np.argwhere(bad)[0])
+            raise SimulationError(f"non-finite state on the {plant.name} plant, road {roads[i].name!r}",
+                                  time=float(t0[k0 + j + 1]), state=X[i, k0 + j])
+        X[:, k0 + 1:k0 + L + 1] = Sc[:, :, :n] * scale
+        U[:, k0:k0 + L] = Uc[:, :, :nu]
+        if monitor is not None:
+            hit = Uc[:, :, nu] > 0.5
+            for i in np.flatnonzero((trip < 0) & hit.any(axis=1)):
+                trip[i] = k0 + int(np.argmax(hit[i]))
+        S0 = Sc[:, -1, :]
+    wall = time.perf_counter() - tw
+    out = []
+    for i, road in enumerate(roads):
+        info = {"engine": "fused-batch", "dt": road.dt, "substeps": substeps, "jacobian_every": substeps,
+                "wall_s": wall / R, "batch_wall_s": wall, "batch_runs": R, "threads": threads, "build_s": build,
+                "compile_s": jit_info.get("compile_s", 0.0), "cache_hit": jit_info.get("cache_hit"),
+                "jit": jit_info.get("path", jit_info.get("reason")),
+                "realtime_factor": R * road.duration / wall if wall > 0 else math.inf, "seed": seed + i,
+                "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed, "fault": None,
+                "fault_time": None}
+        if monitor is not None:
+            info["supply_monitor_tripped_at"] = float(t0[trip[i]]) if trip[i] >= 0 else None
+        out.append(_result(plant, lin, road, X[i], U[i], commands, info, None, name or design.name))
+    return out
