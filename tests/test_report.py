@@ -249,20 +249,27 @@ def test_bode_caption_says_when_the_preview_is_left_out():
 
 
 def test_supply_warning_names_the_fault():
-    from hasctl.simulation.closedloop import _warnings
+    from hasctl.simulation.closedloop import _evidence, _warnings, new_evidence
 
     plant = registry.design("lqr", upgraded()).build_plant()
     t = np.linspace(0.0, 4.0, 401)
-    road = types.SimpleNamespace(t=t)
     p_s = np.where(t < 2.0, 11e6, 2.8e6)
     sig = {"p_supply": p_s, "p_a": np.full_like(t, 5e6), "p_b": np.full_like(t, 5e6), "p_port_a": np.full_like(t, 5e6),
            "p_port_b": np.full_like(t, 5e6), "stop_force": np.zeros_like(t)}
     metrics = {"spool_saturation_fraction": 0.0, "tyre_liftoff_fraction": 0.0, "time_above_travel_limit": 0.0}
-    faulted = _warnings(plant, road, sig, metrics, 0.1, fault="pump-loss@2", fault_time=2.0)
+
+    def warn(k_fault, fault):
+        ev = new_evidence()
+        for a in range(0, len(t), 150):                    # fed in stretches, as a run feeds them
+            ks = np.arange(a, min(a + 150, len(t)))
+            _evidence(plant, t, ks, {k: v[ks] for k, v in sig.items()}, k_fault, ev)
+        return _warnings(plant, ev, metrics, 0.1, fault=fault)
+
+    faulted = warn(200, "pump-loss@2")
     assert faulted == ["supply pressure fell to 2.80 MPa after the fault pump-loss@2 (relief setting 10.34 MPa)"]
-    healthy = _warnings(plant, road, sig, metrics, 0.1)
+    healthy = warn(None, None)
     assert len(healthy) == 1 and healthy[0].endswith("the pump cannot keep up")
-    early = _warnings(plant, road, sig, metrics, 0.1, fault="valve-stuck@3", fault_time=3.0)
+    early = warn(300, "valve-stuck@3")
     assert early[0].endswith("the pump cannot keep up")                  # it fell before the fault
 
 

@@ -47,7 +47,7 @@ from .cache import CACHE
 from .compiled import Buffered, native_controller, run_compiled, NativeFunction
 from .integrators import cvodes_step, rosenbrock_step_parametric
 from ..jit import compile_info, compiled
-from .metrics import time_metrics
+from .metrics import MetricsAccumulator
 from ..model.parametric import output_offsets, parametric_model, theta_of
 from ..model.plant import Plant
 from .result import SimulationResult
@@ -230,7 +230,7 @@ def _check_inputs(plant: Plant, controller, road: Road, delay: float):
 def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None, noise: dict | None = None,
              delay: float = 0.0, seed: int = 0, engine: str = "auto", substeps: int | None = None,
              jacobian_every: int | None = None, progress: bool | None = None,
-             travel_limit: float | None = None, fault=None, name: str = "") -> SimulationResult:
+             travel_limit: float | None = None, fault=None, name: str = "", record: int = 1) -> SimulationResult:
     """Close ``controller`` around ``plant`` on ``road``; return a :class:`~hasctl.simulation.result.SimulationResult`.
 
     Parameters
@@ -264,7 +264,14 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         A fault from its time on (``"pump-loss@2"``, ...; :mod:`hasctl.faults`).  Plant faults switch
         to the faulted plant at the first sample at or after the fault time; a sensor dropout freezes
         the named measurement there (it runs on the python engine).
+    record : int
+        Keep every ``record``-th sample of the trajectory in the result (``t``, ``x``, ``u``, ``y``,
+        ``signals``); the metrics and warnings are computed at the full rate as the run goes.  The
+        fused engine holds only a 1 s chunk of the full-rate trajectory at a time, so an hour of road
+        runs in bounded memory.
     """
+    if not (isinstance(record, (int, np.integer)) and not isinstance(record, bool) and record >= 1):
+        raise ValueError(f"record {record!r} must be a positive integer (keep every record-th sample)")
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
     if substeps is None:
@@ -298,9 +305,7 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if x0.shape != (n,):
         raise ValueError(f"x0 must have {n} entries for the {plant.name} plant")
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
-    eta = np.zeros((N, len(measurements)))
-    noisy = np.flatnonzero(sigma > 0)      # draws for the noisy signals only: a noise-free extra
-    eta[:, noisy] = np.random.default_rng(seed).standard_normal((N, len(noisy))) * sigma[noisy]   # one changes none
+    eta = _Noise(sigma, seed, N)                # drawn a chunk at a time by the fused engine
     if progress is None:
         progress = sys.stderr.isatty() and road.duration > 5.0
     t0 = time.perf_counter()
@@ -313,19 +318,20 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
                    reference=engine == "reference")
         t_build = time.perf_counter() - t0
     if engine == "compiled":
-        x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta, d, step_key, measurements,
+        x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta.full(), d, step_key, measurements,
                                k_fault, plant2, dropout)
         if x is None:                     # no compiled plant step after all (no gcc): the Python loop
             engine = "python"
     if engine == "fused":
+        recorder = _Recorder(plant, road, commands, travel_limit, record, (k_fault, plant2))
         x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress,
-                            switch=(k_fault, plant2))
+                            switch=(k_fault, plant2), sink=recorder)
     elif engine != "compiled":
         meas = (native_measurement(plant, measurements) if engine == "python" else None) \
             or _measurement_function(plant, measurements)
         steppers = [PlantStepper(p_, dt=road.dt, substeps=substeps, reference=engine == "reference")
                     for p_ in ((plant,) if plant2 is None else (plant, plant2))]
-        x, cmd = _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress,
+        x, cmd = _run_python(plant, controller, road, x0, eta.full(), d, steppers, meas, commands, progress,
                              k_fault=k_fault, dropout=dropout)
     wall = time.perf_counter() - t0 - t_build
     info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
@@ -340,8 +346,10 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         info["fault_target"] = measurements[dropout]
     if controller is not None and "tripped_at" in getattr(controller, "info", {}):
         info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
+    if x is _STREAMED:                  # the fused engine fed the recorder as it went
+        return recorder.result(controller, info, name)
     return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name,
-                   switch=(k_fault, plant2))
+                   switch=(k_fault, plant2), record=record)
 
 
 def _fault_setup(fault, plant, measurements, road):
@@ -459,7 +467,38 @@ def _pack(lin) -> np.ndarray:
                            mp])
 
 
-def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch=(None, None)):
+class _Noise:
+    """The measurement noise of a run, ``N x len(sigma)``: white, standard deviation ``sigma`` per signal,
+    drawn from ``seed`` for the noisy signals only (so a noise-free extra measurement changes none).
+    ``chunk(k0, L)`` draws consecutive rows as they are needed (the same numbers as ``full()``)."""
+
+    def __init__(self, sigma, seed, N):
+        self.sigma, self.seed, self.N = np.asarray(sigma, float), seed, N
+        self.noisy = np.flatnonzero(self.sigma > 0)
+        self._rng, self._next = np.random.default_rng(seed), 0
+
+    def chunk(self, k0: int, L: int) -> np.ndarray:
+        if k0 != self._next:
+            raise RuntimeError(f"noise drawn at sample {k0}, expected {self._next}")
+        e = np.zeros((L, len(self.sigma)))
+        e[:, self.noisy] = self._rng.standard_normal((L, len(self.noisy))) * self.sigma[self.noisy]
+        self._next = k0 + L
+        return e
+
+    def full(self) -> np.ndarray:
+        e = np.zeros((self.N, len(self.sigma)))
+        e[:, self.noisy] = np.random.default_rng(self.seed).standard_normal((self.N, len(self.noisy))) \
+            * self.sigma[self.noisy]
+        return e
+
+
+_STREAMED = object()          # what _run_fused returns when it fed a recorder instead of returning arrays
+
+
+def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch=(None, None),
+               sink=None):
+    """The fused engine; with a ``sink`` (:class:`_Recorder`) it feeds each chunk's samples to it and
+    keeps no full-rate trajectory (returns ``(_STREAMED, None)``)."""
     n, N = len(plant.state_names), len(road.t) - 1
     measurements = tuple(lin.measurements) if lin is not None else ()
     nm, nu = len(measurements), len(commands)
@@ -476,10 +515,11 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
                         np.zeros(nm * d), np.zeros(2)])
     if lin is not None and d:
         s[n + nk + nu:n + nk + nu + nm * d] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
-    X = np.empty((N + 1, n))
+    streaming = sink is not None
+    X = np.empty((1 if streaming else N + 1, n))
     X[0] = x0
-    U = np.empty((N, nu))
-    tripped = None
+    U = None if streaming else np.empty((N, nu))
+    x_last, tripped = x0, None
     bar = _bar(progress, N)
     scale = np.asarray(plant.state_scale)
     starts = sorted(set(range(0, N, CHUNK)) | ({k_fault} if plant2 is not None and k_fault < N else set()))
@@ -488,16 +528,20 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
         loop = fused2 if plant2 is not None and k0 >= k_fault else fused
         if L not in loop["chunks"]:
             loop["chunks"][L] = Buffered(_chunk(loop["loop"], L))
-        S, Uc = loop["chunks"][L](s, road.velocity[k0:k0 + L], eta[k0:k0 + L] if nm else np.zeros((L, 0)), P)
+        S, Uc = loop["chunks"][L](s, road.velocity[k0:k0 + L], eta.chunk(k0, L), P)
         S, Uc = S.T, Uc.T                       # (loop state, sample) as the code below reads them
         bad = ~np.all(np.isfinite(S), axis=0)
         Xc = S[:n].T * scale
         if bad.any():
             j = int(np.argmax(bad))
             raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k0 + j + 1]),
-                                  state=Xc[j - 1] if j else X[k0])
-        X[k0 + 1:k0 + L + 1] = Xc
-        U[k0:k0 + L] = Uc[:nu].T
+                                  state=Xc[j - 1] if j else x_last)
+        if streaming:
+            sink.feed(k0, np.vstack([x_last[None, :], Xc[:-1]]), Uc[:nu].T)
+        else:
+            X[k0 + 1:k0 + L + 1] = Xc
+            U[k0:k0 + L] = Uc[:nu].T
+        x_last, u_last = Xc[-1], Uc[:nu, -1]
         if tripped is None and monitor is not None and np.any(Uc[nu] > 0.5):
             tripped = float(road.t[k0 + int(np.argmax(Uc[nu] > 0.5))])
         s = S[:, -1]
@@ -505,6 +549,9 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
     bar.close()
     if monitor is not None:
         lin.info["tripped_at"] = tripped
+    if streaming:
+        sink.feed(N, x_last[None, :], (u_last if nu else np.zeros(0))[None, :])
+        return _STREAMED, None
     return X, U
 
 
@@ -589,51 +636,127 @@ def _bar(progress: bool, total: int):
     return tqdm(total=total, unit="step", file=sys.stderr, leave=False, desc="simulate")
 
 
-def _result(plant, controller, road, X, U, commands, info, travel_limit, name,
-            switch=(None, None)) -> SimulationResult:
+class _Recorder:
+    """What a run keeps as it goes: the metrics and the warnings' evidence at the full rate, the
+    trajectory every ``record``-th sample.  Engines ``feed`` consecutive samples (states and the
+    commands applied at them); :meth:`result` builds the :class:`SimulationResult`."""
+
+    def __init__(self, plant, road, commands, travel_limit, record, switch=(None, None)):
+        self.plant, self.road, self.commands, self.record = plant, road, commands, int(record)
+        self.k_fault, self.plant2 = switch
+        p = plant.params
+        self.static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
+        if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
+            offset = plant.reference.x[plant.state_index("spring_ext")] - p.cylinder_reference_extension
+            travel_limit = 0.5 * p.stroke - abs(offset)
+        self.limit = travel_limit
+        valve = commands[:1] == ("valve_command",)
+        self.acc = MetricsAccumulator(dt=road.dt, static_tyre_load=self.static_tyre, travel_limit=travel_limit,
+                                      commands=valve)
+        self.valve = valve
+        self.N = len(road.t) - 1
+        self.parts = {"x": [], "u": [], "y": [], "s": []}
+        self.ev = new_evidence()
+        self.next = 0                       # the next sample expected
+
+    def feed(self, k0: int, X: np.ndarray, U: np.ndarray) -> None:
+        """Samples ``k0 .. k0 + len(X) - 1``: their states ``X`` and the commands ``U`` applied from them
+        (for the last sample, the last command)."""
+        if k0 != self.next:
+            raise RuntimeError(f"recorder fed sample {k0}, expected {self.next}")
+        if self.plant2 is not None and k0 < self.k_fault < k0 + len(X):
+            j = self.k_fault - k0
+            self.feed(k0, X[:j], U[:j])
+            self.feed(k0 + j, X[j:], U[j:])
+            return
+        n = len(X)
+        plant = self.plant2 if self.plant2 is not None and k0 >= self.k_fault else self.plant
+        ks = np.arange(k0, k0 + n)
+        u_in = np.column_stack([U, self.road.velocity[ks]]) if len(self.commands) else self.road.velocity[ks, None]
+        YS = _post_map(plant, n)(X, u_in)[0]
+        ny = len(self.plant.output_names)
+        Y, S = YS[:, :ny], YS[:, ny:]
+        sig = {k: S[:, i] for i, k in enumerate(self.plant.signal_names)}
+        sig.update({k: Y[:, i] for i, k in enumerate(self.plant.output_names)})
+        cmds = U[ks < self.N, 0] if self.valve else None
+        self.acc.add(sig, cmds)
+        _evidence(self.plant, self.road.t, ks, sig, self.k_fault, self.ev)
+        keep = ks % self.record == 0
+        if keep.any():
+            self.parts["x"].append(X[keep])
+            self.parts["u"].append(u_in[keep])
+            self.parts["y"].append(Y[keep])
+            self.parts["s"].append(S[keep])
+        self.next = k0 + n
+
+    def result(self, controller, info, name) -> SimulationResult:
+        if self.next != self.N + 1:
+            raise RuntimeError(f"recorder has {self.next} of {self.N + 1} samples")
+        metrics = self.acc.metrics()
+        info["travel_limit"] = self.limit
+        if self.record > 1:
+            info["record"] = self.record
+        warnings = _warnings(self.plant, self.ev, metrics, self.limit, fault=info.get("fault"))
+        cinfo = getattr(controller, "info", None) or {}
+        if cinfo.get("solves"):                 # an optimising controller: its fallbacks are the user's business
+            info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
+                        mpc_kkt_max=float(cinfo.get("kkt_max", 0.0)))
+            times = cinfo.get("solve_times") or []
+            if times:
+                info["mpc_solve_median_s"] = float(np.median(times))
+            if cinfo.get("fallbacks"):
+                warnings.append(f"MPC fell back to the LQR move in {cinfo['fallbacks']} of {cinfo['solves']} solves "
+                                f"(solver failure, KKT residual above tolerance or time budget exceeded)")
+        if info.get("fault"):
+            trip = info.get("supply_monitor_tripped_at")
+            warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"
+                            + (f"; the supply monitor put the valve in its safe state at t = {trip:.3f} s"
+                               if trip is not None else ""))
+        cat = {k: np.vstack(v) for k, v in self.parts.items()}
+        sig = {k: cat["s"][:, i] for i, k in enumerate(self.plant.signal_names)}
+        sig.update({k: cat["y"][:, i] for i, k in enumerate(self.plant.output_names)})
+        plant = self.plant
+        return SimulationResult(t=self.road.t[::self.record].copy(), x=cat["x"], u=cat["u"], y=cat["y"],
+                                state_names=plant.state_names, input_names=plant.input_names,
+                                output_names=plant.output_names, metrics=metrics, warnings=warnings, info=info,
+                                design=name or getattr(controller, "name", plant.name), road=self.road, signals=sig)
+
+
+def new_evidence() -> dict:
+    """An empty record of what :func:`_warnings` reads (:func:`_evidence` fills it)."""
+    return {"low": {}, "ps_min": math.inf, "ps_min_before": math.inf, "stop_first": None, "stop_peak": 0.0}
+
+
+def _evidence(plant, t, ks, sig, k_fault, ev) -> None:
+    """Add the samples ``ks`` (signals ``sig``) to ``ev``: first cavitation times, supply minima before
+    the fault sample ``k_fault`` (None: no fault) and overall, the first travel-stop hit and its peak."""
+    p = plant.params
+    if plant.has_chambers:
+        for k in ("p_a", "p_b", "p_port_a", "p_port_b"):
+            below = sig[k] < p.vapour_pressure
+            if k not in ev["low"] and below.any():
+                ev["low"][k] = float(t[ks[int(np.argmax(below))]])
+        ps = sig["p_supply"]
+        ev["ps_min"] = min(ev["ps_min"], float(np.min(ps)))
+        before = ks < k_fault if k_fault is not None else np.ones(len(ks), bool)
+        if before.any():
+            ev["ps_min_before"] = min(ev["ps_min_before"], float(np.min(ps[before])))
+    stop = sig["stop_force"]
+    if np.any(stop != 0.0):
+        if ev["stop_first"] is None:
+            ev["stop_first"] = float(t[ks[int(np.argmax(stop != 0.0))]])
+        ev["stop_peak"] = max(ev["stop_peak"], float(np.max(np.abs(stop))))
+
+
+def _result(plant, controller, road, X, U, commands, info, travel_limit, name, switch=(None, None),
+            record: int = 1) -> SimulationResult:
+    """A run's result from its full state and command arrays (fed to a :class:`_Recorder` by chunks)."""
+    rec = _Recorder(plant, road, commands, travel_limit, record, switch)
     N = len(road.t) - 1
     U_full = np.vstack([U, U[-1:]]) if len(commands) else np.zeros((N + 1, 0))
-    u_in = np.column_stack([U_full, road.velocity])
-    k_fault, plant2 = switch
-    if plant2 is None or k_fault > N:
-        YS = _post_map(plant, N + 1)(X, u_in)[0]
-    else:       # the faulted plant's signals (pump flow, spool, leak) from the fault on
-        k = k_fault
-        parts = [_post_map(plant, k)(X[:k], u_in[:k])[0]] if k else []
-        parts.append(_post_map(plant2, N + 1 - k)(X[k:], u_in[k:])[0])
-        YS = np.vstack(parts)
-    Y, S = YS[:, :len(plant.output_names)], YS[:, len(plant.output_names):]
-    sig = {k: S[:, i] for i, k in enumerate(plant.signal_names)}
-    sig.update({k: Y[:, i] for i, k in enumerate(plant.output_names)})
-    p = plant.params
-    static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
-    if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
-        offset = plant.reference.x[plant.state_index("spring_ext")] - p.cylinder_reference_extension
-        travel_limit = 0.5 * p.stroke - abs(offset)
-    limit = travel_limit
-    info["travel_limit"] = limit
-    metrics = time_metrics(t=road.t, signals=sig, static_tyre_load=static_tyre, travel_limit=limit,
-                           commands=U[:, 0] if commands[:1] == ("valve_command",) else None)
-    warnings = _warnings(plant, road, sig, metrics, limit, fault=info.get("fault"), fault_time=info.get("fault_time"))
-    cinfo = getattr(controller, "info", None) or {}
-    if cinfo.get("solves"):                     # an optimising controller: its fallbacks are the user's business
-        info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
-                    mpc_kkt_max=float(cinfo.get("kkt_max", 0.0)))
-        times = cinfo.get("solve_times") or []
-        if times:
-            info["mpc_solve_median_s"] = float(np.median(times))
-        if cinfo.get("fallbacks"):
-            warnings.append(f"MPC fell back to the LQR move in {cinfo['fallbacks']} of {cinfo['solves']} solves "
-                            f"(solver failure, KKT residual above tolerance or time budget exceeded)")
-    if info.get("fault"):
-        trip = info.get("supply_monitor_tripped_at")
-        warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"
-                        + (f"; the supply monitor put the valve in its safe state at t = {trip:.3f} s" if trip is not None
-                           else ""))
-    return SimulationResult(t=road.t.copy(), x=X, u=u_in, y=Y, state_names=plant.state_names,
-                            input_names=plant.input_names, output_names=plant.output_names, metrics=metrics,
-                            warnings=warnings, info=info, design=name or getattr(controller, "name", plant.name),
-                            road=road, signals=sig)
+    for k0 in range(0, N + 1, CHUNK):
+        rec.feed(k0, X[k0:k0 + CHUNK], U_full[k0:k0 + CHUNK])
+    return rec.result(controller, info, name)
 
 
 def _post_map(plant, n: int) -> Buffered:
@@ -662,30 +785,26 @@ def _sx_io(fun: ca.Function):
     return ins, fun.call(ins)
 
 
-def _warnings(plant, road, sig, metrics, limit, *, fault=None, fault_time=None) -> list[str]:
-    """What a run's signals say went wrong; a supply that falls only after a fault is put down to it."""
+def _warnings(plant, ev, metrics, limit, *, fault=None) -> list[str]:
+    """What a run's evidence (:class:`_Recorder`) says went wrong; a supply that falls only after a
+    fault is put down to it."""
     p = plant.params
     out = []
     if plant.has_chambers:
-        low = [(float(road.t[int(np.argmax(sig[k] < p.vapour_pressure))]), k)
-               for k in ("p_a", "p_b", "p_port_a", "p_port_b") if np.min(sig[k]) < p.vapour_pressure]
-        if low:
-            where = ", ".join(f"{k} at t = {t:.3f} s" for t, k in sorted(low))
+        if ev["low"]:
+            where = ", ".join(f"{k} at t = {t:.3f} s" for k, t in sorted(ev["low"].items(), key=lambda kv: (kv[1], kv[0])))
             out.append(f"cavitation: below the vapour pressure ({p.vapour_pressure / 1e3:g} kPa): {where}; "
                        f"the model has no cavitation, results after it are not physical")
-        ps = sig["p_supply"]
         low_p = p.return_pressure + 0.5 * p.relief_cracking_pressure
-        before = ps if fault is None or fault_time is None else ps[road.t < fault_time]
         relief = f"relief setting {p.relief_cracking_pressure / 1e6:.2f} MPa"
-        if before.size and np.min(before) < low_p:
-            out.append(f"supply pressure fell to {np.min(before) / 1e6:.2f} MPa ({relief}): the pump cannot keep up")
-        elif np.min(ps) < low_p:
-            out.append(f"supply pressure fell to {np.min(ps) / 1e6:.2f} MPa after the fault {fault} ({relief})")
+        if ev["ps_min_before"] < low_p:
+            out.append(f"supply pressure fell to {ev['ps_min_before'] / 1e6:.2f} MPa ({relief}): the pump cannot keep up")
+        elif ev["ps_min"] < low_p:
+            out.append(f"supply pressure fell to {ev['ps_min'] / 1e6:.2f} MPa after the fault {fault} ({relief})")
         if metrics["spool_saturation_fraction"] > 0.05:
             out.append(f"valve command saturated {100 * metrics['spool_saturation_fraction']:.1f} % of the time")
-    if np.any(sig["stop_force"] != 0.0):
-        k = int(np.argmax(sig["stop_force"] != 0.0))
-        out.append(f"travel stop hit at t = {road.t[k]:.3f} s (peak stop force {np.max(np.abs(sig['stop_force'])):.0f} N)")
+    if ev["stop_first"] is not None:
+        out.append(f"travel stop hit at t = {ev['stop_first']:.3f} s (peak stop force {ev['stop_peak']:.0f} N)")
     if metrics["tyre_liftoff_fraction"] > 0:
         out.append(f"tyre lost contact {100 * metrics['tyre_liftoff_fraction']:.2f} % of the time")
     if metrics["time_above_travel_limit"] > 0:

@@ -48,7 +48,7 @@ import scipy.signal
 
 from ..linear.spectral import wk_factors, spectral_rms, wk_weighting
 
-__all__ = ["wk_weighting", "wk_filter", "comfort_label", "COMFORT_BANDS", "time_metrics", "spectral_rms",
+__all__ = ["wk_weighting", "wk_filter", "comfort_label", "COMFORT_BANDS", "time_metrics", "MetricsAccumulator", "spectral_rms",
            "METRIC_UNITS"]
 
 #: ISO 2631-1 Annex C comfort reactions to the weighted RMS acceleration [m/s^2]
@@ -133,3 +133,99 @@ def time_metrics(*, t: np.ndarray, signals: dict[str, np.ndarray], static_tyre_l
     }
     m["comfort"] = comfort_label(m["body_acc_wk_rms"])
     return m
+
+
+class MetricsAccumulator:
+    """:func:`time_metrics` as the run goes: ``add`` the signals of consecutive stretches of samples,
+    then ``metrics()``; the same numbers as :func:`time_metrics` on the whole run (to round-off), in
+    memory that does not grow with the run (the Wk filter's state is carried across stretches).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(2001) * 1e-3
+    >>> sig = {"body_acc": np.sin(9 * t), "susp_travel": 0.01 * np.cos(5 * t), "tyre_force_dyn": 50 * np.sin(t)}
+    >>> acc = MetricsAccumulator(dt=1e-3, static_tyre_load=3000.0, travel_limit=0.05)
+    >>> for a, b in ((0, 700), (700, 2001)):
+    ...     acc.add({k: v[a:b] for k, v in sig.items()})
+    >>> ref = time_metrics(t=t, signals=sig, static_tyre_load=3000.0, travel_limit=0.05)
+    >>> all(abs(acc.metrics()[k] - ref[k]) <= 1e-12 * max(1.0, abs(ref[k])) for k in ("body_acc_wk_rms", "susp_travel_dyn"))
+    True
+    """
+
+    _SUMS = ("acc2", "aw2", "aw4", "trav2", "trav_d", "trav_d2", "above", "tyre2", "lift", "force2", "sat",
+             "supply", "pump", "act")
+
+    def __init__(self, *, dt: float, static_tyre_load: float, travel_limit: float, commands: bool = False) -> None:
+        self.dt, self.static, self.limit, self.commands = float(dt), float(static_tyre_load), float(travel_limit), commands
+        self._sos = _wk_sos(self.dt)
+        self._zi = np.zeros((self._sos.shape[0], 2))
+        self._s = dict.fromkeys(self._SUMS, 0.0)
+        self._n, self._ncmd = 0, 0
+        self._acc_peak = self._trav_peak = self._tyre_peak = 0.0
+        self._pmin = math.inf
+        self._has_p = False
+        self._shift = None
+
+    def add(self, signals: dict, commands: np.ndarray | None = None) -> None:
+        """The signals of the next samples (names as :func:`time_metrics`); ``commands`` the valve
+        commands applied at those samples (for ``spool_saturation_fraction``)."""
+        acc = np.asarray(signals["body_acc"], float)
+        if acc.size == 0:
+            return
+        aw, self._zi = scipy.signal.sosfilt(self._sos, acc, zi=self._zi)
+        travel, tyre = np.asarray(signals["susp_travel"], float), np.asarray(signals["tyre_force_dyn"], float)
+        if self._shift is None:
+            self._shift = float(travel[0])
+        zero = np.zeros_like(acc)
+        s = self._s
+        d = travel - self._shift
+        s["acc2"] += float(np.sum(acc * acc))
+        s["aw2"] += float(np.sum(aw * aw))
+        s["aw4"] += float(np.sum(aw ** 4))
+        s["trav2"] += float(np.sum(travel * travel))
+        s["trav_d"] += float(np.sum(d))
+        s["trav_d2"] += float(np.sum(d * d))
+        s["above"] += float(np.sum(np.abs(travel) > self.limit))
+        s["tyre2"] += float(np.sum(tyre * tyre))
+        s["lift"] += float(np.sum(tyre <= -self.static))
+        force = np.asarray(signals.get("actuator_force", zero), float)
+        s["force2"] += float(np.sum(force * force))
+        for key, name in (("supply", "supply_power"), ("pump", "pump_power"), ("act", "actuator_power")):
+            s[key] += float(np.sum(signals.get(name, zero)))
+        if commands is not None and len(commands):
+            s["sat"] += float(np.sum(np.abs(commands) >= 1.0))
+            self._ncmd += len(commands)
+        if "p_a" in signals:
+            self._has_p = True
+            self._pmin = min(self._pmin, float(np.min(signals["p_a"])), float(np.min(signals["p_b"])))
+        self._acc_peak = max(self._acc_peak, float(np.max(np.abs(acc))))
+        self._trav_peak = max(self._trav_peak, float(np.max(np.abs(travel))))
+        self._tyre_peak = max(self._tyre_peak, float(np.max(np.abs(tyre))))
+        self._n += acc.size
+
+    def metrics(self) -> dict:
+        """The metrics so far (the table of the module)."""
+        n, s, dt = max(self._n, 1), self._s, self.dt
+        mean_d = s["trav_d"] / n
+        m = {
+            "body_acc_rms": math.sqrt(s["acc2"] / n),
+            "body_acc_wk_rms": math.sqrt(s["aw2"] / n),
+            "body_acc_vdv": (s["aw4"] * dt) ** 0.25,
+            "body_acc_peak": self._acc_peak,
+            "susp_travel_rms": math.sqrt(s["trav2"] / n),
+            "susp_travel_peak": self._trav_peak,
+            "susp_travel_dyn": math.sqrt(max(s["trav_d2"] / n - mean_d * mean_d, 0.0)),
+            "time_above_travel_limit": s["above"] * dt,
+            "tyre_load_rms_rel": math.sqrt(s["tyre2"] / n) / self.static,
+            "tyre_load_peak_rel": self._tyre_peak / self.static,
+            "tyre_liftoff_fraction": s["lift"] / n,
+            "actuator_force_rms": math.sqrt(s["force2"] / n),
+            "spool_saturation_fraction": s["sat"] / self._ncmd if self.commands and self._ncmd else math.nan,
+            "min_chamber_pressure": self._pmin if self._has_p else math.nan,
+            "hydraulic_power_mean": s["supply"] / n,
+            "pump_power_mean": s["pump"] / n,
+            "actuator_power_mean": s["act"] / n,
+        }
+        m["comfort"] = comfort_label(m["body_acc_wk_rms"])
+        return m
