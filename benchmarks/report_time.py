@@ -1,12 +1,16 @@
-"""Time the full report (target: at most 2 minutes): python benchmarks/report_time.py [--runs N] [--designs A,B]
+"""Time the full report, wall and CPU, warm and with an empty compile cache:
+python benchmarks/report_time.py [--runs N] [--designs A,B] [--no-cold]
 
 Runs ``hasctl report`` (default: every catalogue design, upgraded set) ``--runs`` times (default 3) into a
-temporary folder and prints each wall time and the median; the first run may include compiling the
-plant steps into the cache.  ``--designs`` passes a smaller list (catalogue names, script.py:function)
-for a quick look; the target applies to the default list.
+temporary folder with the user's compile cache (warm), and once with an empty cache (cold: every plant
+step and MPC loop compiled), and prints each run's wall time and CPU seconds (the report's processes
+together) with the medians.  Targets for the default list: warm <= 90 CPU s, cold <= 200 CPU s.
+``--designs`` passes a smaller list (catalogue names, script.py:function) for a quick look.
 """
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -14,29 +18,44 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGET_S = 120.0
+TARGET_CPU_WARM, TARGET_CPU_COLD = 90.0, 200.0
+
+
+def _run(exe, out, extra, env=None):
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([str(exe), "report", "--out", out, *extra], check=True, capture_output=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--designs", default=None, help="designs to report (default: the catalogue)")
+    ap.add_argument("--no-cold", action="store_true", help="skip the run with an empty compile cache")
     a = ap.parse_args(argv)
     exe = Path(sys.executable).with_name("hasctl")
     extra = ["--designs", a.designs] if a.designs else []
-    times = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(a.runs):
-            t0 = time.perf_counter()
-            subprocess.run([str(exe), "report", "--out", tmp, *extra], check=True, capture_output=True)
-            times.append(time.perf_counter() - t0)
     from hasctl.report import DEFAULT_DESIGNS
 
     what = a.designs or f"{len(DEFAULT_DESIGNS)} designs"
-    med = statistics.median(times)
-    print(f"hasctl report ({what}, upgraded set): runs " + ", ".join(f"{t:.1f} s" for t in times)
-          + f"; median {med:.1f} s" + ("" if a.designs else
-                                       f" (target <= {TARGET_S:g} s: {'met' if med <= TARGET_S else 'NOT met'})"))
+    with tempfile.TemporaryDirectory() as tmp:
+        _run(exe, tmp, extra)                              # fill the user's cache first
+        warm = [_run(exe, tmp, extra) for _ in range(a.runs)]
+        cold = None
+        if not a.no_cold:
+            with tempfile.TemporaryDirectory() as cache:
+                cold = _run(exe, tmp, extra, env=dict(os.environ, HASCTL_CACHE=cache))
+    wall, cpu = statistics.median(w for w, _ in warm), statistics.median(c for _, c in warm)
+    ok = "" if a.designs else f" (target <= {TARGET_CPU_WARM:g} CPU s: {'met' if cpu <= TARGET_CPU_WARM else 'NOT met'})"
+    print(f"hasctl report ({what}, upgraded set), warm cache: runs " + ", ".join(f"{w:.1f} s / {c:.0f} CPU s" for w, c in warm)
+          + f"; median {wall:.1f} s wall, {cpu:.0f} CPU s{ok}")
+    if cold is not None:
+        ok = "" if a.designs else \
+            f" (target <= {TARGET_CPU_COLD:g} CPU s: {'met' if cold[1] <= TARGET_CPU_COLD else 'NOT met'})"
+        print(f"hasctl report, empty compile cache: {cold[0]:.1f} s wall, {cold[1]:.0f} CPU s{ok}")
 
 
 if __name__ == "__main__":

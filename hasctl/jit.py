@@ -21,17 +21,19 @@ Examples
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["compiled", "compile_info", "compile_sources", "jit_disabled", "cache_dir", "FLAGS"]
+__all__ = ["compiled", "compile_info", "compile_sources", "jit_disabled", "announce", "cache_dir", "FLAGS"]
 
 FLAGS = ("-O2", "-fPIC", "-shared")
 
@@ -52,7 +54,10 @@ def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") 
     """Build C sources (``files``: file name -> text; every ``.c`` is compiled) into one cached shared
     library; ``(path or None, {"name", "cache_hit", "compile_s", "path" or "reason"})``.
 
-    The cache key is the SHA-256 of the sources, the flags and the CasADi version, as for :func:`compiled`.
+    The cache key is the SHA-256 of the sources, the flags and the CasADi version.  A build says on
+    stderr what it compiles and about how long it takes (it happens once per distinct function: the
+    next run, in any process, loads the library); processes that need the same library at once wait
+    for the first one's build (a lock file) instead of compiling it again.
     """
     off = jit_disabled()
     cc = shutil.which(compiler)
@@ -63,9 +68,17 @@ def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") 
     key = hashlib.sha256("\0".join([*(f"{k}\0{v}" for k, v in sorted(files.items())), " ".join(FLAGS + flags),
                                     ca.__version__]).encode()).hexdigest()[:24]
     target = cache_dir() / f"{name}-{key}.so"
-    hit = target.exists()
     t0 = time.perf_counter()
-    if not hit:
+    if target.exists():
+        return str(target), dict(name=name, cache_hit=True, compile_s=0.0, path=str(target))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)            # another process may be building the same library
+        if target.exists():
+            return str(target), dict(name=name, cache_hit=True, compile_s=time.perf_counter() - t0, path=str(target))
+        size = sum(len(v) for k, v in files.items() if k.endswith(".c"))
+        announce(f"compiling {name} ({size / 1e3:.0f} kB of C, about {max(1.0, size / COMPILE_RATE):.0f} s; once: "
+                 f"cached in {cache_dir()})")
         with tempfile.TemporaryDirectory() as tmp:
             for fname, text in files.items():
                 (Path(tmp) / fname).write_text(text)
@@ -77,7 +90,17 @@ def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") 
                 return None, dict(name=name, cache_hit=False, compile_s=0.0,
                                   reason=f"{compiler} failed: {res.stderr.strip()[:300]}")
             _install(out, target)
-    return str(target), dict(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
+    return str(target), dict(name=name, cache_hit=False, compile_s=time.perf_counter() - t0, path=str(target))
+
+
+#: bytes of CasADi-generated C that gcc -O2 compiles per second here (for the estimate a build announces)
+COMPILE_RATE = 100e3
+
+
+def announce(message: str) -> None:
+    """A one-line progress message on stderr (``HASCTL_QUIET=1`` silences it)."""
+    if os.environ.get("HASCTL_QUIET", "").lower() not in ("1", "yes", "on"):
+        print(f"hasctl: {message}", file=sys.stderr, flush=True)
 
 
 def _install(built: Path, target: Path) -> None:
@@ -103,8 +126,7 @@ def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Functio
     if cc is None:
         return fun, dict(name=name, cache_hit=False, compile_s=0.0, reason=f"{compiler} not found: CasADi VM")
     with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp) / f"{name}.c"
-        cg = ca.CodeGenerator(src.name, {"with_header": False})
+        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fun)
         cwd = os.getcwd()
         try:
@@ -112,17 +134,8 @@ def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Functio
             cg.generate()
         finally:
             os.chdir(cwd)
-        code = src.read_text()
-        key = hashlib.sha256("\0".join([code, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:24]
-        target = cache_dir() / f"{name}-{key}.so"
-        hit = target.exists()
-        t0 = time.perf_counter()
-        if not hit:
-            out = Path(tmp) / f"{name}.so"
-            res = subprocess.run([cc, *FLAGS, str(src), "-o", str(out), "-lm"], capture_output=True, text=True)
-            if res.returncode != 0:
-                return fun, dict(name=name, cache_hit=False, compile_s=0.0,
-                                 reason=f"{compiler} failed: {res.stderr.strip()[:200]}")
-            _install(out, target)
-    info = dict(name=name, cache_hit=hit, compile_s=time.perf_counter() - t0, path=str(target))
-    return ca.external(name, str(target)), info
+        code = (Path(tmp) / f"{name}.c").read_text()
+    path, info = compile_sources(name, {f"{name}.c": code}, flags=("-lm",), compiler=compiler)
+    if path is None:
+        return fun, dict(info, reason=f"{info['reason']}: CasADi VM")
+    return ca.external(name, path), info

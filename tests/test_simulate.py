@@ -195,8 +195,10 @@ def test_cli_simulate_bad_input(argv, capsys):
 def test_bench_reports_compile_and_routes():
     b = run_bench(duration=1.0, repeats=1, peers=False)
     assert b["cache_hit_second_time"] and b["compile_s"] > b["cached_load_s"]
-    assert {"hasctl fused", "hasctl python"} <= set(b["routes"])
-    assert b["routes"]["hasctl fused"]["realtime_factor"] > 1.0
+    assert {"hasctl fused", "hasctl python", "hasctl sweep (new car per run)", "hasctl batch (16 roads, 2 threads)",
+            "design lqr [fused]", "design mpc [compiled]", "design nmpc [compiled]"} <= set(b["routes"])
+    assert all(r["realtime_factor"] > 1.0 for r in b["routes"].values())
+    assert all(r["speedup_vs_slowest_peer"] is None for r in b["routes"].values())        # no peers measured
 
 
 @pytest.mark.parametrize("design", ["skyhook", "lqr", "lqg", "ideal-lqr"])

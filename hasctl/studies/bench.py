@@ -11,6 +11,11 @@ hydraulic plant on the same ISO 8608 class C road at 60 km/h:
   state feedback closed continuously (python-control cannot mix a discrete controller with a
   continuous plant), ``solve_ivp_method="BDF"``, same tolerances.
 
+Then the toolbox's own rows (``designs=True``): every catalogue design on the upgraded set on the engine
+it runs on (fused, compiled C loop), a controller written in Python, a sweep's perturbed cars (a new car
+per run) and a batch of 16 roads through :func:`hasctl.simulate_many`; each with its real-time factor and
+its speed-up over the slowest peer.
+
 Times are wall-clock medians over repeats on this machine, per simulated second, with compilation
 measured separately (into a fresh cache, then loaded from it).  The peers run shorter records
 (``peer_duration``) because they are slow; the ratio compares cost per simulated second.
@@ -42,7 +47,7 @@ def _median_time(fn, repeats):
 
 
 def run_bench(*, duration: float = 10.0, repeats: int = 5, peer_duration: float = 0.5,
-              peer_repeats: int = 1, peers: bool = True) -> dict:
+              peer_repeats: int = 1, peers: bool = True, designs: bool = True) -> dict:
     """Measure every route; returns a JSON-ready dict (seconds, real-time factors, ratios)."""
     from .. import jit
     from ..model.parameters import thesis
@@ -89,13 +94,70 @@ def run_bench(*, duration: float = 10.0, repeats: int = 5, peer_duration: float 
             routes[f"scipy {method}"] = {"per_sim_s": med / peer_duration, "runs_s": ts, "sim_s": peer_duration}
         med, ts = _median_time(lambda: _python_control_route(plant, ctrl, short), peer_repeats)
         routes["python-control"] = {"per_sim_s": med / peer_duration, "runs_s": ts, "sim_s": peer_duration}
+    if designs:
+        routes.update(_toolbox_rows(road, duration, max(1, min(3, repeats))))
     fused = routes["hasctl fused"]["per_sim_s"]
+    peer_rows = [r["per_sim_s"] for k, r in routes.items() if not k.startswith(("hasctl", "design"))]
+    slowest = max(peer_rows) if peer_rows else None
     for r in routes.values():
         r["realtime_factor"] = 1.0 / r["per_sim_s"]
         r["ratio_vs_fused"] = r["per_sim_s"] / fused
+        r["speedup_vs_slowest_peer"] = slowest / r["per_sim_s"] if slowest else None
     out["routes"] = routes
     out["targets"] = {"realtime_factor_min": 50.0, "ratio_vs_peers_min": 30.0}
     return out
+
+
+class _PythonGain:
+    """A static gain written in Python (what a user's own controller costs in the Python loop)."""
+
+    name, dt, measurements, commands = "python static gain", 1e-3, ("susp_vel",), ("valve_command",)
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):
+        return np.array([min(1.0, max(-1.0, -2.0 * m[0]))])
+
+
+def _toolbox_rows(road, duration, repeats) -> dict:
+    """Every catalogue design on the upgraded set (the engine it runs on), a Python controller, a sweep's
+    perturbed cars (a new car per run: its equilibrium and loop build included) and a batch of roads."""
+    from dataclasses import replace
+
+    from .. import registry
+    from ..model.parameters import upgraded
+    from ..model.roads import iso8608
+    from ..simulation.batch import simulate_many
+    from ..simulation.closedloop import simulate
+
+    rows = {}
+    params = upgraded()
+    for name in ("passive", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc"):
+        d = registry.design(name, params)
+        plant = d.build_plant()
+        res = simulate(plant, d.controller, road, noise=d.sensor_noise)            # warm (compile or load)
+        med, ts = _median_time(lambda: simulate(plant, d.controller, road, noise=d.sensor_noise), repeats)
+        rows[f"design {name} [{res.info['engine']}]"] = {"per_sim_s": med / duration, "runs_s": ts, "sim_s": duration}
+    plant = registry.design("lqr", params).build_plant()
+    simulate(plant, _PythonGain(), road)
+    med, ts = _median_time(lambda: simulate(plant, _PythonGain(), road), repeats)
+    rows["hasctl python loop (Python gain)"] = {"per_sim_s": med / duration, "runs_s": ts, "sim_s": duration}
+    lqr = registry.design("lqr", params)
+    cars = [replace(params, sprung_mass=params.sprung_mass * f, oil_bulk_modulus=params.oil_bulk_modulus * g)
+            for f, g in ((0.9, 0.8), (1.1, 0.9), (0.95, 0.6), (1.2, 0.7))]
+    t0 = time.perf_counter()
+    for car in cars:
+        simulate(lqr.build_plant(car), lqr.controller, road, noise=lqr.sensor_noise)
+    wall = time.perf_counter() - t0
+    rows["hasctl sweep (new car per run)"] = {"per_sim_s": wall / (len(cars) * duration), "runs_s": [wall],
+                                             "sim_s": len(cars) * duration}
+    roads = [iso8608("C", speed=60 / 3.6, duration=duration, seed=s) for s in range(16)]
+    simulate_many(lqr, roads[:2])
+    med, ts = _median_time(lambda: simulate_many(lqr, roads), max(1, repeats - 1))
+    rows["hasctl batch (16 roads, 2 threads)"] = {"per_sim_s": med / (16 * duration), "runs_s": ts,
+                                                 "sim_s": 16 * duration}
+    return rows
 
 
 def _casadi_fj(plant):
@@ -144,15 +206,17 @@ def format_bench(b: dict) -> str:
              f"{b['machine']['cpus']} CPUs",
              f"compile (fresh cache) {b['compile_s']:.2f} s; load from cache {b['cached_load_s'] * 1e3:.0f} ms "
              f"(cache hit: {b['cache_hit_second_time']})", "",
-             f"{'route':16s} {'sim s':>6s} {'wall per sim s':>15s} {'x real time':>12s} {'cost vs fused':>14s}"]
+             f"{'route':36s} {'sim s':>6s} {'wall per sim s':>15s} {'x real time':>12s} {'cost vs fused':>14s} "
+             f"{'vs slowest peer':>16s}"]
     for name, r in b["routes"].items():
-        lines.append(f"{name:16s} {r['sim_s']:6.1f} {r['per_sim_s'] * 1e3:12.2f} ms {r['realtime_factor']:12.1f} "
-                     f"{r['ratio_vs_fused']:13.1f}x")
+        peer = f"{r['speedup_vs_slowest_peer']:15.0f}x" if r.get("speedup_vs_slowest_peer") else f"{'-':>16s}"
+        lines.append(f"{name:36s} {r['sim_s']:6.1f} {r['per_sim_s'] * 1e3:12.2f} ms {r['realtime_factor']:12.1f} "
+                     f"{r['ratio_vs_fused']:13.1f}x {peer}")
     fused = b["routes"]["hasctl fused"]
     lines.append("")
     lines.append(f"target: fused >= {b['targets']['realtime_factor_min']:g}x real time -> "
                  f"{fused['realtime_factor']:.0f}x ({'met' if fused['realtime_factor'] >= 50 else 'NOT met'})")
-    peers = {k: v for k, v in b["routes"].items() if not k.startswith("hasctl")}
+    peers = {k: v for k, v in b["routes"].items() if not k.startswith(("hasctl", "design"))}
     if peers:
         worst = min(peers.items(), key=lambda kv: kv[1]["ratio_vs_fused"])
         lines.append(f"target: >= {b['targets']['ratio_vs_peers_min']:g}x faster than every peer -> "
