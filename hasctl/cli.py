@@ -599,7 +599,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--road-seeds", default="1", metavar="S[,S]", help="road seeds (default 1)")
     p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
                    help="simulated time per run [s] (default 10)")
-    p.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="local processes (default: CPUs)")
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="local processes (default: one per CPU; one for a short sweep of LTI designs, its batches on a thread per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed scheduler instead")
     p.add_argument("--resume", action="store_true", help="skip the cases already in OUT/results.csv")
     p.add_argument("--out", metavar="DIR", default="sweeps", help="output folder (default sweeps/)")

@@ -102,3 +102,21 @@ def test_cli_bad_input_exit_2(argv, tmp_path, capsys):
     assert main(["sweep", "--out", str(tmp_path), *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
+
+
+def test_batched_cases_are_the_case_by_case_rows():
+    """A worker's batch (one simulate_many for the design, one for the passive cars) gives each case's
+    row as run_case does, for perturbed cars on different roads."""
+    from hasctl.studies.sweep import run_case, run_cases
+
+    spec = SweepSpec(designs=(LQR,), vary={"sprung_mass": (0.8, 1.2), "oil_bulk_modulus": (0.6, 1.0)}, samples=3,
+                     duration=0.5, road_seeds=(1, 2, 3))
+    group = cases(spec)
+    batched = run_cases(group, spec, designs=spec.designs)
+    for c, row in zip(group, batched):
+        one = run_case(c, spec, designs=spec.designs)
+        assert row["error"] == one["error"] == "" and row["warnings"] == one["warnings"]
+        for k, v in one.items():
+            if k.endswith("_ratio") or k in ("body_acc_rms", "susp_travel_peak"):
+                assert row[k] == pytest.approx(v, rel=1e-10), k
+    assert len({round(r["body_acc_rms"], 9) for r in batched}) == 3          # three different cars and roads

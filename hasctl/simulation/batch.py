@@ -1,10 +1,11 @@
 """Many closed loops of one LTI design at once: :func:`simulate_many`.
 
 The fused loop of :mod:`hasctl.simulation.closedloop` (the controller and the compiled plant step in
-one CasADi graph, 1 s chunks) is mapped over the roads: one call per chunk advances every run, on
-``threads`` threads of CasADi's own thread map, without a process per run and without a Python round
-trip per run.  Each run is the single-run engine's to the last digit (``tests/test_batch.py``): the
-same road, noise draw (``seed + i`` for road ``i``), delay and supply monitor.
+one CasADi graph, 1 s chunks), with the car as a run-time input, is mapped over the runs: one call per
+chunk advances every run, on ``threads`` threads of CasADi's own thread map, without a process per run
+and without a Python round trip per run.  Each run may have its own car (``params=[...]``, a sweep's
+perturbed cars).  Each run is the single-run engine's to round-off (``tests/test_batch.py``): the same
+road, car, noise draw (``seed + i`` for run ``i``), delay and supply monitor.
 
 Examples
 --------
@@ -26,13 +27,16 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.roads import Road
 from ..synthesis.controllers import ConstantController, LinearController
-from .closedloop import CHUNK, SUBSTEPS, _check_inputs, _chunk, _fused_loop, _pack, _result, plant_step
+from ..model.parameters import Parameters
+from ..model.parametric import model_key
+from .closedloop import (CHUNK, SUBSTEPS, _check_inputs, _chunk, _fused_loop_cars, _measurement_function, _pack,
+                         _result, car_inputs, plant_step)
 from .compiled import Buffered
 
 __all__ = ["simulate_many"]
 
 
-def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed: int = 0, delay: float = 0.0,
+def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed=0, delay: float = 0.0,
                   threads: int = 2, name: str = "") -> list:
     """Run ``design`` (an LTI :class:`~hasctl.Design`, or one without a controller) on each road.
 
@@ -43,10 +47,13 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
         kind) or None; the MPCs run one at a time in their compiled loop (:func:`hasctl.simulate`).
     roads : sequence of Road
         On one time grid (the same ``dt`` and duration); any surfaces and speeds.
-    params : Parameters, optional
-        The car (default the design's own).
+    params : Parameters or sequence of Parameters, optional
+        The car (default the design's own), or one car per road (a sweep's perturbed cars: the loop takes
+        the car as a run-time input, so the batch is still one mapped call).
     noise : dict, optional
-        Measurement noise per signal (default the design's sensor noise); road ``i`` draws with ``seed + i``.
+        Measurement noise per signal (default the design's sensor noise).
+    seed : int or sequence of int
+        Run ``i`` draws its noise with ``seed + i``, or with ``seed[i]`` when a sequence is given.
     threads : int
         Threads of the mapped call (1: serial).
 
@@ -73,7 +80,23 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
     if not (lin is None or isinstance(lin, LinearController)):
         raise ValueError(f"simulate_many runs LTI designs; {design.name!r} has a {type(controller).__name__} "
                          f"(run it with hasctl.simulate or hasctl.evaluate)")
-    plant = design.build_plant(params)
+    R = len(roads)
+    if params is None or isinstance(params, Parameters):
+        cars = [design.params if params is None else params] * R
+    else:
+        cars = list(params)
+        if len(cars) != R or not all(isinstance(p, Parameters) for p in cars):
+            raise ValueError(f"params must be one hasctl.Parameters or one per road ({R}), "
+                             f"got {len(cars)} entries")
+    built: dict = {}
+    plants = []
+    for p in cars:                                   # one plant per distinct car
+        if p not in built:
+            built[p] = design.build_plant(p)
+        plants.append(built[p])
+    plant = plants[0]
+    if len({model_key(q) for q in plants}) > 1:
+        raise ValueError("simulate_many: every run's plant must be the same model")
     commands, d = _check_inputs(plant, lin, roads[0], delay)
     noise = dict(design.sensor_noise if noise is None else noise)
     measurements = tuple(lin.measurements) if lin is not None else ()
@@ -82,31 +105,39 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
             raise ValueError(f"noise on {k!r}, which design {design.name!r} does not measure")
         if not (math.isfinite(v) and v >= 0):
             raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
-    n, N, R = len(plant.state_names), len(t0) - 1, len(roads)
+    n, N = len(plant.state_names), len(t0) - 1
     nm, nu = len(measurements), len(commands)
     nk = lin.nstates if lin is not None else 0
     substeps = int(getattr(lin, "info", {}).get("substeps", SUBSTEPS)) if lin is not None else SUBSTEPS
     tb = time.perf_counter()
-    step_fun, jit_info = plant_step(plant, dt=roads[0].dt, substeps=substeps)
+    _, jit_info = plant_step(plant, dt=roads[0].dt, substeps=substeps)
     step_key = (roads[0].dt, substeps, None, False)
     monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
-    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor)
+    fused = _fused_loop_cars(plant, step_key, measurements, nk, nu, d, monitor)
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
     noisy = np.flatnonzero(sigma > 0)
+    seeds = [int(seed) + i for i in range(R)] if np.ndim(seed) == 0 else [int(v) for v in seed]
+    if len(seeds) != R:
+        raise ValueError(f"seed: {len(seeds)} seeds for {R} roads")
     eta = np.zeros((R, N, nm))
     for i in range(R):
-        eta[i][:, noisy] = np.random.default_rng(seed + i).standard_normal((N, len(noisy))) * sigma[noisy]
-    x0 = plant.reference.x
-    scale = np.asarray(plant.state_scale, float)
-    s = np.concatenate([x0 / scale, np.zeros(nk), lin.u0 if lin is not None else [], np.zeros(nm * d), np.zeros(2)])
-    if lin is not None and d:
-        m0 = np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel()
-        s[n + nk + nu:n + nk + nu + nm * d] = np.tile(m0, d)
-    S0 = np.tile(s, (R, 1))
+        eta[i][:, noisy] = np.random.default_rng(seeds[i]).standard_normal((N, len(noisy))) * sigma[noisy]
+    S0, CAR, scales = [], [], []
+    for q in plants:
+        scale = np.asarray(q.state_scale, float)
+        s = np.concatenate([q.reference.x / scale, np.zeros(nk), lin.u0 if lin is not None else [],
+                            np.zeros(nm * d), np.zeros(2)])
+        if lin is not None and d:
+            m0 = np.asarray(_measurement_function(q, measurements)(q.reference.x, np.r_[lin.u0, 0.0])).ravel()
+            s[n + nk + nu:n + nk + nu + nm * d] = np.tile(m0, d)
+        S0.append(s)
+        CAR.append(car_inputs(q))
+        scales.append(scale)
+    S0, CAR, scales = np.array(S0), np.array(CAR), np.array(scales)
     P = np.tile(_pack(lin), (R, 1))
     V = np.stack([r.velocity for r in roads])
     X = np.empty((R, N + 1, n))
-    X[:, 0] = x0
+    X[:, 0] = np.array([q.reference.x for q in plants])
     U = np.empty((R, N, nu))
     trip = np.full(R, -1)
     maps = fused.setdefault("batch", {})
@@ -118,14 +149,14 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
         if key not in maps:
             maps[key] = Buffered(_chunk(fused["loop"], L).map(R, "thread", threads) if threads > 1
                                  else _chunk(fused["loop"], L).map(R))
-        Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L] if nm else np.zeros((R, L, 0)), P)
+        Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L] if nm else np.zeros((R, L, 0)), P, CAR)
         Sc, Uc = Sc.reshape(R, L, -1), Uc.reshape(R, L, nu + 1)
         bad = ~np.all(np.isfinite(Sc), axis=2)
         if bad.any():
             i, j = map(int, np.argwhere(bad)[0])
             raise SimulationError(f"non-finite state on the {plant.name} plant, road {roads[i].name!r}",
                                   time=float(t0[k0 + j + 1]), state=X[i, k0 + j])
-        X[:, k0 + 1:k0 + L + 1] = Sc[:, :, :n] * scale
+        X[:, k0 + 1:k0 + L + 1] = Sc[:, :, :n] * scales[:, None, :]
         U[:, k0:k0 + L] = Uc[:, :, :nu]
         if monitor is not None:
             hit = Uc[:, :, nu] > 0.5
@@ -139,10 +170,10 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
                 "wall_s": wall / R, "batch_wall_s": wall, "batch_runs": R, "threads": threads, "build_s": build,
                 "compile_s": jit_info.get("compile_s", 0.0), "cache_hit": jit_info.get("cache_hit"),
                 "jit": jit_info.get("path", jit_info.get("reason")),
-                "realtime_factor": R * road.duration / wall if wall > 0 else math.inf, "seed": seed + i,
+                "realtime_factor": R * road.duration / wall if wall > 0 else math.inf, "seed": seeds[i],
                 "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed, "fault": None,
                 "fault_time": None}
         if monitor is not None:
             info["supply_monitor_tripped_at"] = float(t0[trip[i]]) if trip[i] >= 0 else None
-        out.append(_result(plant, lin, road, X[i], U[i], commands, info, None, name or design.name))
+        out.append(_result(plants[i], lin, road, X[i], U[i], commands, info, None, name or design.name))
     return out

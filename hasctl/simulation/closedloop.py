@@ -421,7 +421,13 @@ def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None
         return cache[key]
     n, nm = len(plant.state_names), len(measurements)
     meas = _measurement_function(plant, measurements)
-    scale = ca.DM(plant.state_scale)
+    loop = _loop_graph(n, nk, nu, d, nm, monitor, meas, ca.DM(plant.state_scale), step_fun)
+    cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
+    return cache[key]
+
+
+def _loop_graph(n, nk, nu, d, nm, monitor, meas, scale, step, extra=()):
+    """The loop step ``(state, v, e, P, *extra) -> (state+, (u, tripped))`` of :func:`_fused_loop`."""
     z, xi, up, buf = ca.MX.sym("z", n), ca.MX.sym("xi", nk), ca.MX.sym("u_prev", nu), ca.MX.sym("buf", nm * d)
     mon = ca.MX.sym("mon", 2)
     v, e = ca.MX.sym("v"), ca.MX.sym("e", nm)
@@ -444,18 +450,44 @@ def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None
             mon_next = ca.vertcat(below, trip)
     else:
         u, xi_next, buf_next = ca.MX(0, 1), xi, buf
-    z_next = step_fun(z, ca.vertcat(u, v))
-    loop = ca.Function("loop", [ca.vertcat(z, xi, up, buf, mon), v, e, P],
+    z_next = step(z, ca.vertcat(u, v))
+    return ca.Function("loop", [ca.vertcat(z, xi, up, buf, mon), v, e, P, *extra],
                        [ca.vertcat(z_next, xi_next, u, buf_next, mon_next), ca.vertcat(u, trip)])
-    cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
-    return cache[key]
 
 
 def _chunk(loop: ca.Function, L: int) -> ca.Function:
-    """``L`` loop steps as one call, the controller's parameters given once (not once per step)."""
+    """``L`` loop steps as one call; the inputs after the road and the noise (the controller's
+    parameters, a car's vector) are given once, not once per step."""
     acc = loop.mapaccum(L)
-    s, v, e, P = (ca.MX.sym(loop.name_in(i), loop.size1_in(i), L if i in (1, 2) else 1) for i in range(4))
-    return ca.Function(f"{loop.name()}_{L}", [s, v, e, P], acc(s, v, e, ca.repmat(P, 1, L)))
+    ins = [ca.MX.sym(loop.name_in(i), loop.size1_in(i), L if i in (1, 2) else 1) for i in range(loop.n_in())]
+    args = [a if i < 3 else ca.repmat(a, 1, L) for i, a in enumerate(ins)]
+    return ca.Function(f"{loop.name()}_{L}", ins, acc(*args))
+
+
+def _fused_loop_cars(plant, step_key, measurements, nk, nu, d, monitor=None):
+    """:func:`_fused_loop` with the car as a fifth input ``car = (parameters, state scales, output
+    offsets)`` (:func:`car_inputs`): the model's parametric measurement and compiled step, so one loop
+    serves every car of the model (a batch of perturbed cars); cached per model."""
+    cache = CACHE.model(plant).setdefault("loop", {})
+    key = (step_key, measurements, nk, nu, d, monitor)
+    if key in cache:
+        return cache[key]
+    dt, substeps, jac, _ = step_key
+    step, _ = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)
+    n, nt, ny = len(plant.state_names), len(theta_of(plant.params)), len(plant.output_names)
+    car = ca.MX.sym("car", nt + n + ny)
+    theta, scale, off = car[:nt], car[nt:nt + n], car[nt + n:]
+    meas_p = _parametric_measurement(plant, measurements)[0] if measurements else None
+    meas = (lambda x, u: meas_p(x, u, theta, off)) if meas_p is not None else None     # noqa: E731
+    single = _loop_graph(n, nk, nu, d, len(measurements), monitor, meas, scale,
+                         lambda z, u: step(z, u, ca.vertcat(theta, scale)), extra=[car])
+    cache[key] = {"loop": single, "chunks": {}}
+    return cache[key]
+
+
+def car_inputs(plant) -> np.ndarray:
+    """The car input of :func:`_fused_loop_cars`: parameters, state scales, output offsets."""
+    return np.r_[car_vector(plant), output_offsets(plant)]
 
 
 def _pack(lin) -> np.ndarray:

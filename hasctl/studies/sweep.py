@@ -16,7 +16,9 @@ FIELD=LO:HI`` uniform multipliers, ``samples`` draws from ``seed``).  Execution:
 ``results.csv`` at once (failed runs with their error), so an interrupted sweep resumes where it
 stopped (``resume=True`` skips the case ids already there); ``results.npz`` holds the same table.
 Every perturbed car runs the one compiled plant step of its model, with its parameters as a run-time
-input (:mod:`hasctl.model.parametric`): nothing is compiled per car.
+input (:mod:`hasctl.model.parametric`): nothing is compiled per car.  A worker runs an LTI design's
+cases :data:`BATCH` at a time as one batch of closed loops (:func:`hasctl.simulate_many`), and their
+passive cars as another; other designs case by case.
 
 Examples
 --------
@@ -201,30 +203,91 @@ def run_case(case: dict, spec: SweepSpec, designs=None) -> dict:
     return _run_case(case, spec, pool)
 
 
-def _run_case(case: dict, spec: SweepSpec, pool: dict) -> dict:
+def _case_inputs(case: dict, spec: SweepSpec, design):
+    """The perturbed car and the road of a case."""
     from ..model.roads import iso8608
 
+    p = perturbed(design.params, {k: v for k, v in case.items() if k in spec.vary})
+    road = iso8608(case["road_class"], speed=case["speed_kmh"] / 3.6, duration=spec.duration, seed=case["road_seed"])
+    return p, road
+
+
+def _fill(row: dict, ev, spec: SweepSpec) -> dict:
+    ratios = ev.ratios
+    for m in METRICS + ("susp_travel_dyn",):
+        row[m] = ev.metrics[m]
+        row[m + "_ratio"] = ratios[m]
+    row["meets"] = ACCEPTANCE[spec.acceptance].check_ratios(ratios).passed
+    row["warnings"] = " | ".join(ev.warnings)
+    row["error"] = ""
+    return row
+
+
+def _run_case(case: dict, spec: SweepSpec, pool: dict) -> dict:
     row = dict(case)
     t0 = time.perf_counter()
     try:
         design = pool[case["design"]]
-        p = perturbed(design.params, {k: v for k, v in case.items() if k in spec.vary})
-        road = iso8608(case["road_class"], speed=case["speed_kmh"] / 3.6, duration=spec.duration,
-                       seed=case["road_seed"])
-        ev = evaluate(design, road, params=p)
-        ratios = ev.ratios
-        for m in METRICS + ("susp_travel_dyn",):
-            row[m] = ev.metrics[m]
-            row[m + "_ratio"] = ratios[m]
-        row["meets"] = ACCEPTANCE[spec.acceptance].check_ratios(ratios).passed
-        row["warnings"] = " | ".join(ev.warnings)
-        row["error"] = ""
+        p, road = _case_inputs(case, spec, design)
+        _fill(row, evaluate(design, road, params=p), spec)
     except Exception as exc:                 # recorded, not lost: the sweep goes on
         row["error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
         row["meets"] = False
         row["trace"] = traceback.format_exc(limit=2)[-400:]
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+#: cases of one LTI design a worker runs as one batch (:func:`hasctl.simulate_many`)
+BATCH = 8
+#: simulated seconds below which a sweep of LTI designs runs in this process rather than in workers
+SMALL_SWEEP_S = 300.0
+
+
+def run_cases(group: list, spec: SweepSpec, designs=None, threads: int = 1) -> list[dict]:
+    """Cases of one design: an LTI design's (or the passive car's) as one batch of closed loops, and
+    the passive cars as another (:func:`hasctl.simulate_many`, one mapped call per second of road);
+    other designs, or a batch that fails, case by case (:func:`run_case`).  The rows are those of
+    :func:`run_case`."""
+    from ..simulation.batch import simulate_many
+    from ..synthesis.designs import passive
+    from .evaluate import Evaluation
+
+    pool = {d.name: d for d in designs} if designs is not None else (
+        {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
+    design = pool.get(group[0]["design"])
+    lti = design is not None and (design.controller is None or design.is_lti)
+    if len(group) < 2 or not lti:
+        return [run_case(c, spec, designs) for c in group]
+    t0 = time.perf_counter()
+    try:
+        inputs = [_case_inputs(c, spec, design) for c in group]
+        cars, roads = [p for p, _ in inputs], [r for _, r in inputs]
+        runs = simulate_many(design, roads, params=cars, seed=[0] * len(group), threads=threads)
+        refs = simulate_many(passive(design.params), roads, params=cars, seed=[0] * len(group), threads=threads,
+                             name="passive")
+    except Exception:                        # a batch that fails is run case by case, each error recorded
+        return [run_case(c, spec, designs) for c in group]
+    wall = (time.perf_counter() - t0) / len(group)
+    rows = []
+    for c, p, road, res, ref in zip(group, cars, roads, runs, refs):
+        row = dict(c)
+        try:
+            _fill(row, Evaluation(design=design, road=road, params=p, result=res, passive_result=ref), spec)
+        except Exception as exc:
+            row["error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+            row["meets"] = False
+        row["wall_s"] = wall
+        rows.append(row)
+    return rows
+
+
+def _groups(pending: list, size: int) -> list[list]:
+    """The pending cases in batches of ``size`` cases of one design (in case order within a design)."""
+    by: dict = {}
+    for c in pending:
+        by.setdefault(c["design"], []).append(c)
+    return [cs[i:i + size] for cs in by.values() for i in range(0, len(cs), size)]
 
 
 COLUMNS_TAIL = tuple(m + s for m in METRICS + ("susp_travel_dyn",) for s in ("", "_ratio")) + (
@@ -247,7 +310,8 @@ def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: st
     """Run every case (skipping those already in ``out/results.csv`` with ``resume``); returns
     ``{"rows", "path", "ran", "skipped", "failed", "wall_s"}``.
 
-    ``workers`` local processes (default: the CPU count); ``scheduler`` a Dask address
+    ``workers`` local processes (default: a process per CPU; one process, its batches on a thread per CPU, for a
+    sweep of LTI designs shorter than :data:`SMALL_SWEEP_S` simulated seconds); ``scheduler`` a Dask address
     (``tcp://host:port``) or ``dask_client`` a ``distributed.Client`` to run on instead.
     """
     out = Path(out)
@@ -294,22 +358,32 @@ def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: st
             if dask_client is None:
                 client.close()
         else:
-            n = min(os.cpu_count() or 1, len(pending) or 1) if workers is None else max(1, int(workers))
+            cpus = os.cpu_count() or 1
+            all_lti = all(d.controller is None or d.is_lti for d in spec.designs if isinstance(d, Design))
+            # a small sweep of LTI designs runs as batches on CasADi's threads in this process: worker
+            # processes pay their start-up and the designs' rebuild, which a sweep of less than about
+            # SMALL_SWEEP_S simulated seconds does not earn back (benchmarks/sweep_scaling.py)
+            small = all_lti and len(pending) * spec.duration <= SMALL_SWEEP_S
+            n = (1 if small else min(cpus, len(pending) or 1)) if workers is None else max(1, int(workers))
+            threads = cpus if n == 1 else 1
             ok, why = picklable(spec.designs)
             if n > 1 and not ok:
                 warnings.warn(f"sweep: {why}; running in this process", stacklevel=2)
                 n = 1
+            groups = _groups(pending, BATCH)
             if n == 1:
-                for c in pending:
-                    record(run_case(c, spec, designs=spec.designs))
+                for g in groups:
+                    for row in run_cases(g, spec, designs=spec.designs, threads=threads):
+                        record(row)
             else:
                 import concurrent.futures as cf
                 import multiprocessing as mp
 
                 with cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
                                             initializer=_init_worker, initargs=(spec.designs,)) as pool:
-                    for fut in cf.as_completed([pool.submit(run_case, c, spec) for c in pending]):
-                        record(fut.result())
+                    for fut in cf.as_completed([pool.submit(run_cases, g, spec) for g in groups]):
+                        for row in fut.result():
+                            record(row)
     if bar is not None:
         bar.close()
     rows = list(_read_done(path).values())
