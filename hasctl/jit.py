@@ -69,13 +69,19 @@ def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") 
                                     ca.__version__]).encode()).hexdigest()[:24]
     target = cache_dir() / f"{name}-{key}.so"
     t0 = time.perf_counter()
-    if target.exists():
+    if _intact(target):
         return str(target), dict(name=name, cache_hit=True, compile_s=0.0, path=str(target))
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with open(target.with_suffix(".lock"), "w") as lock:
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        lock = open(target.with_suffix(".lock"), "w")
+    except OSError as exc:
+        return None, _unusable(name, exc)
+    with lock:
         fcntl.flock(lock, fcntl.LOCK_EX)            # another process may be building the same library
-        if target.exists():
+        if _intact(target):
             return str(target), dict(name=name, cache_hit=True, compile_s=time.perf_counter() - t0, path=str(target))
+        if target.exists():
+            announce(f"cached {target.name} fails its checksum (truncated, replaced or from an older hasctl): rebuilding it")
         size = sum(len(v) for k, v in files.items() if k.endswith(".c"))
         announce(f"compiling {name} ({size / 1e3:.0f} kB of C, about {max(1.0, size / COMPILE_RATE):.0f} s; once: "
                  f"cached in {cache_dir()})")
@@ -89,8 +95,37 @@ def compile_sources(name: str, files: dict, *, flags=(), compiler: str = "gcc") 
             if res.returncode != 0:
                 return None, dict(name=name, cache_hit=False, compile_s=0.0,
                                   reason=f"{compiler} failed: {res.stderr.strip()[:300]}")
-            _install(out, target)
+            try:
+                _install(out, target)
+            except OSError as exc:
+                return None, _unusable(name, exc)
     return str(target), dict(name=name, cache_hit=False, compile_s=time.perf_counter() - t0, path=str(target))
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(target: Path) -> bool:
+    """True when ``target`` exists and matches the checksum written beside it when it was built: a
+    truncated or replaced library is never loaded (loading a truncated one can kill the process)."""
+    try:
+        return target.is_file() and target.with_suffix(".sha256").read_text().strip() == _digest(target)
+    except OSError:
+        return False
+
+
+_WARNED: set = set()
+
+
+def _unusable(name: str, exc: OSError) -> dict:
+    """The reason a library cannot be cached (said once per directory on stderr): the caller falls back."""
+    where = str(cache_dir())
+    if where not in _WARNED:
+        _WARNED.add(where)
+        announce(f"the compile cache {where} is not usable ({exc.strerror or exc}); running without compiled "
+                 f"code (slower). Set HASCTL_CACHE to a writable directory.")
+    return dict(name=name, cache_hit=False, compile_s=0.0, reason=f"cache {where} not usable: {exc.strerror or exc}")
 
 
 #: bytes of CasADi-generated C that gcc -O2 compiles per second here (for the estimate a build announces)
@@ -104,12 +139,23 @@ def announce(message: str) -> None:
 
 
 def _install(built: Path, target: Path) -> None:
-    """Copy a built library into the cache atomically (a concurrent reader never sees half a file)."""
+    """Copy a built library into the cache atomically (a concurrent reader never sees half a file), with
+    its checksum beside it (written last: a library without a matching checksum is rebuilt) and the
+    permissions the user's umask gives a new file."""
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
-    os.close(fd)
-    shutil.copyfile(built, part)
-    os.replace(part, target)
+    for src_bytes, dest in ((built.read_bytes(), target), (None, target.with_suffix(".sha256"))):
+        data = src_bytes if src_bytes is not None else (hashlib.sha256(target.read_bytes()).hexdigest() + "\n").encode()
+        fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(part, 0o777 & ~_umask() if dest.suffix == ".so" else 0o666 & ~_umask())
+        os.replace(part, dest)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
