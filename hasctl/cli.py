@@ -11,10 +11,10 @@ import json
 import math
 import os
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
 
+from .files import check_writable, write_atomic
 from .model.parameters import SETS
 from .simulation.result import _plain
 
@@ -53,20 +53,21 @@ def _emit_json(obj) -> None:
 
 
 def _out_dir(path: str | None) -> Path | None:
+    """``--out``, checked before any work: it must be (or become) a folder a file can be written in."""
     if path is None:
         return None
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise UsageError(f"hasctl: --out: {path!r} exists and is not a directory")
+    try:
+        check_writable(p)
+    except OSError as exc:
+        raise UsageError(f"hasctl: --out: cannot write to {path!r} ({exc.strerror or exc})") from None
     return p
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    write_atomic(path, text)
 
 
 # --- commands ---------------------------------------------------------------------------------------

@@ -278,3 +278,27 @@ def test_linearize_in_engineering_units(capsys):
     k = si["state_names"].index("p_a")
     assert np.asarray(eng["A"])[k, k] == pytest.approx(np.asarray(si["A"])[k, k], rel=1e-12)   # same diagonal
     assert np.linalg.cond(np.asarray(eng["A"])) < 1e-12 * np.linalg.cond(np.asarray(si["A"]))
+
+
+@pytest.mark.parametrize("command", [["simulate", "--design", "lqr", "--duration", "0.2"], ["report", "--designs", "lqr"],
+                                     ["sweep", "--designs", "lqr", "--vary", "sprung_mass=0.9:1.1", "--samples", "1"],
+                                     ["export", "--design", "lqr"], ["reproduce-seed", "--duration", "0.2"]])
+def test_unwritable_out_is_refused_before_any_work(command, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main([*command, "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("hasctl: --out: cannot write to") and len(err.splitlines()) == 1
+
+
+def test_outputs_follow_the_umask(tmp_path, capsys):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        assert main(["simulate", "--design", "passive", "--duration", "0.2", "--out", str(tmp_path)]) == 0
+    finally:
+        os.umask(old)
+    files = [p for p in tmp_path.iterdir() if p.is_file()]
+    assert files and all(stat.S_IMODE(p.stat().st_mode) == 0o644 for p in files)

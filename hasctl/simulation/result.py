@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from ..files import write_atomic_with
 
 __all__ = ["SimulationResult"]
 
@@ -80,9 +80,6 @@ class SimulationResult:
                                                                       output_names=self.output_names)),
                                (".json", lambda p: Path(p).write_text(json.dumps(self.summary(), indent=1)))):
             target = d / f"{stem}{suffix}"
-            fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=suffix)
-            os.close(fd)
-            writer(tmp)
-            os.replace(tmp, target)
+            write_atomic_with(target, writer)
             written.append(str(target))
         return written
