@@ -59,6 +59,9 @@ def test_c_controller_reproduces_python(tmp_path, design, fault):
 def test_bench_and_cli(tmp_path, capsys):
     exe = _build(tmp_path, "lqr")
     txt = subprocess.run([str(exe), "--bench", "100000"], capture_output=True, text=True, check=True).stdout
+    for bad in ("0", "-5", "ten"):
+        run = subprocess.run([str(exe), "--bench", bad], capture_output=True, text=True)
+        assert run.returncode == 2 and "positive number of steps" in run.stderr and not run.stdout
     assert "ns per step" in txt
     assert main(["export", "--design", "lqr", "--params", "upgraded", "--out", str(tmp_path / "cli")]) == 0
     assert (tmp_path / "cli" / "lqr.h").exists()

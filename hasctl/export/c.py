@@ -104,7 +104,12 @@ int main(int argc, char **argv) {{
     double m[{max(nm, 1)}], u[{max(nu, 1)}];
     {name}_init(&s);
     if (argc == 3 && strcmp(argv[1], "--bench") == 0) {{
-        long n = atol(argv[2]);
+        char *end = NULL;
+        long n = strtol(argv[2], &end, 10);
+        if (n < 1 || end == argv[2] || *end != '\\0') {{
+            fprintf(stderr, "--bench needs a positive number of steps, not %s\\n", argv[2]);
+            return 2;
+        }}
         for (int j = 0; j < {nm}; ++j) m[j] = 0.0;
         struct timespec t0, t1;
         double acc = 0.0;
