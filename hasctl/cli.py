@@ -327,7 +327,8 @@ def _cmd_sweep(args) -> int:
                          road_seeds=tuple(int(v) for v in args.road_seeds.split(",")), samples=args.samples,
                          seed=args.seed, duration=args.duration)
     except (ValueError, argparse.ArgumentTypeError, KeyError) as exc:
-        raise UsageError(f"hasctl sweep: {str(exc).strip(chr(39)).removeprefix('sweep: ')}") from None
+        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        raise UsageError(f"hasctl sweep: {str(text).removeprefix('sweep: ')}") from None
     out = _out_dir(args.out)
     res = run_sweep(spec, out=out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                     progress=sys.stderr.isatty())

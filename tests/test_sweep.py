@@ -5,6 +5,7 @@ import csv
 import numpy as np
 import pytest
 
+import hasctl
 from hasctl import registry
 from hasctl.cli import main
 from hasctl.model.parameters import upgraded
@@ -61,14 +62,27 @@ def test_an_interrupted_sweep_resumes(tmp_path):
     assert res["skipped"] == 1 and res["ran"] == 3 and len(res["rows"]) == 4
 
 
+class _Unstable:
+    """A controller that fails on the heavier cars (a numerical failure at run time, not bad input)."""
+
+    name, dt, measurements, commands = "unstable", 1e-3, ("susp_vel",), ("valve_command",)
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, t, m):
+        return np.array([np.nan if abs(m[0]) > 0.02 and t > 0.2 else 0.0])
+
+
 def test_failed_runs_are_recorded_not_lost(tmp_path):
-    """A multiplier that makes an invalid car: the row carries the error; the sweep completes."""
-    spec = SweepSpec(designs=(LQR,), vary={"piston_clearance": [1.0, 1e4]}, duration=1.0)
+    """A run that fails numerically: the row carries the error; the sweep completes."""
+    bad_design = hasctl.Design.custom("unstable", _Unstable(), params=upgraded())
+    spec = SweepSpec(designs=(bad_design,), vary={"sprung_mass": [1.0, 1.05]}, duration=1.0)
     res = run_sweep(spec, out=tmp_path, workers=1)
-    assert res["ran"] == 2 and res["failed"] == 1
+    assert res["ran"] == 2 and res["failed"] >= 1
     bad = [r for r in res["rows"] if r["error"]]
-    assert "piston_clearance" in bad[0]["error"]
-    assert summarise(res["rows"], spec)["lqr"]["failed"] == 1
+    assert "non-finite command" in bad[0]["error"]
+    assert summarise(res["rows"], spec)["unstable"]["failed"] == res["failed"]
     page = write_report(res["rows"], spec, tmp_path)
     assert "Failed runs" in open(page).read()
 
@@ -120,3 +134,85 @@ def test_batched_cases_are_the_case_by_case_rows():
             if k.endswith("_ratio") or k in ("body_acc_rms", "susp_travel_peak"):
                 assert row[k] == pytest.approx(v, rel=1e-10), k
     assert len({round(r["body_acc_rms"], 9) for r in batched}) == 3          # three different cars and roads
+
+
+def _spec(**kw):
+    base = dict(designs=(LQR,), vary={"sprung_mass": (0.9, 1.1)}, samples=3, duration=0.3)
+    base.update(kw)
+    return SweepSpec(**base)
+
+
+def test_resume_drops_a_torn_last_line_and_reruns_its_case(tmp_path):
+    spec = _spec()
+    first = run_sweep(spec, out=tmp_path, workers=1)
+    path = tmp_path / "results.csv"
+    text = path.read_text()
+    path.write_text(text[: text.rstrip("\n").rfind("\n") + 1] + text.rstrip("\n").splitlines()[-1][:25])  # torn
+    again = run_sweep(spec, out=tmp_path, workers=1, resume=True)
+    assert again["ran"] == 1 and again["skipped"] == 2
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 and all(None not in r for r in rows)
+    assert sorted(r["case"] for r in rows) == sorted(r["case"] for r in first["rows"])
+
+
+def test_resume_with_another_spec_is_refused_and_a_failed_start_keeps_the_results(tmp_path, capsys):
+    run_sweep(_spec(), out=tmp_path, workers=1)
+    before = (tmp_path / "results.csv").read_text()
+    with pytest.raises(ValueError, match="holds a sweep with another spec .*duration"):
+        run_sweep(_spec(duration=0.4), out=tmp_path, workers=1, resume=True)
+    assert main(["sweep", "--designs", "lqr", "--vary", "sprung_mass=0.9:1.1", "--samples", "3", "--duration", "0.4",
+                 "--resume", "--out", str(tmp_path)]) == 2
+    assert "another spec" in capsys.readouterr().err
+    assert (tmp_path / "results.csv").read_text() == before
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--vary", "name=1,2"], "'name' is not a Parameters field"),
+    (["--vary", "sprung_mass=0.9:1.1", "--road-seeds", "-1"], "road seeds"),
+    (["--vary", "sprung_mass=0.9:1.1", "--speed-kmh", "1e9"], "km/h must be in"),
+    (["--vary", "piston_clearance=1:1e6"], "is not a valid car"),
+    (["--vary", "sprung_mass=0.9:1.1", "--samples", "100000000"], "samples"),
+])
+def test_deterministic_bad_sweep_input_exits_2_before_running(argv, message, tmp_path, capsys):
+    assert main(["sweep", "--designs", "lqr", *argv, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "results.csv").exists()
+
+
+def test_workers_end_with_a_killed_sweep(tmp_path):
+    """SIGKILL of the sweep's process (what a batch scheduler may send): its workers end too."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    marker = f"hasctl-sweep-test-{os.getpid()}"
+    env = dict(os.environ, HASCTL_SWEEP_TEST=marker)
+    cmd = [sys.executable, "-m", "hasctl.cli", "sweep", "--designs", "mpc", "--vary", "sprung_mass=0.9:1.1",
+           "--samples", "400", "--duration", "5", "--workers", "2", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def workers():
+        found = []
+        for pid in os.listdir("/proc"):
+            if pid.isdigit() and int(pid) != proc.pid:
+                try:
+                    if marker.encode() in open(f"/proc/{pid}/environ", "rb").read():
+                        found.append(int(pid))
+                except OSError:
+                    pass
+        return found
+
+    deadline = time.time() + 60
+    while len(workers()) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert len(workers()) >= 2, "the sweep started no workers"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 10
+    while workers() and time.time() < deadline:
+        time.sleep(0.2)
+    assert not workers()

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
 import os
 import time
@@ -43,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import write_atomic
 from ..synthesis.design import Design, picklable
 from .acceptance import ACCEPTANCE
 from .evaluate import evaluate
@@ -89,7 +91,7 @@ class SweepSpec:
         if self.acceptance not in ACCEPTANCE:
             raise ValueError(f"sweep: unknown acceptance criterion {self.acceptance!r}; "
                              f"criteria: {', '.join(ACCEPTANCE)}")
-        fields = {f.name for f in dataclasses.fields(Parameters)}
+        fields = {f.name for f in dataclasses.fields(Parameters) if f.type in ("float", float)}
         for k, v in self.vary.items():
             if k not in fields:
                 raise ValueError(f"sweep: {k!r} is not a Parameters field (e.g. sprung_mass, oil_bulk_modulus, "
@@ -100,12 +102,41 @@ class SweepSpec:
         for c in self.road_classes:
             if c not in "ABCDEFGH" or len(c) != 1:
                 raise ValueError(f"sweep: road class {c!r} is not one of A..H")
-        if not all(math.isfinite(s) and s > 0 for s in self.speeds_kmh):
-            raise ValueError(f"sweep: speeds {self.speeds_kmh!r} must be positive")
-        if not (isinstance(self.samples, int) and self.samples >= 1):
-            raise ValueError(f"sweep: samples {self.samples!r} must be a positive integer")
+        if not all(math.isfinite(s) and 0 < s <= MAX_SPEED_KMH for s in self.speeds_kmh):
+            raise ValueError(f"sweep: speeds {self.speeds_kmh!r} km/h must be in (0, {MAX_SPEED_KMH:g}]")
+        if not all(isinstance(r, (int, np.integer)) and r >= 0 for r in self.road_seeds):
+            raise ValueError(f"sweep: road seeds {self.road_seeds!r} must be non-negative integers")
+        if not (isinstance(self.samples, int) and 1 <= self.samples <= MAX_CASES):
+            raise ValueError(f"sweep: samples {self.samples!r} must be an integer in 1..{MAX_CASES}")
+        grid = math.prod(len(list(v)) for v in self.vary.values()) * len(self.road_classes) * \
+            len(self.speeds_kmh) * len(self.road_seeds) * len(self.designs)
+        if not self.monte_carlo and grid > MAX_CASES:
+            raise ValueError(f"sweep: the grid has {grid} cases, more than {MAX_CASES}")
+        for d in self.designs:            # every corner of the ranges must be a valid car (checked before any run)
+            if isinstance(d, Design):
+                for k, v in self.vary.items():
+                    for x in (v if not (isinstance(v, tuple) and len(v) == 2) else (min(v), max(v))):
+                        try:
+                            perturbed(d.params, {k: x})
+                        except ValueError as exc:
+                            raise ValueError(f"sweep: {k} x{x:g} is not a valid car for {d.name!r}: "
+                                             f"{str(exc).splitlines()[0]}") from None
         if not (math.isfinite(self.duration) and 0 < self.duration <= 600):
             raise ValueError(f"sweep: duration {self.duration!r} s must be in (0, 600]")
+
+    def describe(self) -> dict:
+        """What defines the sweep's cases and runs (the designs by name), as JSON-ready values."""
+        return {"designs": [d.name for d in self.designs], "vary": {k: list(v) if not isinstance(v, tuple) else
+                                                                     list(v) for k, v in self.vary.items()},
+                "monte_carlo": self.monte_carlo, "road_classes": list(self.road_classes),
+                "speeds_kmh": list(self.speeds_kmh), "road_seeds": [int(r) for r in self.road_seeds],
+                "samples": self.samples, "seed": self.seed, "duration": self.duration, "acceptance": self.acceptance}
+
+    def fingerprint(self) -> str:
+        """A hash of :meth:`describe` (``spec.json`` in the output folder): a resume must match it."""
+        import hashlib
+
+        return hashlib.sha256(json.dumps(self.describe(), sort_keys=True).encode()).hexdigest()[:16]
 
     @property
     def limits(self) -> dict[str, float]:
@@ -190,9 +221,27 @@ class _Named:
 _WORKER: dict = {}
 
 
-def _init_worker(designs) -> None:
+def _init_worker(designs, parent: int | None = None) -> None:
+    _die_with_parent(parent)
     _WORKER.clear()
     _WORKER.update({d.name: d for d in designs})
+
+
+def _die_with_parent(parent: int | None = None) -> None:
+    """Ask Linux to end this worker when the sweep's process ends, however it ends (even SIGKILL), so
+    that no worker is left behind as an orphan (elsewhere a no-op); a worker whose sweep ended while it
+    was starting (before it could ask) ends at once."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)     # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
 
 
 def run_case(case: dict, spec: SweepSpec, designs=None) -> dict:
@@ -237,6 +286,10 @@ def _run_case(case: dict, spec: SweepSpec, pool: dict) -> dict:
     row["wall_s"] = time.perf_counter() - t0
     return row
 
+
+#: the most cases a sweep may have, and the fastest vehicle speed it takes [km/h]
+MAX_CASES = 1_000_000
+MAX_SPEED_KMH = 300.0
 
 #: cases of one LTI design a worker runs as one batch (:func:`hasctl.simulate_many`)
 BATCH = 8
@@ -299,10 +352,18 @@ def _columns(spec: SweepSpec) -> list[str]:
 
 
 def _read_done(path: Path) -> dict:
+    """The finished rows of a results file; a torn last line (a sweep killed while writing it) is cut
+    off the file, so that its case runs again and the next row starts on a line of its own."""
     if not path.exists():
         return {}
-    with path.open() as f:
-        return {r["case"]: r for r in csv.DictReader(f)}
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        keep = data.rfind(b"\n") + 1
+        with path.open("r+b") as f:
+            f.truncate(keep)
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        return {r["case"]: r for r in reader if None not in r and None not in r.values()}
 
 
 def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: str | None = None,
@@ -317,10 +378,15 @@ def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: st
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.csv"
+    fingerprint = spec.fingerprint()
+    stamp = out / "spec.json"
+    if resume and path.exists():
+        old = json.loads(stamp.read_text()) if stamp.exists() else {}
+        if old.get("fingerprint") != fingerprint:
+            raise ValueError(f"sweep: {out} holds a sweep with another spec ({_spec_difference(old, spec)}); "
+                             f"resume it with the same options, or give another --out")
     todo = cases(spec)
     done = _read_done(path) if resume else {}
-    if not resume and path.exists():
-        path.unlink()
     pending = [c for c in todo if c["case"] not in done]
     cols = _columns(spec)
     t0 = time.perf_counter()
@@ -330,25 +396,39 @@ def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: st
         from tqdm import tqdm
 
         bar = tqdm(total=len(pending), desc="sweep", unit="run", leave=False)
-    write_header = not path.exists()
-    with path.open("a", newline="") as f:
+    state = {"f": None, "w": None}
+
+    def _open():
+        """The results file, opened at the first finished run: a sweep that fails to start leaves the
+        previous results as they were."""
+        fresh = not (resume and path.exists())
+        f = path.open("w" if fresh else "a", newline="")
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
-        if write_header:
+        if fresh:
             w.writeheader()
+        write_atomic(stamp, json.dumps({"fingerprint": fingerprint, "spec": spec.describe()}, indent=1))
+        state.update(f=f, w=w)
 
-        def record(row):
-            w.writerow(row)
-            f.flush()
-            new.append(row)
-            if bar is not None:
-                bar.update(1)
+    def record(row):
+        if state["f"] is None:
+            _open()
+        state["w"].writerow(row)
+        state["f"].flush()
+        new.append(row)
+        if bar is not None:
+            bar.update(1)
 
+    try:
         if dask_client is not None or scheduler is not None:
             client = dask_client
             if client is None:
                 from distributed import Client
 
-                client = Client(scheduler)
+                try:
+                    client = Client(scheduler, timeout="10s")
+                except (OSError, TimeoutError) as exc:
+                    raise ValueError(f"sweep: cannot reach the Dask scheduler at {scheduler} "
+                                     f"({str(exc).splitlines()[0][:120]})") from None
             from distributed import as_completed
 
             shared = client.scatter(list(spec.designs), broadcast=True)
@@ -379,17 +459,38 @@ def run_sweep(spec: SweepSpec, *, out, workers: int | None = None, scheduler: st
                 import concurrent.futures as cf
                 import multiprocessing as mp
 
+                import signal
+
                 with cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
-                                            initializer=_init_worker, initargs=(spec.designs,)) as pool:
-                    for fut in cf.as_completed([pool.submit(run_cases, g, spec) for g in groups]):
-                        for row in fut.result():
-                            record(row)
+                                            initializer=_init_worker, initargs=(spec.designs, os.getpid())) as pool:
+                    def _stop(signum, frame):          # SIGTERM (timeout, a batch scheduler): end the workers too
+                        for proc in list(getattr(pool, "_processes", {}).values()):
+                            proc.terminate()
+                        raise SystemExit(128 + signum)
+
+                    previous = signal.signal(signal.SIGTERM, _stop)
+                    try:
+                        for fut in cf.as_completed([pool.submit(run_cases, g, spec) for g in groups]):
+                            for row in fut.result():
+                                record(row)
+                    finally:
+                        signal.signal(signal.SIGTERM, previous)
+    finally:
+        if state["f"] is not None:
+            state["f"].close()
     if bar is not None:
         bar.close()
     rows = list(_read_done(path).values())
     _write_npz(out / "results.npz", rows, cols)
     return {"rows": rows, "path": str(path), "ran": len(new), "skipped": len(todo) - len(pending),
             "failed": sum(1 for r in new if r.get("error")), "wall_s": time.perf_counter() - t0}
+
+
+def _spec_difference(old: dict, spec: SweepSpec) -> str:
+    """Which options differ between a stored spec and ``spec`` (for the refusal to resume)."""
+    prev, now = old.get("spec") or {}, spec.describe()
+    diff = [k for k in now if prev.get(k) != now[k]]
+    return "differs in " + ", ".join(diff) if diff and prev else "no spec.json recorded"
 
 
 def _write_npz(path: Path, rows: list[dict], cols: list[str]) -> None:
