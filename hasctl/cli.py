@@ -52,6 +52,10 @@ def _emit_json(obj) -> None:
     sys.stdout.write(json.dumps(_plain(obj), indent=None, sort_keys=False) + "\n")
 
 
+#: the coarsest control interval simulate takes [s]: a tenth of the ~10 Hz wheel-hop period
+MAX_DT = 0.01
+
+
 def _out_dir(path: str | None) -> Path | None:
     """``--out``, checked before any work: it must be (or become) a folder a file can be written in."""
     if path is None:
@@ -212,6 +216,9 @@ def _cmd_simulate(args) -> int:
     from .model.parameters import named
     from .model.roads import parse_road
 
+    if args.dt > MAX_DT:
+        raise UsageError(f"hasctl simulate: --dt {args.dt:g} s is too coarse: the control interval must resolve the "
+                         f"wheel-hop mode near 10 Hz, at most {MAX_DT:g} s")
     out_dir = _out_dir(args.out)
     if args.delay > args.duration:                  # the delay line would outgrow the run (and memory)
         raise UsageError(f"hasctl simulate: --delay {args.delay:g} s is longer than --duration {args.duration:g} s")

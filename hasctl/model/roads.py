@@ -114,6 +114,8 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
             waviness: float = 2.0) -> Road:
     """ISO 8608 random road of class A-H at ``speed`` [m/s] for ``duration`` [s], seeded."""
     gd0 = _gd0(road_class)
+    if not (isinstance(waviness, (int, float)) and math.isfinite(waviness) and 0.5 <= waviness <= 4.0):
+        raise ValueError(f"iso8608: waviness {waviness!r} must be in [0.5, 4] (ISO 8608: w = 2)")
     n = _check(speed, duration, dt) + 1
     nfft = n - 1                       # periodic record; the last sample closes the period
     length = nfft * dt * speed         # road length of the record [m]
@@ -124,6 +126,7 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
         ns = f / speed                 # spatial frequencies [cycles/m]
     band = (ns >= BAND[0]) & (ns <= BAND[1])
     dn = 1.0 / length
+    _check_band(speed=speed, duration=duration, dt=dt, dn=dn)
     gd = np.zeros_like(ns)
     gd[band] = gd0 * (ns[band] / N0) ** (-waviness)
     amp = np.sqrt(2.0 * gd * dn)
@@ -133,6 +136,24 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
     h = np.append(h, h[0])
     return _from_height(h, dt, speed, f"iso8608:{road_class.upper()}", road_class=road_class.upper(),
                         gd0=gd0, seed=seed, lines=int(band.sum()))
+
+
+#: the least share of the ISO band a random road's grid must cover (the road velocity's variance is spread
+#: evenly over the band's spatial frequencies for w = 2)
+MIN_BAND_COVER = 0.5
+
+
+def _check_band(*, speed, duration, dt, dn) -> None:
+    """A random road on a grid that cannot hold most of the ISO band (too coarse a ``dt`` or too fast a
+    speed: its highest spatial frequency 1 / (2 V dt) is low; too short a record: its lowest, 1 / L, is
+    high) would be nearly flat without saying so: refused with the numbers."""
+    top = min(BAND[1], 0.5 / (dt * speed))
+    bottom = max(BAND[0], dn)
+    cover = max(0.0, top - bottom) / (BAND[1] - BAND[0])
+    if cover < MIN_BAND_COVER:
+        raise ValueError(f"iso8608: at {speed:g} m/s with dt = {dt:g} s over {duration:g} s the road holds only "
+                         f"{100 * cover:.0f} % of the ISO band {BAND[0]:g}-{BAND[1]:g} cycles/m (from {bottom:.3g} to "
+                         f"{top:.3g}): give a finer dt, a lower speed or a longer duration")
 
 
 def _cosine(t: np.ndarray, start: float, length_s: float) -> np.ndarray:

@@ -56,6 +56,9 @@ from ..model.roads import Road
 __all__ = ["simulate", "plant_step", "PlantStepper", "ENGINES"]
 
 ENGINES = ("auto", "fused", "compiled", "python", "reference")
+#: the longest delay line (samples x measurements) the fused loop carries in its state; beyond it "auto"
+#: runs the Python loop, whose cost does not grow with the delay
+MAX_FUSED_DELAY = 64
 CHUNK = 1000
 #: ROS2 steps per control interval; one Jacobian per interval (measured: metrics within 0.15 % of
 #: CVODES at rtol 1e-10 on an ISO 8608 class C road at 60 km/h with a saturating LQR)
@@ -284,6 +287,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if engine == "auto":
         engine = "fused" if (lin is None or isinstance(lin, LinearController)) else \
             "compiled" if native_loop is not None else "python"
+        if engine == "fused" and d * len(getattr(lin, "measurements", ())) > MAX_FUSED_DELAY:
+            engine = "python"               # a long delay line in the fused loop's state costs more than it saves
     if engine == "fused" and not (lin is None or isinstance(lin, LinearController)):
         raise ValueError(f"the fused engine needs a LinearController, not {type(controller).__name__}")
     if engine == "compiled" and native_loop is None:

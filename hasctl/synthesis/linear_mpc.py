@@ -58,9 +58,8 @@ class LinearMPC:
         q = self.problem
         self.every, self.measurements, self.commands = q.every, q.measurements, q.commands
         H, A = q.qp_constants["h"], q.qp_constants["a"]
-        opts = {"printLevel": "none", "error_on_fail": False} if s.solver == "qpoases" else {"error_on_fail": False}
-        with quiet_stdout():       # qpOASES prints its banner on stdout, which --json must keep clean
-            self._solver = ca.conic("mpc_qp", s.solver, {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, opts)
+        self._qp_sparsity = {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}
+        self._new_solver()
         # the constant matrices as CasADi DMs once: converting numpy arrays on every call cost about
         # 0.8 ms, more than the solve (benchmarks/mpc_speed.py)
         self._Hdm, self._Adm = ca.DM(H), ca.DM(A)
@@ -79,8 +78,19 @@ class LinearMPC:
         return bryson_lqr(self.plant, dt=self.settings.ts, limits=self.limits, command_limit=self.command_limit,
                           name=f"{self.name} (unconstrained: LQR at {self.settings.ts * 1e3:g} ms)")
 
+    def _new_solver(self) -> None:
+        """A fresh QP solver: qpOASES keeps its working set between calls, so a run that reused the last
+        run's solver would differ from a first run in the last digits (``reset`` makes runs repeatable)."""
+        s = self.settings
+        opts = {"printLevel": "none", "error_on_fail": False} if s.solver == "qpoases" else {"error_on_fail": False}
+        with quiet_stdout():       # qpOASES prints its banner on stdout, which --json must keep clean
+            self._solver = ca.conic("mpc_qp", s.solver, self._qp_sparsity, opts)
+
     # --- protocol ------------------------------------------------------------------------------
     def reset(self) -> None:
+        if getattr(self, "_used", False):
+            self._new_solver()
+        self._used = False
         self._k = 0
         self._u = np.zeros(1)
         self._z0 = None
@@ -109,6 +119,7 @@ class LinearMPC:
         args = {"h": self._Hdm, "g": g, "a": self._Adm, "lba": lba, "uba": uba, "lbx": q["lbx"], "ubx": q["ubx"]}
         if self._z0 is not None:
             args["x0"] = self._z0
+        self._used = True
         t0 = time.perf_counter()
         if self.info.get("solves", 0) == 0:
             with quiet_stdout():
