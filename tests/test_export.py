@@ -124,3 +124,40 @@ def test_nmpc_export_is_a_clear_error(tmp_path, capsys):
     assert main(["export", "--design", "nmpc", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "cannot be exported" in err
+
+
+@pytest.mark.parametrize("design, bad", [("lqr", np.nan), ("lqg", np.inf), ("hinf-ls", np.nan), ("skyhook", -np.inf)])
+def test_a_failed_sensor_latches_the_safe_state_in_python_and_c(tmp_path, design, bad):
+    """A NaN or infinite measurement (a failed sensor): the safe command from that sample on, in the
+    Python controller and in its C export alike; never a NaN command, the state kept finite."""
+    d = registry.design(design, upgraded())
+    plant, ctrl = d.build_plant(), d.controller
+    road = iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)
+    M = _measurements(simulate(plant, ctrl, road), ctrl.measurements)
+    k = 400
+    M[k, 0] = bad                          # one bad sample of the first sensor, good ones after it
+    ctrl.reset()
+    u_py = np.array([ctrl.step(float(t), m)[0] for t, m in zip(road.t[:-1], M)])
+    assert np.all(np.isfinite(u_py)) and np.all(u_py[k:] == ctrl.safe_command) and np.any(u_py[:k] != 0.0)
+    assert ctrl.info["tripped_at"] == pytest.approx(road.t[k]) and ctrl.info["trip_cause"] == "non-finite measurement"
+    exe = _build(tmp_path, design)
+    out = subprocess.run([str(exe)], input=M.astype("<f8").tobytes(), capture_output=True, check=True).stdout
+    u_c = np.frombuffer(out, dtype="<f8")
+    assert np.all(np.isfinite(u_c)) and np.max(np.abs(u_c - u_py)) <= 1e-9
+
+
+def test_a_failed_sensor_latches_the_mpc_safe_state_in_python_and_c(tmp_path):
+    R, _, _, mpc = _mpc_records("mpc", scenario_road("bump8-30"))
+    d = registry.design("mpc", upgraded())
+    ctrl = d.controller
+    nm = len(ctrl.measurements)
+    k = 300
+    R[k, ctrl.measurements.index("p_supply")] = np.nan        # a failed supply transducer
+    ctrl.reset()
+    t = np.arange(len(R)) * mpc.dt
+    u_py = np.array([ctrl.step(float(tk), r[:nm])[0] for tk, r in zip(t, R)])
+    assert np.all(np.isfinite(u_py)) and np.all(u_py[k:] == ctrl.safe_command)
+    exe = _build_mpc(tmp_path, "mpc")
+    run = subprocess.run([str(exe)], input=R.astype("<f8").tobytes(), capture_output=True, check=True)
+    u_c = np.frombuffer(run.stdout, dtype="<f8")
+    assert np.all(np.isfinite(u_c)) and np.max(np.abs(u_c - u_py)) <= 1e-7

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["c_array", "monitor_c"]
+__all__ = ["c_array", "monitor_c", "nonfinite_c"]
 
 
 def c_array(name: str, M, *, inf: str | None = None) -> str:
@@ -21,6 +21,12 @@ def c_array(name: str, M, *, inf: str | None = None) -> str:
 
     body = ",\n    ".join(", ".join(num(v) for v in flat[i:i + 4]) for i in range(0, flat.size, 4))
     return f"static const double {name}[{flat.size}] = {{\n    {body}\n}};\n"
+
+
+def nonfinite_c(nm: int) -> str:
+    """C that latches the safe state when any of the ``nm`` measurements ``m`` is NaN or infinite (a
+    failed sensor): ``x - x`` is 0 for every finite x and NaN otherwise (no libm needed)."""
+    return (f"    for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) {{ s->tripped = 1; s->failed = 1; }}\n")
 
 
 def monitor_c(mon) -> tuple[str, str]:

@@ -127,7 +127,7 @@ static const char *const {N}_MEASUREMENTS[{nm}] = {{{", ".join(f'"{m}"' for m in
 typedef struct {{
     long k, fallbacks;
     double u, kkt;
-    int below, tripped, exitflag;
+    int below, tripped, exitflag, failed;
     DAQPProblem qp;
     DAQPWorkspace work;
     DAQPSettings settings;
@@ -202,6 +202,16 @@ void {name}_free({name}_state *s) {{
 }}
 
 int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_NV], double u[{N}_NU]) {{
+    {{  /* a NaN or infinite measurement is a failed sensor: the safe command, no move (the law never sees it) */
+        int bad = 0;
+        for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) bad = 1;
+        if (bad) {{
+            s->tripped = 1;
+            s->failed = 1;
+            u[0] = {"MON_SAFE" if mon is not None else "0.0"};
+            return 1;
+        }}
+    }}
 {mon_code}    if (s->k % {N}_EVERY == 0) {{
         double fallback = 1.0, u_lqr = 0.0;
         s->arg[0] = m;

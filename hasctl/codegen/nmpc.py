@@ -72,7 +72,7 @@ def nmpc_sources(ctrl, *, name: str) -> MPCSources:
 typedef struct {{
     long k, fallbacks;
     double u, kkt;
-    int below, tripped, has_plan, exitflag;
+    int below, tripped, has_plan, exitflag, failed;
     double plan_u[{N}], plan_z[{n * (N + 1)}], z0[{n}], ug[{N}], zg[{n * (N + 1)}];
     double H[{nz * nz}], g[{nz}], A[{na * nz}], At[{na * nz}], uba[{na}], lbx[{nz}], ubx[{nz}];
     double Z[{n * (N + 1) * N}], q[{n * (N + 1)}], bu[{nz + na}], bl[{nz + na}], x[{nz}], lam[{nz + na}];
@@ -108,6 +108,16 @@ int {name}_init({name}_state *s) {{
 void {name}_free({name}_state *s) {{ (void)s; }}
 
 int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_NV], double u[{S}_NU]) {{
+    {{  /* a NaN or infinite measurement is a failed sensor: the safe command, no move (the law never sees it) */
+        int bad = 0;
+        for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) bad = 1;
+        if (bad) {{
+            s->tripped = 1;
+            s->failed = 1;
+            u[0] = {"MON_SAFE" if mon is not None else "0.0"};
+            return 1;
+        }}
+    }}
 {mon_code}    if (s->k % {S}_EVERY == 0) {{
         int i, j;
         double has = s->has_plan, solved, ok;

@@ -22,7 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 
 
-from ..codegen.carrays import c_array as _arr, monitor_c as _monitor_c
+from ..codegen.carrays import c_array as _arr, monitor_c as _monitor_c, nonfinite_c
 from ..synthesis.controllers import LinearController
 
 __all__ = ["export_c"]
@@ -51,9 +51,10 @@ def export_c(ctrl: LinearController, *, out, name: str | None = None) -> list[st
 #define {N}_NU {nu}
 #define {N}_DT {ctrl.dt!r}
 static const char *const {N}_MEASUREMENTS[{nm}] = {{{", ".join(f'"{m}"' for m in ctrl.measurements)}}};
-typedef struct {{ double xi[{max(nk, 1)}]; int below; int tripped; }} {name}_state;
+typedef struct {{ double xi[{max(nk, 1)}]; int below; int tripped; int failed; }} {name}_state;
 void {name}_init({name}_state *s);
-/* one sample: measurements m -> commands u; returns 1 once the supply monitor has tripped */
+/* one sample: measurements m -> commands u; returns 1 once the supply monitor has tripped or a measurement
+   was NaN or infinite (a failed sensor: the safe command from then on, the state kept finite) */
 int {name}_step({name}_state *s, const double m[{N}_NM], double u[{N}_NU]);
 #endif
 """
@@ -67,10 +68,15 @@ void {name}_init({name}_state *s) {{
     for (int i = 0; i < {max(nk, 1)}; ++i) s->xi[i] = 0.0;
     s->below = 0;
     s->tripped = 0;
+    s->failed = 0;
 }}
 
 int {name}_step({name}_state *s, const double m[{N}_NM], double u[{N}_NU]) {{
     double dm[{max(nm, 1)}], du[{max(nu, 1)}], xn[{max(nk, 1)}];
+{nonfinite_c(nm)}    if (s->failed) {{
+        for (int i = 0; i < {nu}; ++i) u[i] = {"MON_SAFE" if mon is not None else "U0[i]"};
+        return 1;
+    }}
     for (int j = 0; j < {nm}; ++j) dm[j] = m[j] - M0[j];
     for (int i = 0; i < {nu}; ++i) {{
         double v = U0[i];

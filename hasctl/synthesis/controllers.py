@@ -43,7 +43,10 @@ class SupplyLatch:
         self.below, self.tripped_at = 0, None
 
     def update(self, t: float, pressure: float) -> bool:
-        """Count this sample; True once tripped (and from then on)."""
+        """Count this sample; True once tripped (and from then on).  A non-finite pressure trips at once
+        (a failed transducer says nothing about the supply)."""
+        if self.tripped_at is None and not np.isfinite(pressure):
+            self.tripped_at = float(t)
         if self.tripped_at is None:
             self.below = self.below + 1 if pressure < self.threshold else 0
             if self.below >= self.confirm:
@@ -138,19 +141,35 @@ class LinearController:
 
     def reset(self) -> None:
         self._xi = np.zeros(self.nstates)
+        self._failed = False
+        self.info.pop("trip_cause", None)
         self._latch = SupplyLatch(self.monitor[1], self.monitor[2]) if self.monitor is not None else None
         if self.monitor is not None:
             self.info["tripped_at"] = None
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         m = np.asarray(m, float)
+        if self._failed or not np.isfinite(m).all():
+            # a NaN or infinite measurement is a failed sensor: the safe command from now on, the state
+            # kept as it was (never NaN); the C export does the same
+            if not self._failed:
+                self._failed = True
+                self.info["tripped_at"] = float(t)
+                self.info["trip_cause"] = "non-finite measurement"
+            return np.full(len(self.commands), self.safe_command)
         dm = m - self.m0
         u = np.clip(self.u0 + self.C @ self._xi + self.D @ dm, self.lower, self.upper)
         self._xi = self.A @ self._xi + self.B @ dm + self.E @ (u - self.u0)
         if self._latch is not None and self._latch.update(t, m[self.monitor[0]]):
             self.info["tripped_at"] = self._latch.tripped_at
+            self.info.setdefault("trip_cause", "supply pressure low")
             return np.full_like(u, self.monitor[3])
         return u
+
+    @property
+    def safe_command(self) -> float:
+        """The command of the safe state (the monitor's, else the operating point's)."""
+        return float(self.monitor[3]) if self.monitor is not None else float(np.ravel(self.u0)[0])
 
 
 @dataclass

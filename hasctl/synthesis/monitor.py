@@ -87,9 +87,11 @@ class SupplyMonitor:
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         m = np.asarray(m, float)
-        tripped = self._latch.update(t, m[self._ip])
+        tripped = self._latch.update(t, m[self._ip] if np.isfinite(m).all() else np.nan)   # any failed sensor
         self.info["tripped_at"] = self._latch.tripped_at
         inner_m = m[:-1] if self._extra else m
+        if tripped and not np.isfinite(inner_m).all():
+            return np.full(len(self.commands), self.safe_command)      # a NaN never reaches the inner law
         u = np.asarray(self.inner.step(t, inner_m), float)   # keeps the inner state consistent
         return np.full_like(u, self.safe_command) if tripped else u
 
