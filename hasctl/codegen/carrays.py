@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["c_array", "monitor_c", "nonfinite_c"]
+__all__ = ["c_array", "failed_sensor_c", "monitor_c", "nonfinite_c"]
 
 
 def c_array(name: str, M, *, inf: str | None = None) -> str:
@@ -27,6 +27,22 @@ def nonfinite_c(nm: int) -> str:
     """C that latches the safe state when any of the ``nm`` measurements ``m`` is NaN or infinite (a
     failed sensor): ``x - x`` is 0 for every finite x and NaN otherwise (no libm needed)."""
     return (f"    for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) {{ s->tripped = 1; s->failed = 1; }}\n")
+
+
+def failed_sensor_c(nm: int, safe: str) -> str:
+    """C for an MPC's step: a NaN or infinite measurement (a failed sensor) latches the safe state and
+    returns the ``safe`` command at once, without a move (the Python wrapper never passes it to the law)."""
+    return f"""    {{  /* a NaN or infinite measurement is a failed sensor: the safe command, no move */
+        int bad = 0;
+        for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) bad = 1;
+        if (bad) {{
+            s->tripped = 1;
+            s->failed = 1;
+            u[0] = {safe};
+            return 1;
+        }}
+    }}
+"""
 
 
 def monitor_c(mon) -> tuple[str, str]:

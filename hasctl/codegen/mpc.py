@@ -27,7 +27,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .carrays import c_array as _arr, monitor_c as _monitor_c
+from .carrays import c_array as _arr, failed_sensor_c, monitor_c as _monitor_c
 
 __all__ = ["PRIMAL_TOL", "MPCSources", "daqp_build_flags", "mpc_sources"]
 
@@ -39,6 +39,16 @@ def daqp_build_flags() -> list[str]:
     """gcc flags that find DAQP's header and the library shipped in the casadi package."""
     root = Path(os.path.dirname(ca.__file__))
     return [f"-I{root / 'include'}", f"-L{root}", "-ldaqp", f"-Wl,-rpath,{root}", "-lm"]
+
+
+def generate_pair(qpname: str, prep: ca.Function, post: ca.Function) -> tuple[str, str]:
+    """CasADi's C for ``prep`` and ``post`` in one file ``qpname.c`` with its header: ``(source, header)``."""
+    cg = ca.CodeGenerator(f"{qpname}.c", {"with_header": True, "casadi_int": "long int"})
+    cg.add(prep)
+    cg.add(post)
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + os.sep)
+        return (Path(tmp) / f"{qpname}.c").read_text(), (Path(tmp) / f"{qpname}.h").read_text()
 
 
 def _generated_work(src: str, names) -> dict:
@@ -85,12 +95,7 @@ def mpc_sources(ctrl, *, name: str) -> MPCSources:
         raise ValueError(f"export name {name!r} is not a C identifier")
     prep, post = mpc.problem.qp_functions()
     qpname = f"{name}_qp"
-    cg = ca.CodeGenerator(f"{qpname}.c", {"with_header": True, "casadi_int": "long int"})
-    cg.add(prep)
-    cg.add(post)
-    with tempfile.TemporaryDirectory() as tmp:
-        cg.generate(tmp + os.sep)
-        qp_c, qp_h = (Path(tmp) / f"{qpname}.c").read_text(), (Path(tmp) / f"{qpname}.h").read_text()
+    qp_c, qp_h = generate_pair(qpname, prep, post)
     const = mpc.problem.qp_constants
     H, A, lbx, ubx = const["h"], const["a"], const["lbx"], const["ubx"]
     nz, na = H.shape[0], A.shape[0]
@@ -202,17 +207,7 @@ void {name}_free({name}_state *s) {{
 }}
 
 int {name}_step({name}_state *s, const double m[{N}_NM], const double road[{N}_NV], double u[{N}_NU]) {{
-    {{  /* a NaN or infinite measurement is a failed sensor: the safe command, no move (the law never sees it) */
-        int bad = 0;
-        for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) bad = 1;
-        if (bad) {{
-            s->tripped = 1;
-            s->failed = 1;
-            u[0] = {"MON_SAFE" if mon is not None else "0.0"};
-            return 1;
-        }}
-    }}
-{mon_code}    if (s->k % {N}_EVERY == 0) {{
+{failed_sensor_c(nm, "MON_SAFE" if mon is not None else "0.0")}{mon_code}    if (s->k % {N}_EVERY == 0) {{
         double fallback = 1.0, u_lqr = 0.0;
         s->arg[0] = m;
         s->arg[1] = road;

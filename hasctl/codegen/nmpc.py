@@ -12,14 +12,10 @@ samples, fallbacks counted in ``s->fallbacks``, the supply monitor.
 
 from __future__ import annotations
 
-import os
-import tempfile
-from pathlib import Path
 
-import casadi as ca
 
-from .carrays import monitor_c as _monitor_c
-from .mpc import PRIMAL_TOL, MPCSources, _generated_work
+from .carrays import failed_sensor_c, monitor_c as _monitor_c
+from .mpc import PRIMAL_TOL, MPCSources, _generated_work, generate_pair
 
 __all__ = ["nmpc_sources"]
 
@@ -41,12 +37,7 @@ def nmpc_sources(ctrl, *, name: str) -> MPCSources:
     rti = mpc._rti
     prep, post = rti.step_functions(nm=nm, xref=mpc._xref, sx=mpc._sx, idx=mpc._idx, K=mpc._K, name=name)
     qpname = f"{name}_qp"
-    cg = ca.CodeGenerator(f"{qpname}.c", {"with_header": True, "casadi_int": "long int"})
-    cg.add(prep)
-    cg.add(post)
-    with tempfile.TemporaryDirectory() as tmp:
-        cg.generate(tmp + os.sep)
-        qp_c, qp_h = (Path(tmp) / f"{qpname}.c").read_text(), (Path(tmp) / f"{qpname}.h").read_text()
+    qp_c, qp_h = generate_pair(qpname, prep, post)
     work = _generated_work(qp_c, (prep.name(), post.name()))
     N, n = rti.N, rti.n
     nz, na = 2 * N - 1, 2 * (N - 1)
@@ -108,17 +99,7 @@ int {name}_init({name}_state *s) {{
 void {name}_free({name}_state *s) {{ (void)s; }}
 
 int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_NV], double u[{S}_NU]) {{
-    {{  /* a NaN or infinite measurement is a failed sensor: the safe command, no move (the law never sees it) */
-        int bad = 0;
-        for (int j = 0; j < {nm}; ++j) if (m[j] - m[j] != 0.0) bad = 1;
-        if (bad) {{
-            s->tripped = 1;
-            s->failed = 1;
-            u[0] = {"MON_SAFE" if mon is not None else "0.0"};
-            return 1;
-        }}
-    }}
-{mon_code}    if (s->k % {S}_EVERY == 0) {{
+{failed_sensor_c(nm, "MON_SAFE" if mon is not None else "0.0")}{mon_code}    if (s->k % {S}_EVERY == 0) {{
         int i, j;
         double has = s->has_plan, solved, ok;
         DAQPProblem qp;
