@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SimulationError"]
+__all__ = ["SimulationError", "ArgumentError"]
+
+
+class ArgumentError(ValueError, TypeError):
+    """An argument of the wrong kind or value, named in the message (a ValueError, and a TypeError for
+    code that catches that for a wrong type)."""
 
 
 class SimulationError(RuntimeError):

@@ -48,3 +48,31 @@ def test_the_python_mpc_is_repeatable_run_after_run():
     a = hasctl.simulate(m.build_plant(), m.controller, road, engine="python")
     b = hasctl.simulate(m.build_plant(), m.controller, road, engine="python")
     assert np.array_equal(a.u, b.u)
+
+
+def _api_calls():
+    from hasctl.roads import bump
+
+    P = upgraded()
+    d = registry.design("lqr", P)
+    road = iso8608("C", speed=10.0, duration=0.2, seed=0)
+    plant = d.build_plant()
+    return {
+        "seed": lambda: iso8608("C", speed=10, duration=1, seed=1.5),
+        "height": lambda: bump("a", speed=10, duration=1),
+        "road": lambda: hasctl.simulate(plant, d.controller, "iso8608:C"),
+        "plant": lambda: hasctl.simulate(None, d.controller, road),
+        "controller": lambda: hasctl.simulate(plant, "lqr", road),
+        "noise": lambda: hasctl.simulate(plant, d.controller, road, noise=[1]),
+        "seed ": lambda: hasctl.simulate(plant, d.controller, road, seed="a"),
+        "delay": lambda: hasctl.simulate(plant, d.controller, road, delay="a"),
+        "op": lambda: plant.linearize("op"),
+        "record": lambda: hasctl.simulate(plant, d.controller, road, record=2.5),
+    }
+
+
+@pytest.mark.parametrize("argument", list(_api_calls()))
+def test_api_arguments_of_the_wrong_kind_raise_a_value_error_naming_them(argument):
+    with pytest.raises(ValueError) as info:
+        _api_calls()[argument]()
+    assert argument.strip() in str(info.value)

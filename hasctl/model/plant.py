@@ -160,6 +160,8 @@ class Plant:
             raise ValueError(f"states {states!r} is not one of 'si', 'engineering'")
         if units == "engineering" and states == "si":
             raise ValueError("units='engineering' takes states='engineering'; SI states go with units='si'")
+        if op is not None and not isinstance(op, OperatingPoint):
+            raise ValueError(f"op must be an OperatingPoint (plant.equilibrium(...)), not {type(op).__name__}")
         G = linearize(self, self.reference if op is None else op)
         G.units_system, G.units = "si", units_of(G, system="si")
         if units == "engineering":

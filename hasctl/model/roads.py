@@ -114,6 +114,8 @@ def iso8608(road_class: str, *, speed: float, duration: float, seed: int, dt: fl
             waviness: float = 2.0) -> Road:
     """ISO 8608 random road of class A-H at ``speed`` [m/s] for ``duration`` [s], seeded."""
     gd0 = _gd0(road_class)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"iso8608: seed {seed!r} must be a non-negative integer")
     if not (isinstance(waviness, (int, float)) and math.isfinite(waviness) and 0.5 <= waviness <= 4.0):
         raise ValueError(f"iso8608: waviness {waviness!r} must be in [0.5, 4] (ISO 8608: w = 2)")
     n = _check(speed, duration, dt) + 1
@@ -167,8 +169,8 @@ def bump(height: float, *, speed: float, duration: float, length: float | None =
          dt: float = 1e-3, start: float = BUMP_START) -> Road:
     """1 - cos bump of ``height`` [m] and ``length`` [m] (default: 0.25 s at ``speed``, Alleyne's)."""
     n = _check(speed, duration, dt)
-    if not (math.isfinite(height) and height != 0.0):
-        raise ValueError(f"bump height {height!r} m must be finite and non-zero")
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height != 0.0):
+        raise ValueError(f"bump height {height!r} m must be a finite non-zero number")
     length = 0.25 * speed if length is None else length
     if not (math.isfinite(length) and length > 0):
         raise ValueError(f"bump length {length!r} m must be positive")

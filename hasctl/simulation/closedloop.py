@@ -42,7 +42,7 @@ import casadi as ca
 import numpy as np
 
 from ..synthesis.controllers import ConstantController, Controller, LinearController
-from ..errors import SimulationError
+from ..errors import ArgumentError, SimulationError
 from .cache import CACHE
 from .compiled import Buffered, native_controller, run_compiled, NativeFunction
 from .integrators import cvodes_step, rosenbrock_step_parametric
@@ -275,6 +275,7 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     """
     if not (isinstance(record, (int, np.integer)) and not isinstance(record, bool) and record >= 1):
         raise ValueError(f"record {record!r} must be a positive integer (keep every record-th sample)")
+    _check_kinds(plant, controller, road, noise=noise, seed=seed, delay=delay)
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
     if substeps is None:
@@ -355,6 +356,27 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         return recorder.result(controller, info, name)
     return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name,
                    switch=(k_fault, plant2), record=record)
+
+
+def _check_kinds(plant, controller, road, *, noise, seed, delay) -> None:
+    """The arguments' kinds, before anything uses them: one ArgumentError naming the argument."""
+    from ..synthesis.controllers import Controller
+
+    if not isinstance(plant, Plant):
+        raise ArgumentError(f"plant must be a hasctl plant (HydraulicSuspension, PassiveSuspension, ...), "
+                            f"not {type(plant).__name__}")
+    if controller is not None and not isinstance(controller, Controller):
+        raise ArgumentError(f"controller must have name, dt, measurements, commands, reset() and step(t, m) "
+                            f"(hasctl.synthesis.controllers.Controller), not {type(controller).__name__}")
+    if not isinstance(road, Road):
+        raise ArgumentError(f"road must be a hasctl.roads.Road (e.g. hasctl.roads.iso8608(...)), not "
+                            f"{type(road).__name__}; the CLI's spellings are parsed by hasctl.roads.parse_road")
+    if noise is not None and not isinstance(noise, dict):
+        raise ArgumentError(f"noise must be a dict of measured signal -> standard deviation, not {type(noise).__name__}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ArgumentError(f"seed {seed!r} must be a non-negative integer")
+    if isinstance(delay, bool) or not isinstance(delay, (int, float, np.floating)):
+        raise ArgumentError(f"delay {delay!r} must be a number of seconds")
 
 
 def _fault_setup(fault, plant, measurements, road):
