@@ -1,6 +1,8 @@
 """Faults: the run completes, degradation is reported, supply loss ends in the safe state."""
 
 import numpy as np
+
+import hasctl
 import pytest
 
 from hasctl import registry
@@ -162,3 +164,53 @@ def test_cli_bad_fault_exit_2(spec, capsys):
     assert main(["simulate", "--design", "lqr", "--duration", "3", "--fault", spec]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--fault" in err
+
+
+def test_the_new_plant_faults_change_what_they_name():
+    """seal-leak multiplies the piston leakage, slow-spool the spool's time constant, gas-loss takes the
+    accumulator's gas: each read off the faulted plant's own signals and rates at one state."""
+    from hasctl.model.faults import parse_fault
+
+    plant = hasctl.HydraulicSuspension(hasctl.parameters.upgraded())
+    x = plant.reference.x.copy()
+    x[plant.state_index("p_a")] += 1e6                       # a pressure difference across the piston
+    x[plant.state_index("spool")] = 0.2
+    u = np.array([0.6, 0.0])
+
+    def sig(p, name):
+        return float(np.asarray(p.signals(x, u)).ravel()[p.signal_names.index(name)])
+
+    def rate(p, name):
+        return float(np.asarray(p.rhs(x, u)).ravel()[p.state_index(name)])
+
+    leak = plant.faulted(parse_fault("seal-leak@0"))
+    assert sig(leak, "q_leak") == pytest.approx(10 * sig(plant, "q_leak"), rel=1e-12)
+    slow = plant.faulted(parse_fault("slow-spool@0:4"))
+    assert rate(slow, "spool") == pytest.approx(rate(plant, "spool") / 4, rel=1e-12)
+    gas = plant.faulted(parse_fault("gas-loss@0:0.9"))
+    x[plant.state_index("p_supply")] += 2e5
+    assert abs(rate(gas, "p_supply")) > 5 * abs(rate(plant, "p_supply"))   # a stiffer supply node
+    for bad in ("seal-leak@1:0.5", "slow-spool@1:1", "gas-loss@1:1", "noisy-sensor@1:0.3"):
+        with pytest.raises(ValueError):
+            f = parse_fault(bad)
+            if f.kind == "noisy-sensor":          # a target that is zero at the operating point
+                hasctl.simulate(plant, hasctl.registry.design("lqr", hasctl.parameters.upgraded()).controller,
+                                hasctl.roads.bump(0.01, speed=10.0, duration=1.5), fault="noisy-sensor@1:susp_vel")
+
+
+def test_a_noisy_sensor_adds_five_percent_noise_from_the_fault_on():
+    from hasctl.simulation.closedloop import _Noise
+
+    n = _Noise(np.array([0.0, 0.01]), 3, 5000, fault_noise=(0, 2000, 0.55e6))
+    whole = n.full()
+    parts = np.vstack([n.chunk(k, 1000) for k in range(0, 5000, 1000)])
+    assert np.array_equal(whole, parts)
+    assert np.all(whole[:2000, 0] == 0.0) and np.std(whole[2000:, 0]) == pytest.approx(0.55e6, rel=0.05)
+    healthy = _Noise(np.array([0.0, 0.01]), 3, 5000).full()
+    assert np.array_equal(healthy[:, 1], whole[:, 1])               # the healthy noise is unchanged
+    d = hasctl.registry.design("lqr", hasctl.parameters.upgraded())
+    res = hasctl.simulate(d.build_plant(), d.controller, hasctl.roads.iso8608("C", speed=60 / 3.6, duration=3.0, seed=1),
+                          fault="noisy-sensor@2")
+    assert res.info["fault_target"] == "p_supply"
+    assert res.info["fault_noise_std"] == pytest.approx(0.05 * d.build_plant().reference.output("p_supply"))
+    assert res.info.get("supply_monitor_tripped_at") is None        # no false trip on the noise

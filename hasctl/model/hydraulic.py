@@ -109,7 +109,9 @@ class HydraulicSuspension(Plant):
 
         # spool: first-order lag from the clipped command (a signal, no power bond)
         fault = self.fault.kind if self.fault is not None else None
-        spool_dot = (ca.fmin(ca.fmax(cmd, -1.0), 1.0) - spool) / p.spool_time_constant
+        severity = self.fault.severity if self.fault is not None else None
+        tau = p.spool_time_constant * (severity if fault == "slow-spool" else 1.0)
+        spool_dot = (ca.fmin(ca.fmax(cmd, -1.0), 1.0) - spool) / tau
         if fault == "valve-stuck":
             spool_dot = 0 * spool
         # metering edges (elements.metering_edges)
@@ -124,12 +126,13 @@ class HydraulicSuspension(Plant):
         w_burst = orifice_flow(a_burst, ps - p0, **orf) if fault == "supply-leak" else 0 * ps
         w_relief = relief_flow(ps - p0, cracking=p.relief_cracking_pressure,
                                gradient=p.relief_flow_gradient, width=p.relief_smoothing_pressure)
-        w_leak = laminar_flow(pa - pb, p.leakage_conductance)      # A -> B across the piston
+        w_leak = laminar_flow(pa - pb, p.leakage_conductance * (severity if fault == "seal-leak" else 1.0))  # A -> B
         # fail-safe bypass A -> B, piloted by the supply pressure: exactly closed above pilot + 0.5 MPa
         bypass_open = ca.fmin(ca.fmax((p.bypass_pilot_pressure + 0.5e6 - (ps - p0)) / 1.0e6, 0.0), 1.0)
         w_bypass = orifice_flow(p.bypass_area * bypass_open, pa - pb, **orf)
         # supply node: gallery oil plus the accumulator (seed C3 = V/E) as a parallel compliance
-        c_acc = p.accumulator_volume / p.accumulator_bulk_modulus
+        gas = p.accumulator_volume * (1.0 - severity if fault == "gas-loss" else 1.0)
+        c_acc = gas / p.accumulator_bulk_modulus
         v_supply = p.port_volume + c_acc * (ps - p0)
         ps_dot = node_pressure_rate(ps, w_pump - w_relief - w_burst - w_pa - w_pb, volume=v_supply,
                                     extra_compliance=c_acc, **oil)

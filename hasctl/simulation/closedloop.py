@@ -296,7 +296,7 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         raise ValueError(f"the compiled engine needs a controller with generated C (a linear MPC): "
                          f"{why_not or 'a LinearController runs on the fused engine'}")
     measurements = tuple(controller.measurements) if controller is not None else ()
-    fault, k_fault, plant2, dropout = _fault_setup(fault, plant, measurements, road)
+    fault, k_fault, plant2, dropout, noisy = _fault_setup(fault, plant, measurements, road)
     if dropout is not None and engine == "fused":      # the frozen sensor is held in the Python loop
         engine = "python"
     noise = dict(noise or {})
@@ -311,7 +311,7 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if x0.shape != (n,):
         raise ValueError(f"x0 must have {n} entries for the {plant.name} plant")
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
-    eta = _Noise(sigma, seed, N)                # drawn a chunk at a time by the fused engine
+    eta = _Noise(sigma, seed, N, fault_noise=None if noisy is None else (noisy[0], k_fault, noisy[1]))
     if progress is None:
         progress = sys.stderr.isatty() and road.duration > 5.0
     t0 = time.perf_counter()
@@ -350,6 +350,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
             "fault_time": float(road.t[k_fault]) if fault is not None else None}
     if dropout is not None:
         info["fault_target"] = measurements[dropout]
+    if noisy is not None:
+        info["fault_target"], info["fault_noise_std"] = measurements[noisy[0]], noisy[1]
     if controller is not None and "tripped_at" in getattr(controller, "info", {}):
         info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
     if x is _STREAMED:                  # the fused engine fed the recorder as it went
@@ -380,9 +382,10 @@ def _check_kinds(plant, controller, road, *, noise, seed, delay) -> None:
 
 
 def _fault_setup(fault, plant, measurements, road):
-    """``(fault, first faulted sample, faulted plant or None, index of the frozen measurement or None)``."""
+    """``(fault, first faulted sample, faulted plant or None, index of the frozen measurement or None,
+    (index, std) of the noisy measurement or None)``."""
     if fault is None:
-        return None, len(road.t), None, None
+        return None, len(road.t), None, None, None
     from ..model.faults import Fault, parse_fault
 
     fault = parse_fault(fault) if isinstance(fault, str) else fault
@@ -392,14 +395,25 @@ def _fault_setup(fault, plant, measurements, road):
         raise ValueError(f"fault time {fault.time:g} s is after the end of the run ({road.duration:g} s)")
     k = int(math.ceil(fault.time / road.dt - 1e-9))
     if fault.is_plant_fault:
-        return fault, k, CACHE.faulted(plant, fault), None
+        return fault, k, CACHE.faulted(plant, fault), None, None
     if not measurements:
-        raise ValueError("sensor-dropout: the design measures nothing, so no sensor can drop out")
-    target = fault.target or measurements[0]
+        raise ValueError(f"{fault.kind}: the design measures nothing, so no sensor can fail")
+    default = "p_supply" if fault.kind == "noisy-sensor" and "p_supply" in measurements else measurements[0]
+    target = fault.target or default
     if target not in measurements:
-        raise ValueError(f"sensor-dropout: {target!r} is not measured by the controller "
+        raise ValueError(f"{fault.kind}: {target!r} is not measured by the controller "
                          f"(it measures {', '.join(measurements)})")
-    return fault, k, None, measurements.index(target)
+    i = measurements.index(target)
+    if fault.kind == "sensor-dropout":
+        return fault, k, None, i, None
+    from ..model.faults import NOISY_SENSOR_FRACTION
+
+    ref = plant.reference
+    value = ref.output(target) if target in plant.output_names else ref.state(target)
+    if not abs(value) > 0:
+        raise ValueError(f"noisy-sensor: {target!r} is zero at the operating point, so 5 % of it is no noise; "
+                         f"name a signal with an operating value (a pressure)")
+    return fault, k, None, None, (i, NOISY_SENSOR_FRACTION * abs(value))
 
 
 def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measurements, k_fault, plant2, dropout):
@@ -531,16 +545,23 @@ class _Noise:
     drawn from ``seed`` for the noisy signals only (so a noise-free extra measurement changes none).
     ``chunk(k0, L)`` draws consecutive rows as they are needed (the same numbers as ``full()``)."""
 
-    def __init__(self, sigma, seed, N):
+    def __init__(self, sigma, seed, N, fault_noise=None):
         self.sigma, self.seed, self.N = np.asarray(sigma, float), seed, N
         self.noisy = np.flatnonzero(self.sigma > 0)
         self._rng, self._next = np.random.default_rng(seed), 0
+        self.fault_noise = fault_noise            # (column, first sample, std) of a noisy-sensor fault
+        self._frng = np.random.default_rng([seed, 7919])    # its own stream: the healthy noise is unchanged
 
     def chunk(self, k0: int, L: int) -> np.ndarray:
         if k0 != self._next:
             raise RuntimeError(f"noise drawn at sample {k0}, expected {self._next}")
         e = np.zeros((L, len(self.sigma)))
         e[:, self.noisy] = self._rng.standard_normal((L, len(self.noisy))) * self.sigma[self.noisy]
+        if self.fault_noise is not None:
+            col, kf, std = self.fault_noise
+            a = max(kf - k0, 0)
+            if a < L:
+                e[a:, col] += std * self._frng.standard_normal(L - a)
         self._next = k0 + L
         return e
 
@@ -548,6 +569,10 @@ class _Noise:
         e = np.zeros((self.N, len(self.sigma)))
         e[:, self.noisy] = np.random.default_rng(self.seed).standard_normal((self.N, len(self.noisy))) \
             * self.sigma[self.noisy]
+        if self.fault_noise is not None:
+            col, kf, std = self.fault_noise
+            if kf < self.N:
+                e[kf:, col] += std * np.random.default_rng([self.seed, 7919]).standard_normal(self.N - kf)
         return e
 
 

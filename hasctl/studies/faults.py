@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.faults import parse_fault
+from ..model.faults import SENSOR_FAULTS, parse_fault
 from ..model.roads import iso8608
 from .evaluate import evaluate, passive_run
 
 __all__ = ["STUDY_FAULTS", "fault_study"]
 
 #: the faults of the fault study and the report's fault page
-STUDY_FAULTS = ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "sensor-dropout@2")
+STUDY_FAULTS = ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "seal-leak@2", "slow-spool@2", "gas-loss@2",
+                "sensor-dropout@2", "noisy-sensor@2")
 
 
 def _rms(x) -> float:
@@ -40,7 +41,7 @@ def fault_study(designs, *, faults=STUDY_FAULTS, duration: float = 8.0, seed: in
         healthy = evaluate(d, road, passive=pas).result
         runs[(d.name, "healthy")] = healthy
         for f in faults:
-            if parse_fault(f).kind == "sensor-dropout" and not tuple(d.controller.measurements):
+            if parse_fault(f).kind in SENSOR_FAULTS and not tuple(d.controller.measurements):
                 continue                     # a design that measures nothing has no sensor to lose
             r = evaluate(d, road, fault=f, passive=pas).result
             runs[(d.name, f)] = r
