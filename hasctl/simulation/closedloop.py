@@ -360,6 +360,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
                    switch=(k_fault, plant2), record=record)
 
 
+def noisy_sensor_target(plant, measurements) -> str | None:
+    """The measurement a ``noisy-sensor`` fault names by default: ``p_supply`` where measured, else the
+    first measured signal with a non-zero operating value; None when there is none."""
+    def value(n):
+        ref = plant.reference
+        return ref.output(n) if n in plant.output_names else ref.state(n) if n in plant.state_names else 0.0
+
+    ordered = (["p_supply"] if "p_supply" in measurements else []) + [m for m in measurements if m != "p_supply"]
+    return next((m for m in ordered if abs(value(m)) > 0), None)
+
+
 def _check_kinds(plant, controller, road, *, noise, seed, delay) -> None:
     """The arguments' kinds, before anything uses them: one ArgumentError naming the argument."""
     from ..synthesis.controllers import Controller
@@ -398,7 +409,13 @@ def _fault_setup(fault, plant, measurements, road):
         return fault, k, CACHE.faulted(plant, fault), None, None
     if not measurements:
         raise ValueError(f"{fault.kind}: the design measures nothing, so no sensor can fail")
-    default = "p_supply" if fault.kind == "noisy-sensor" and "p_supply" in measurements else measurements[0]
+    if fault.kind == "noisy-sensor":
+        default = noisy_sensor_target(plant, measurements)
+        if default is None and fault.target is None:
+            raise ValueError("noisy-sensor: the design measures no signal with an operating value (a pressure) "
+                             "to put 5 % of noise on")
+    else:
+        default = measurements[0]
     target = fault.target or default
     if target not in measurements:
         raise ValueError(f"{fault.kind}: {target!r} is not measured by the controller "

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..model.faults import SENSOR_FAULTS, parse_fault
 from ..model.roads import iso8608
+from ..simulation.closedloop import noisy_sensor_target
 from .evaluate import evaluate, passive_run
 
 __all__ = ["STUDY_FAULTS", "fault_study"]
@@ -41,8 +42,11 @@ def fault_study(designs, *, faults=STUDY_FAULTS, duration: float = 8.0, seed: in
         healthy = evaluate(d, road, passive=pas).result
         runs[(d.name, "healthy")] = healthy
         for f in faults:
-            if parse_fault(f).kind in SENSOR_FAULTS and not tuple(d.controller.measurements):
+            kind = parse_fault(f).kind
+            if kind in SENSOR_FAULTS and not tuple(d.controller.measurements):
                 continue                     # a design that measures nothing has no sensor to lose
+            if kind == "noisy-sensor" and noisy_sensor_target(d.build_plant(), tuple(d.controller.measurements)) is None:
+                continue                     # nor one with an operating value to be noisy about
             r = evaluate(d, road, fault=f, passive=pas).result
             runs[(d.name, f)] = r
             rows.append({
