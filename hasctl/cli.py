@@ -70,9 +70,6 @@ def _out_dir(path: str | None) -> Path | None:
     return p
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    write_atomic(path, text)
-
 
 # --- commands ---------------------------------------------------------------------------------------
 def _cmd_reproduce_seed(args) -> int:
@@ -89,8 +86,8 @@ def _cmd_reproduce_seed(args) -> int:
     if out_dir is not None:
         files = plot_runs(out, out_dir)
         out.pop("runs")
-        _write_atomic(out_dir / "seed.json", json.dumps(_plain(out), indent=1))
-        _write_atomic(out_dir / "seed.txt", format_report(out) + "\n")
+        write_atomic(out_dir / "seed.json", json.dumps(_plain(out), indent=1))
+        write_atomic(out_dir / "seed.txt", format_report(out) + "\n")
         files += [str(out_dir / "seed.json"), str(out_dir / "seed.txt")]
     if args.json:
         _emit_json(out)

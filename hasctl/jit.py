@@ -33,6 +33,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from .files import write_atomic
+
 __all__ = ["compiled", "compile_info", "compile_sources", "jit_disabled", "announce", "cache_dir", "FLAGS"]
 
 FLAGS = ("-O2", "-fPIC", "-shared")
@@ -139,23 +141,12 @@ def announce(message: str) -> None:
 
 
 def _install(built: Path, target: Path) -> None:
-    """Copy a built library into the cache atomically (a concurrent reader never sees half a file), with
+    """Put a built library into the cache atomically (a concurrent reader never sees half a file), with
     its checksum beside it (written last: a library without a matching checksum is rebuilt) and the
     permissions the user's umask gives a new file."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    for src_bytes, dest in ((built.read_bytes(), target), (None, target.with_suffix(".sha256"))):
-        data = src_bytes if src_bytes is not None else (hashlib.sha256(target.read_bytes()).hexdigest() + "\n").encode()
-        fd, part = tempfile.mkstemp(dir=target.parent, suffix=".part")
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(part, 0o777 & ~_umask() if dest.suffix == ".so" else 0o666 & ~_umask())
-        os.replace(part, dest)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    data = built.read_bytes()
+    write_atomic(target, data, mode=0o777)
+    write_atomic(target.with_suffix(".sha256"), hashlib.sha256(data).hexdigest() + "\n")
 
 
 def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:

@@ -51,6 +51,12 @@ def generate_pair(qpname: str, prep: ca.Function, post: ca.Function) -> tuple[st
         return (Path(tmp) / f"{qpname}.c").read_text(), (Path(tmp) / f"{qpname}.h").read_text()
 
 
+def work_fields_c(work: dict) -> str:
+    """The state struct's work arrays for the generated functions (sizes from :func:`_generated_work`)."""
+    return (f"    const casadi_real *arg[{work['arg']}];\n    casadi_real *res_[{work['res']}];\n"
+            f"    casadi_int iw[{max(work['iw'], 1)}];\n    casadi_real w[{max(work['w'], 1)}];\n")
+
+
 def _generated_work(src: str, names) -> dict:
     """The work-array sizes the generated code declares (``NAME_work``), the largest over ``names``:
     smaller than the CasADi VM's ``sz_w`` (1254 against 24453 doubles here); ``NAME_init`` checks them."""
@@ -139,11 +145,7 @@ typedef struct {{
     DAQPResult res;
     double H[{nz * nz}], A[{na * nz}], f[{nz}], bu[{nz + na}], bl[{nz + na}], x[{nz}], lam[{nz + na}];
     int sense[{nz + na}];
-    const casadi_real *arg[{work["arg"]}];
-    casadi_real *res_[{work["res"]}];
-    casadi_int iw[{max(work["iw"], 1)}];
-    casadi_real w[{max(work["w"], 1)}];
-}} {name}_state;
+{work_fields_c(work)}}} {name}_state;
 /* once, before the loop (allocates DAQP's workspace); returns 0, DAQP's negative setup flag, or -100 when
    the generated code needs more work memory than the state holds */
 int {name}_init({name}_state *s);

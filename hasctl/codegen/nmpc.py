@@ -15,7 +15,7 @@ from __future__ import annotations
 
 
 from .carrays import failed_sensor_c, monitor_c as _monitor_c
-from .mpc import PRIMAL_TOL, MPCSources, _generated_work, generate_pair
+from .mpc import PRIMAL_TOL, MPCSources, _generated_work, generate_pair, work_fields_c
 
 __all__ = ["nmpc_sources"]
 
@@ -69,11 +69,7 @@ typedef struct {{
     double Z[{n * (N + 1) * N}], q[{n * (N + 1)}], bu[{nz + na}], bl[{nz + na}], x[{nz}], lam[{nz + na}];
     double plan_u_new[{N}], plan_z_new[{n * (N + 1)}];
     int sense[{nz + na}];
-    const casadi_real *arg[{work["arg"]}];
-    casadi_real *res_[{work["res"]}];
-    casadi_int iw[{max(work["iw"], 1)}];
-    casadi_real w[{max(work["w"], 1)}];
-}} {name}_state;
+{work_fields_c(work)}}} {name}_state;
 int {name}_init({name}_state *s);
 void {name}_free({name}_state *s);
 int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_NV], double u[{S}_NU]);

@@ -36,7 +36,8 @@ from ..synthesis.designs import passive
 from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
 from ..synthesis.monitor import MONITOR_THRESHOLD
 from . import plots, tables
-from .pages import ENV, page_file, stamp, write_atomic
+from ..files import write_atomic
+from .pages import ENV, page_file, stamp
 
 __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
 

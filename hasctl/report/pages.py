@@ -6,11 +6,10 @@ import datetime
 import re
 from pathlib import Path
 
-from ..files import write_atomic  # noqa: F401  (the report's writers use it from here)
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 from markupsafe import Markup, escape
 
-__all__ = ["ENV", "write_atomic", "page_file", "stamp"]
+__all__ = ["ENV", "page_file", "stamp"]
 
 ENV = Environment(loader=FileSystemLoader(Path(__file__).with_name("templates")),
                   autoescape=select_autoescape(["html", "j2"]))

@@ -10,7 +10,8 @@ import matplotlib.pyplot as plt
 from ..registry import resolve
 from ..studies.sweep import SweepSpec, num, run_sweep, summarise
 from . import plots
-from .pages import ENV, write_atomic
+from ..files import write_atomic
+from .pages import ENV
 
 __all__ = ["write_report", "sweep"]
 

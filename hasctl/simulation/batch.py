@@ -29,8 +29,8 @@ from ..model.roads import Road
 from ..synthesis.controllers import ConstantController, LinearController
 from ..model.parameters import Parameters
 from ..model.parametric import model_key
-from .closedloop import (CHUNK, SUBSTEPS, _check_inputs, _chunk, _fused_loop_cars, _measurement_function, _pack,
-                         _result, car_inputs, plant_step)
+from .closedloop import (CHUNK, SUBSTEPS, _Noise, _check_inputs, _check_noise, _chunk, _fused_loop_cars,
+                         _measurement_function, _pack, _result, car_inputs, parametric_step)
 from .compiled import Buffered
 
 __all__ = ["simulate_many"]
@@ -100,28 +100,21 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
     commands, d = _check_inputs(plant, lin, roads[0], delay)
     noise = dict(design.sensor_noise if noise is None else noise)
     measurements = tuple(lin.measurements) if lin is not None else ()
-    for k, v in noise.items():
-        if k not in measurements:
-            raise ValueError(f"noise on {k!r}, which design {design.name!r} does not measure")
-        if not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
+    _check_noise(noise, measurements, f"design {design.name!r}")
     n, N = len(plant.state_names), len(t0) - 1
     nm, nu = len(measurements), len(commands)
     nk = lin.nstates if lin is not None else 0
     substeps = int(getattr(lin, "info", {}).get("substeps", SUBSTEPS)) if lin is not None else SUBSTEPS
     tb = time.perf_counter()
-    _, jit_info = plant_step(plant, dt=roads[0].dt, substeps=substeps)
+    _, jit_info = parametric_step(plant, dt=roads[0].dt, substeps=substeps, jacobian_every=substeps)
     step_key = (roads[0].dt, substeps, None, False)
     monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
     fused = _fused_loop_cars(plant, step_key, measurements, nk, nu, d, monitor)
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
-    noisy = np.flatnonzero(sigma > 0)
     seeds = [int(seed) + i for i in range(R)] if np.ndim(seed) == 0 else [int(v) for v in seed]
     if len(seeds) != R:
         raise ValueError(f"seed: {len(seeds)} seeds for {R} roads")
-    eta = np.zeros((R, N, nm))
-    for i in range(R):
-        eta[i][:, noisy] = np.random.default_rng(seeds[i]).standard_normal((N, len(noisy))) * sigma[noisy]
+    eta = np.stack([_Noise(sigma, seeds[i], N).full() for i in range(R)])        # each run's as in simulate
     S0, CAR, scales = [], [], []
     for q in plants:
         scale = np.asarray(q.state_scale, float)
@@ -149,7 +142,7 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
         if key not in maps:
             maps[key] = Buffered(_chunk(fused["loop"], L).map(R, "thread", threads) if threads > 1
                                  else _chunk(fused["loop"], L).map(R))
-        Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L] if nm else np.zeros((R, L, 0)), P, CAR)
+        Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L], P, CAR)
         Sc, Uc = Sc.reshape(R, L, -1), Uc.reshape(R, L, nu + 1)
         bad = ~np.all(np.isfinite(Sc), axis=2)
         if bad.any():

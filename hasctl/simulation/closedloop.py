@@ -300,12 +300,7 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if dropout is not None and engine == "fused":      # the frozen sensor is held in the Python loop
         engine = "python"
     noise = dict(noise or {})
-    for k, v in noise.items():
-        if k not in measurements:
-            raise ValueError(f"noise on {k!r}, which controller {getattr(controller, 'name', None)!r} does not "
-                             f"measure (it measures {', '.join(measurements) or 'nothing'})")
-        if not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
+    _check_noise(noise, measurements, f"controller {getattr(controller, 'name', None)!r}")
     n, N = len(plant.state_names), len(road.t) - 1
     x0 = plant.reference.x if x0 is None else np.asarray(x0, float)
     if x0.shape != (n,):
@@ -323,15 +318,14 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         plant_step(plant2, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
                    reference=engine == "reference")
         t_build = time.perf_counter() - t0
+    recorder = _Recorder(plant, road, commands, travel_limit, record, (k_fault, plant2))
     if engine == "compiled":
         x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta.full(), d, step_key, measurements,
                                k_fault, plant2, dropout)
         if x is None:                     # no compiled plant step after all (no gcc): the Python loop
             engine = "python"
-    if engine == "fused":
-        recorder = _Recorder(plant, road, commands, travel_limit, record, (k_fault, plant2))
-        x, cmd = _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress,
-                            switch=(k_fault, plant2), sink=recorder)
+    if engine == "fused":                 # it feeds the recorder as it goes
+        _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, (k_fault, plant2), recorder)
     elif engine != "compiled":
         meas = (native_measurement(plant, measurements) if engine == "python" else None) \
             or _measurement_function(plant, measurements)
@@ -339,6 +333,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
                     for p_ in ((plant,) if plant2 is None else (plant, plant2))]
         x, cmd = _run_python(plant, controller, road, x0, eta.full(), d, steppers, meas, commands, progress,
                              k_fault=k_fault, dropout=dropout)
+    if engine != "fused":
+        _feed(recorder, x, cmd, commands)
     wall = time.perf_counter() - t0 - t_build
     info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
             "jacobian_every": (jacobian_every or substeps) if engine != "reference" else None,
@@ -354,10 +350,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         info["fault_target"], info["fault_noise_std"] = measurements[noisy[0]], noisy[1]
     if controller is not None and "tripped_at" in getattr(controller, "info", {}):
         info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
-    if x is _STREAMED:                  # the fused engine fed the recorder as it went
-        return recorder.result(controller, info, name)
-    return _result(plant, controller, road, x, cmd, commands, info, travel_limit, name,
-                   switch=(k_fault, plant2), record=record)
+    return recorder.result(controller, info, name)
+
+
+def _check_noise(noise: dict, measurements, who: str) -> None:
+    """Each noisy signal must be measured, each standard deviation a non-negative number."""
+    for k, v in noise.items():
+        if k not in measurements:
+            raise ValueError(f"noise on {k!r}, which {who} does not measure "
+                             f"(it measures {', '.join(measurements) or 'nothing'})")
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"noise std for {k!r} must be a non-negative number, got {v!r}")
 
 
 def noisy_sensor_target(plant, measurements) -> str | None:
@@ -593,13 +596,9 @@ class _Noise:
         return e
 
 
-_STREAMED = object()          # what _run_fused returns when it fed a recorder instead of returning arrays
-
-
-def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch=(None, None),
-               sink=None):
-    """The fused engine; with a ``sink`` (:class:`_Recorder`) it feeds each chunk's samples to it and
-    keeps no full-rate trajectory (returns ``(_STREAMED, None)``)."""
+def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch, sink) -> None:
+    """The fused engine: it feeds each chunk's samples to ``sink`` (a :class:`_Recorder`) and keeps no
+    full-rate trajectory."""
     n, N = len(plant.state_names), len(road.t) - 1
     measurements = tuple(lin.measurements) if lin is not None else ()
     nm, nu = len(measurements), len(commands)
@@ -616,10 +615,6 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
                         np.zeros(nm * d), np.zeros(2)])
     if lin is not None and d:
         s[n + nk + nu:n + nk + nu + nm * d] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
-    streaming = sink is not None
-    X = np.empty((1 if streaming else N + 1, n))
-    X[0] = x0
-    U = None if streaming else np.empty((N, nu))
     x_last, tripped = x0, None
     bar = _bar(progress, N)
     scale = np.asarray(plant.state_scale)
@@ -637,11 +632,7 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
             j = int(np.argmax(bad))
             raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k0 + j + 1]),
                                   state=Xc[j - 1] if j else x_last)
-        if streaming:
-            sink.feed(k0, np.vstack([x_last[None, :], Xc[:-1]]), Uc[:nu].T)
-        else:
-            X[k0 + 1:k0 + L + 1] = Xc
-            U[k0:k0 + L] = Uc[:nu].T
+        sink.feed(k0, np.vstack([x_last[None, :], Xc[:-1]]), Uc[:nu].T)
         x_last, u_last = Xc[-1], Uc[:nu, -1]
         if tripped is None and monitor is not None and np.any(Uc[nu] > 0.5):
             tripped = float(road.t[k0 + int(np.argmax(Uc[nu] > 0.5))])
@@ -650,10 +641,7 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
     bar.close()
     if monitor is not None:
         lin.info["tripped_at"] = tripped
-    if streaming:
-        sink.feed(N, x_last[None, :], (u_last if nu else np.zeros(0))[None, :])
-        return _STREAMED, None
-    return X, U
+    sink.feed(N, x_last[None, :], (u_last if nu else np.zeros(0))[None, :])
 
 
 def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress, *, k_fault=None,
@@ -853,11 +841,16 @@ def _result(plant, controller, road, X, U, commands, info, travel_limit, name, s
             record: int = 1) -> SimulationResult:
     """A run's result from its full state and command arrays (fed to a :class:`_Recorder` by chunks)."""
     rec = _Recorder(plant, road, commands, travel_limit, record, switch)
-    N = len(road.t) - 1
+    _feed(rec, X, U, commands)
+    return rec.result(controller, info, name)
+
+
+def _feed(rec, X, U, commands) -> None:
+    """Feed a run's whole state ``(N + 1) x n`` and command ``N x nu`` arrays to ``rec`` by chunks."""
+    N = len(X) - 1
     U_full = np.vstack([U, U[-1:]]) if len(commands) else np.zeros((N + 1, 0))
     for k0 in range(0, N + 1, CHUNK):
         rec.feed(k0, X[k0:k0 + CHUNK], U_full[k0:k0 + CHUNK])
-    return rec.result(controller, info, name)
 
 
 def _post_map(plant, n: int) -> Buffered:

@@ -18,10 +18,13 @@ non-finite state or command and says where.
 Examples
 --------
 >>> import casadi as ca
+>>> from hasctl.jit import compile_info
 >>> x = ca.SX.sym("x", 2)
->>> f = native(ca.Function("twice", [x], [2 * x]))
->>> f([1.0, 2.0]).tolist()
-[2.0, 4.0]
+>>> fun = ca.Function("twice", [x], [2 * x])
+>>> info = compile_info(fun)[1]
+>>> f = NativeFunction(fun, info["path"]) if "path" in info else None      # None without gcc
+>>> f is None or f([1.0, 2.0]).tolist() == [2.0, 4.0]
+True
 """
 
 from __future__ import annotations
@@ -32,12 +35,20 @@ import weakref
 import casadi as ca
 import numpy as np
 
-from ..jit import compile_info, compile_sources
+from ..jit import compile_sources
 
-__all__ = ["Buffered", "NativeFunction", "native", "native_controller", "run_compiled", "LOOP_C"]
+__all__ = ["Buffered", "NativeFunction", "native_controller", "run_compiled", "LOOP_C"]
 
 _CINT = ctypes.c_longlong          # casadi_int of CasADi's generated code (long long int by default)
 _P = ctypes.POINTER(ctypes.c_double)
+
+
+def _require_dense(fun: ca.Function) -> None:
+    """Both callers hand over flat buffers: a sparse input or output would be read or written wrongly."""
+    for kind, n, sp in (("input", fun.n_in(), fun.sparsity_in), ("output", fun.n_out(), fun.sparsity_out)):
+        for i in range(n):
+            if not sp(i).is_dense():
+                raise ValueError(f"{fun.name()}: {kind} {i} is not dense")
 
 
 class NativeFunction:
@@ -64,12 +75,7 @@ class NativeFunction:
         self.address = ctypes.cast(f, ctypes.c_void_p).value
         self.inputs = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
         self.outputs = [np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())]
-        for i in range(fun.n_in()):
-            if not fun.sparsity_in(i).is_dense():
-                raise ValueError(f"{self.name}: input {i} is not dense")
-        for i in range(fun.n_out()):
-            if not fun.sparsity_out(i).is_dense():
-                raise ValueError(f"{self.name}: output {i} is not dense")
+        _require_dense(fun)
         self._iw = np.zeros(max(self.work[2], 1), dtype=np.int64)
         self._w = np.zeros(max(self.work[3], 1))
         arg = (ctypes.c_void_p * max(self.work[0], 1))()
@@ -111,12 +117,7 @@ class Buffered:
         self._buf, self._eval = fun.buffer()
         self._shapes_in = [(fun.size2_in(i), fun.size1_in(i)) for i in range(fun.n_in())]
         self._shapes = [(fun.size2_out(i), fun.size1_out(i)) for i in range(fun.n_out())]
-        for i in range(fun.n_in()):
-            if not fun.sparsity_in(i).is_dense():
-                raise ValueError(f"{fun.name()}: input {i} is not dense")
-        for i in range(fun.n_out()):
-            if not fun.sparsity_out(i).is_dense():
-                raise ValueError(f"{fun.name()}: output {i} is not dense")
+        _require_dense(fun)
 
     def __call__(self, *xs) -> list[np.ndarray]:
         keep = []
@@ -131,15 +132,6 @@ class Buffered:
             self._buf.set_res(i, memoryview(o.reshape(-1)))
         self._eval()
         return outs
-
-
-def native(fun: ca.Function) -> NativeFunction | None:
-    """``fun`` compiled (:func:`hasctl.jit.compile_info`, cached) and loaded for ctypes calls; None
-    without a compiler (or with ``HASCTL_JIT=off``) or for a Function that is not an SX/MX graph."""
-    _, info = compile_info(fun)
-    if "path" not in info:
-        return None
-    return NativeFunction(fun, info["path"])
 
 
 #: The closed loop in C, around a controller NAME with ``NAME_init``/``NAME_step``/``NAME_free``

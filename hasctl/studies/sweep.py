@@ -126,8 +126,7 @@ class SweepSpec:
 
     def describe(self) -> dict:
         """What defines the sweep's cases and runs (the designs by name), as JSON-ready values."""
-        return {"designs": [d.name for d in self.designs], "vary": {k: list(v) if not isinstance(v, tuple) else
-                                                                     list(v) for k, v in self.vary.items()},
+        return {"designs": [d.name for d in self.designs], "vary": {k: list(v) for k, v in self.vary.items()},
                 "monte_carlo": self.monte_carlo, "road_classes": list(self.road_classes),
                 "speeds_kmh": list(self.speeds_kmh), "road_seeds": [int(r) for r in self.road_seeds],
                 "samples": self.samples, "seed": self.seed, "duration": self.duration, "acceptance": self.acceptance}
@@ -247,9 +246,13 @@ def _die_with_parent(parent: int | None = None) -> None:
 def run_case(case: dict, spec: SweepSpec, designs=None) -> dict:
     """One case: the design (built for its nominal car) on the perturbed car and road; never raises —
     a failure is returned in ``error``."""
-    pool = {d.name: d for d in designs} if designs is not None else (
+    return _run_case(case, spec, _pool(spec, designs))
+
+
+def _pool(spec: SweepSpec, designs=None) -> dict:
+    """Design name -> Design: the given designs, the spec's own, or a worker's (sent once at its start)."""
+    return {d.name: d for d in designs} if designs is not None else (
         {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
-    return _run_case(case, spec, pool)
 
 
 def _case_inputs(case: dict, spec: SweepSpec, design):
@@ -306,9 +309,7 @@ def run_cases(group: list, spec: SweepSpec, designs=None, threads: int = 1) -> l
     from ..synthesis.designs import passive
     from .evaluate import Evaluation
 
-    pool = {d.name: d for d in designs} if designs is not None else (
-        {d.name: d for d in spec.designs if isinstance(d, Design)} or _WORKER)
-    design = pool.get(group[0]["design"])
+    design = _pool(spec, designs).get(group[0]["design"])
     lti = design is not None and (design.controller is None or design.is_lti)
     if len(group) < 2 or not lti:
         return [run_case(c, spec, designs) for c in group]

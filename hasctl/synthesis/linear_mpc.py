@@ -59,7 +59,6 @@ class LinearMPC:
         self.every, self.measurements, self.commands = q.every, q.measurements, q.commands
         H, A = q.qp_constants["h"], q.qp_constants["a"]
         self._qp_sparsity = {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}
-        self._new_solver()
         # the constant matrices as CasADi DMs once: converting numpy arrays on every call cost about
         # 0.8 ms, more than the solve (benchmarks/mpc_speed.py)
         self._Hdm, self._Adm = ca.DM(H), ca.DM(A)
@@ -88,9 +87,7 @@ class LinearMPC:
 
     # --- protocol ------------------------------------------------------------------------------
     def reset(self) -> None:
-        if getattr(self, "_used", False):
-            self._new_solver()
-        self._used = False
+        self._new_solver()
         self._k = 0
         self._u = np.zeros(1)
         self._z0 = None
@@ -119,7 +116,6 @@ class LinearMPC:
         args = {"h": self._Hdm, "g": g, "a": self._Adm, "lba": lba, "uba": uba, "lbx": q["lbx"], "ubx": q["ubx"]}
         if self._z0 is not None:
             args["x0"] = self._z0
-        self._used = True
         t0 = time.perf_counter()
         if self.info.get("solves", 0) == 0:
             with quiet_stdout():
