@@ -377,7 +377,7 @@ def _cmd_export(args) -> int:
     except ValueError as exc:
         raise UsageError(f"hasctl export: {exc}") from None
     build = (f"make -C {out}" if any(f.endswith("Makefile") for f in files)
-             else f"gcc -std=c99 -O2 {out}/*.c -o {out}/harness")
+             else f"gcc -std=c99 -O2 {out}/*.c -o {out}/harness -lm")
     print("wrote " + ", ".join(files) + f"; build the harness: {build}")
     return 0
 

@@ -68,7 +68,7 @@ def test_my_weights_give_the_catalogue_procedure(params, mine):
     assert not np.allclose(mine.controller.D, cat.controller.D)            # other weights, other gain
     assert mine.name == "my-lqr" and mine.is_lti and mine.params is params
     assert isinstance(mine.linear_equivalent, hasctl.synthesis.controllers.LinearController) is False
-    assert mine.linear_equivalent.dt == 1e-3 and mine.controller.monitor is not None   # supply monitor added
+    assert mine.linear_equivalent.dt == 1e-3 and mine.controller.supervision is not None   # supervisor added
 
 
 def test_evaluate_ratios_are_to_the_passive_car_on_the_same_car_and_road(params, mine, road):
@@ -251,6 +251,6 @@ def test_custom_design_can_carry_the_supply_monitor(params):
     assert "p_supply" in d.controller.measurements and d.controller.inner.gain == 0.3
     road = hasctl.roads.iso8608("C", speed=60 / 3.6, duration=3.0, seed=3)
     ev = hasctl.evaluate(d, road, fault="supply-leak@0.2")
-    assert ev.result.info["supply_monitor_tripped_at"] is not None          # it saw the supply go
+    assert ev.result.info["tripped_at"] is not None          # it saw the supply go
     with pytest.raises(ValueError, match="needs the hydraulic plant"):
         hasctl.Design.custom("x", Groundhook(0.3), params=params, plant="passive", monitor=True)

@@ -192,7 +192,7 @@ def test_linearize_json_gives_units(plant, capsys):
     obj = json.loads(capsys.readouterr().out)
     assert main(["linearize", "--plant", plant, "--states", "si", "--json"]) == 0
     raw = json.loads(capsys.readouterr().out)
-    si = {"m", "m/s", "m/s^2", "N", "Pa", "m^3/s", "-"}
+    si = {"m", "m/s", "m/s^2", "N", "Pa", "m^3/s", "rad/s", "-"}
     for kind in ("states", "inputs", "outputs"):
         assert list(obj["units"][kind]) == obj[f"{kind[:-1]}_names"]
         assert all(u in si for u in raw["units"][kind].values()), raw["units"][kind]

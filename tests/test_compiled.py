@@ -62,9 +62,9 @@ def test_compiled_mpc_loop_under_faults_delay_and_noise(designs, fault):
     assert b.info["engine"] == "compiled"
     assert np.max(np.abs(a.u[:, 0] - b.u[:, 0])) <= 1e-7
     assert ia["fallbacks"] == ib["fallbacks"]
-    assert a.info.get("supply_monitor_tripped_at") == b.info.get("supply_monitor_tripped_at")
+    assert a.info.get("tripped_at") == b.info.get("tripped_at")
     if fault.startswith("supply-leak"):            # the supply falls (0.67 s after the leak): the monitor acts
-        assert 0.2 < b.info["supply_monitor_tripped_at"] < 1.2
+        assert 0.2 < b.info["tripped_at"] < 1.2
     assert a.warnings == b.warnings
 
 

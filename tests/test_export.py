@@ -32,7 +32,7 @@ def _build(tmp_path, design):
     files = export(registry.design(design, upgraded()), out=tmp_path)
     exe = tmp_path / "harness"
     c_files = [f for f in files if f.endswith(".c")]
-    subprocess.run([GCC, "-std=c99", "-O2", "-Wall", "-Werror", "-pedantic", *c_files, "-o", str(exe)], check=True)
+    subprocess.run([GCC, "-std=c99", "-O2", "-Wall", "-Werror", "-pedantic", *c_files, "-o", str(exe), "-lm"], check=True)
     return exe
 
 
@@ -82,7 +82,8 @@ def _mpc_records(design, road):
         mpc.set_road(road)
     u_py = np.array([ctrl.step(float(t), m)[0] for t, m in zip(road.t[:-1], M)])
     q = mpc.problem
-    u_lqr = np.array([np.clip(q.lqr_move(q.x0(m)) * q.command_scale, -1, 1) for m in M[::mpc.every]])
+    nm = len(mpc.measurements)               # the rest are the supervisor's
+    u_lqr = np.array([np.clip(q.lqr_move(q.x0(m[:nm])) * q.command_scale, -1, 1) for m in M[::mpc.every]])
     return np.hstack([M, V]), u_py, float(np.max(np.abs(u_py[::mpc.every] - u_lqr))), mpc
 
 

@@ -54,14 +54,20 @@ def test_bad_specs(spec, words):
 @pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", MPC, MPC_PREVIEW])
 @pytest.mark.parametrize("kind", ["pump-loss", "supply-leak"])
 def test_supply_loss_ends_on_spring_and_damper(design, kind, passive):
-    """Every shipped valve design trips its supply monitor, centres the valve, the pilot bypass floats
-    the cylinder: over the last 1.5 s the car rides like the passive car (its spring and damper)."""
+    """Every shipped valve design's supervisor trips (a stopped pump on the pump's speed, a burst line on
+    the supply pressure), centres the valve and releases the fail-safe valve, which floats the cylinder:
+    over the last 1.5 s the car rides like the passive car (its spring and damper)."""
     d = registry.design(design, named("upgraded"))
     plant, ctrl = d.build_plant(), d.controller
     r = simulate(plant, ctrl, ROAD, fault=Fault(kind, T_FAULT), noise=d.sensor_noise)
-    trip = r.info["supply_monitor_tripped_at"]
+    trip = r.info["tripped_at"]
     assert trip is not None and T_FAULT < trip < 3.5, trip
-    assert r.warnings[0].startswith(f"fault {kind}@1") and "safe state" in r.warnings[0]
+    if kind == "pump-loss":
+        assert r.info["trip_cause"] == "pump speed low" and trip <= T_FAULT + 0.021
+    else:
+        assert r.info["trip_cause"] == "supply pressure low"
+    assert r.info["fail_safe_at"] == pytest.approx(trip + plant.params.fail_safe_response)
+    assert r.warnings[0].startswith(f"fault {kind}@1") and "the fail-safe valve open from" in r.warnings[0]
     u = r.u[:, 0]
     assert np.all(u[r.t > trip + 1e-3][:-1] == 0.0)             # the valve stays centred once tripped
     acc, acc0 = _rms(r.output("body_acc")[LAST]), _rms(passive.output("body_acc")[LAST])
@@ -81,7 +87,7 @@ def test_without_the_bypass_the_centred_valve_locks_the_cylinder(passive):
     d = designs.lqr(params, limits=w["limits"], command_limit=w["command_limit"])
     plant, ctrl = d.build_plant(), d.controller
     r = simulate(plant, ctrl, ROAD, fault="pump-loss@1")
-    assert r.info["supply_monitor_tripped_at"] is not None
+    assert r.info["tripped_at"] is not None
     assert _rms(r.output("body_acc")[LAST]) > 2.0 * _rms(passive.output("body_acc")[LAST])
 
 
@@ -97,30 +103,62 @@ def test_healthy_runs_unchanged_by_monitor_and_bypass():
                             monitor=False).controller                  # no supply monitor
     a = simulate(plant, ctrl, ROAD)
     b = simulate(bare, bare_ctrl, ROAD)
-    assert a.info["supply_monitor_tripped_at"] is None
+    assert a.info["tripped_at"] is None
     assert a.metrics == b.metrics
 
 
-@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", MPC, "valve-closed"])
-def test_valve_stuck_completes_and_reports(design):
+@pytest.mark.parametrize("design", ["lqr", "lqg", "skyhook", "hinf-ls", MPC])
+def test_a_stuck_spool_trips_the_supervisor_and_the_car_floats(design, passive):
+    """The spool freezes at 1 s: the spool check sees it within the first commands that move away
+    (window 10 ms + 5 ms to confirm + the move itself), the fail-safe valve floats the cylinder: no
+    travel stop, and the last 1.5 s ride like the passive car."""
     d = registry.design(design, named("upgraded"))
     plant, ctrl = d.build_plant(), d.controller
-    r = simulate(plant, ctrl, ROAD, fault="valve-stuck@1")
-    assert r.warnings[0] == "fault valve-stuck@1 from t = 1.000 s"
+    r = simulate(plant, ctrl, ROAD, fault="valve-stuck@1", noise=d.sensor_noise)
+    assert r.info["trip_cause"] == "spool does not follow its command"
+    assert T_FAULT < r.info["tripped_at"] < T_FAULT + 0.05
+    assert r.warnings[0].startswith("fault valve-stuck@1 from t = 1.000 s; the supervisor tripped")
     spool = r.output("spool_pos")
     assert np.ptp(spool[ROAD.t >= 1.0 + 1e-3]) < 1e-12                 # frozen
-    assert np.all(np.isfinite(r.x))
+    assert not any(w.startswith("travel stop") for w in r.warnings), r.warnings
+    acc, acc0 = _rms(r.output("body_acc")[LAST]), _rms(passive.output("body_acc")[LAST])
+    assert 0.8 < acc / acc0 < 1.25
+
+
+def test_a_stuck_spool_without_the_supervisor_hits_the_stops():
+    """What the supervisor prevents: the catalogue LQR without it drives the cylinder into its stops."""
+    d = registry.design("lqr", named("upgraded"))
+    bare = designs.lqr(d.params, limits=d.details["limits"], command_limit=d.details["command_limit"],
+                       monitor=False)
+    road = iso8608("C", speed=60 / 3.6, duration=8.0, seed=3)          # the fault study's run
+    r = simulate(bare.build_plant(), bare.controller, road, fault="valve-stuck@2")
+    assert "tripped_at" not in r.info
+    assert any(w.startswith("travel stop hit") for w in r.warnings)
+
+
+def test_valve_closed_rides_a_stuck_spool_as_it_is():
+    d = registry.design("valve-closed", named("upgraded"))
+    r = simulate(d.build_plant(), d.controller, ROAD, fault="valve-stuck@1")
+    assert r.warnings[0] == "fault valve-stuck@1 from t = 1.000 s" and np.all(np.isfinite(r.x))
 
 
 def test_sensor_dropout_freezes_the_named_measurement():
+    """Without the supervisor the LQR drifts on a frozen body velocity; with it, the frozen value trips
+    it 20 ms on (FROZEN_TIME) and the car rides on its spring and damper."""
     d = registry.design("lqr", named("upgraded"))
-    plant, ctrl = d.build_plant(), d.controller
+    bare = designs.lqr(d.params, limits=d.details["limits"], command_limit=d.details["command_limit"],
+                       monitor=False)
+    plant, ctrl = bare.build_plant(), bare.controller
     healthy = simulate(plant, ctrl, ROAD, engine="python")
     r = simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:v_body")
     assert r.info["engine"] == "python" and r.info["fault_target"] == "v_body"
     k = int(np.argmax(ROAD.t >= 1.0))
     np.testing.assert_array_equal(r.x[:k + 1], healthy.x[:k + 1])        # identical until the dropout
     assert r.metrics["susp_travel_rms"] > 1.5 * healthy.metrics["susp_travel_rms"]   # the LQR drifts without it
+    s = simulate(d.build_plant(), d.controller, ROAD, fault="sensor-dropout@1:v_body")
+    assert s.info["trip_cause"] == "frozen measurement" and s.info["trip_signal"] == "v_body"
+    assert s.info["tripped_at"] == pytest.approx(1.0 + 0.02)
+    assert s.metrics["susp_travel_rms"] < 1.1 * healthy.metrics["susp_travel_rms"]
     with pytest.raises(ValueError, match="not measured"):
         simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:body_acc")
 
@@ -141,7 +179,7 @@ def test_fused_and_python_agree_under_a_fault():
     plant, ctrl = d.build_plant(), d.controller
     a = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="fused")
     b = simulate(plant, ctrl, ROAD, fault="supply-leak@1", engine="python")
-    assert a.info["supply_monitor_tripped_at"] == b.info["supply_monitor_tripped_at"]
+    assert a.info["tripped_at"] == b.info["tripped_at"]
     scale = np.abs(a.x).max(axis=0)
     np.testing.assert_allclose(a.x / scale, b.x / scale, rtol=0, atol=1e-9)
 
@@ -213,4 +251,4 @@ def test_a_noisy_sensor_adds_five_percent_noise_from_the_fault_on():
                           fault="noisy-sensor@2")
     assert res.info["fault_target"] == "p_supply"
     assert res.info["fault_noise_std"] == pytest.approx(0.05 * d.build_plant().reference.output("p_supply"))
-    assert res.info.get("supply_monitor_tripped_at") is None        # no false trip on the noise
+    assert res.info.get("tripped_at") is None        # no false trip on the noise

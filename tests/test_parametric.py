@@ -38,7 +38,7 @@ def test_parametric_equations_are_the_plants(params):
             assert np.allclose(ys[:ny] - output_offsets(plant), np.asarray(plant.output(x, u)).ravel(),
                                rtol=1e-12, atol=1e-9)
             assert np.allclose(ys[ny:], np.asarray(plant.signals(x, u)).ravel(), rtol=1e-12, atol=1e-9)
-    assert len(THETA_NAMES) == 41 and "sprung_mass" in THETA_NAMES and "name" not in THETA_NAMES
+    assert len(THETA_NAMES) == 43 and "sprung_mass" in THETA_NAMES and "name" not in THETA_NAMES
 
 
 def test_one_compiled_step_serves_every_car():

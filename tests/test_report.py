@@ -196,7 +196,7 @@ def test_design_data_is_labelled_with_units_and_no_reprs():
     lqr = registry.design("lqr", upgraded())
     rows = tables.design_rows(lqr, lqr.build_plant())["rows"]
     assert {r["label"] for r in rows} >= {"closed-loop spectral radius (discrete, below 1 is stable)",
-                                          "supply monitor: for at least"}
+                                          "supervisor: for at least"}
 
 
 def test_nan_metrics_show_a_dash_and_why():

@@ -162,11 +162,13 @@ def test_every_lti_design_is_a_state_space_that_feedback_closes(models):
     Gd = hasctl.synthesis.discretize(plant, dt=K.dt)
     # the plant with its states as outputs, closed with the design by python-control's interconnect
     names = list(Gd.state_labels)
-    i = list(Gd.output_labels).index("body_acc")      # (the plant's p_supply, p_a, p_b outputs are states too)
-    P = control.ss(Gd.A, Gd.B, np.vstack([Gd.C[[i]], np.eye(Gd.nstates)]), np.vstack([Gd.D[[i]], np.zeros((Gd.nstates, 2))]),
-                   K.dt, inputs=list(Gd.input_labels), outputs=["body_acc"] + names, states=names)
-    extra = [m for m in K.input_labels if m not in names]             # the supply monitor's p_supply: a state
-    assert not extra
+    # the supervisor's extra measurement (the pump speed) is an output; its p_supply and spool are states
+    extra = [m for m in K.input_labels if m not in names]
+    assert extra == ["pump_speed"]
+    rows = [list(Gd.output_labels).index(n) for n in ["body_acc"] + extra]
+    P = control.ss(Gd.A, Gd.B, np.vstack([Gd.C[rows[:1]], np.eye(Gd.nstates), Gd.C[rows[1:]]]),
+                   np.vstack([Gd.D[rows[:1]], np.zeros((Gd.nstates, 2)), Gd.D[rows[1:]]]),
+                   K.dt, inputs=list(Gd.input_labels), outputs=["body_acc"] + names + extra, states=names)
     cl = control.interconnect([P, K], inplist=["road_velocity"], outlist=["body_acc"])
     ref = hasctl.synthesis.closed_loop(plant, d.controller)["body_acc", "road_velocity"]
     # compared as matrices: frequency responses of the SI realisation are themselves ill-conditioned
@@ -186,6 +188,7 @@ def test_disk_margin_of_a_design_at_the_valve():
     P = control.ss(Gd.A, Gd.B[:, [0]], np.eye(Gd.nstates), np.zeros((Gd.nstates, 1)), dt,
                    inputs=["valve_command"], outputs=names)
     K = to_engineering(d.linear_equivalent)                # acts on measurements in mm, MPa, ... now
+    K = K[:, [list(K.input_labels).index(n) for n in names]]    # the states (the pump speed: a zero column)
     L = -(K * P)                                           # u = K m is positive feedback: open loop -K P
     w = np.logspace(-1, np.log10(0.999 * np.pi / dt), 800)
     dm, dgm, dpm = control.disk_margins(L, w, skew=0.0)

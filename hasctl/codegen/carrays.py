@@ -1,10 +1,11 @@
-"""C text for constant arrays and the supply monitor, shared by the generated controllers."""
+"""C text for constant arrays and the failed-sensor latch, shared by the generated controllers (the
+supervisor's C is :func:`hasctl.synthesis.supervisor.supervisor_c`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["c_array", "failed_sensor_c", "monitor_c", "nonfinite_c"]
+__all__ = ["c_array", "failed_sensor_c", "nonfinite_c"]
 
 
 def c_array(name: str, M, *, inf: str | None = None) -> str:
@@ -43,17 +44,3 @@ def failed_sensor_c(nm: int, safe: str) -> str:
         }}
     }}
 """
-
-
-def monitor_c(mon) -> tuple[str, str]:
-    """C for the supply monitor ``(measurement index, threshold [Pa], samples to confirm, safe command)``:
-    its constants, and the latch update of :class:`hasctl.synthesis.controllers.SupplyLatch` on ``m`` and
-    ``s->below`` / ``s->tripped``."""
-    consts = (f"static const int MON_INDEX = {mon[0]}, MON_CONFIRM = {mon[2]};\n"
-              f"static const double MON_THRESHOLD = {mon[1]!r}, MON_SAFE = {mon[3]!r};\n")
-    update = """    if (!s->tripped) {
-        s->below = m[MON_INDEX] < MON_THRESHOLD ? s->below + 1 : 0;
-        if (s->below >= MON_CONFIRM) s->tripped = 1;
-    }
-"""
-    return consts, update

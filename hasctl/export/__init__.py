@@ -15,7 +15,7 @@ from __future__ import annotations
 from ..synthesis.controllers import LinearController
 from ..synthesis.design import Design
 from ..synthesis.linear_mpc import LinearMPC
-from ..synthesis.monitor import SupplyMonitor
+from ..synthesis.supervisor import Supervised
 from .c import export_c
 from .mpc import export_mpc
 
@@ -23,7 +23,7 @@ __all__ = ["export", "export_c", "export_mpc", "exportable"]
 
 
 def _mpc_of(ctrl):
-    inner = ctrl.inner if isinstance(ctrl, SupplyMonitor) else ctrl
+    inner = ctrl.inner if isinstance(ctrl, Supervised) else ctrl
     return inner if isinstance(inner, LinearMPC) else None
 
 
@@ -36,7 +36,7 @@ def exportable(design: Design) -> bool:
 def export(design: Design, *, out, name: str | None = None) -> list[str]:
     """Write ``design``'s controller as C into ``out``; returns the paths.
 
-    LTI designs (a :class:`~hasctl.synthesis.controllers.LinearController`, with its supply monitor) give
+    LTI designs (a :class:`~hasctl.synthesis.controllers.LinearController`, with its supervisor) give
     ``NAME.h``, ``NAME.c`` and ``harness.c``; the linear MPCs the generated QP code, ``NAME.c`` around
     DAQP and a Makefile.  Anything else is refused with a one-line ValueError.
     """

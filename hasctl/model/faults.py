@@ -18,7 +18,7 @@ Plant faults (all but the two sensor faults) are built into the hydraulic model 
 fault=...)``), which keeps the healthy car's reference equilibrium and output offsets, so a run
 switches from the healthy to the faulted plant at ``T`` with the state carried over.
 
-What the shipped designs do when the supply fails: :mod:`hasctl.synthesis.monitor`; the fault study over
+How the shipped designs detect a fault and go fail-safe: :mod:`hasctl.synthesis.supervisor`; the fault study over
 designs: :mod:`hasctl.studies.faults`.
 
 Examples

@@ -11,6 +11,10 @@ Chamber A extends the cylinder: ``F = A (p_a - p_b)`` pushes the body up; the pi
 the reference extension is ``d = spring_ext - cylinder_reference_extension``, so the chamber
 volumes are ``V_a = V_a0 + A d`` and ``V_b = V_b0 - A d``.
 
+The fail-safe solenoid valve (``safe_valve``: 0 energised, the healthy circuit; 1 switched, see
+:meth:`~hasctl.model.plant.Plant.fail_safe`) vents the relief valve and the bypass pilot: the pump
+unloads at ``fail_safe_vent_pressure`` and the bypass A -> B opens fully.
+
 Flows are reference volume flows (mass flow / rho0), pressures absolute; see
 :mod:`hasctl.model.elements` for why this makes the power audit close exactly.
 
@@ -49,7 +53,8 @@ class HydraulicSuspension(Plant):
     chamber], ``p_a, p_b`` [Pa].  Inputs: ``valve_command`` [-1..1], ``road_velocity`` [m/s].
     Outputs: ``body_acc`` [m/s^2], ``susp_travel`` [m], ``tyre_force_dyn`` [N],
     ``actuator_force`` [N] (deviations from the reference equilibrium), ``susp_vel, body_vel`` [m/s],
-    ``p_supply, p_a, p_b`` [Pa, absolute], ``spool_pos`` [-].
+    ``p_supply, p_a, p_b`` [Pa, absolute], ``spool_pos`` [-], ``pump_speed`` [rad/s] (the pump drive's
+    speed sensor: the nominal speed, a fraction of it under a pump-loss fault).
     """
 
     name = "hydraulic"
@@ -75,6 +80,7 @@ class HydraulicSuspension(Plant):
         ("p_a", "p_a", False),
         ("p_b", "p_b", False),
         ("spool_pos", "spool", False),
+        ("pump_speed", "pump_speed", False),
     )
 
     @property
@@ -119,16 +125,22 @@ class HydraulicSuspension(Plant):
         w_pa, w_at, w_pb, w_bt = metering_edges(spool, p_supply=ps, p_a=pva, p_b=pvb, p_tank=p0,
                                                 full_area=p.valve_full_area, edge_smoothing=p.spool_edge_smoothing,
                                                 null_conductance=p.null_leakage_conductance, **orf)
-        w_pump = p.pump_flow * (1.0 - self.fault.severity if fault == "pump-loss" else 1.0)
+        pump_share = 1.0 - self.fault.severity if fault == "pump-loss" else 1.0     # a failing pump drive
+        w_pump = p.pump_flow * pump_share
         # a burst supply line: an orifice to tank passing severity x the pump flow at the relief setting
         a_burst = (self.fault.severity * p.pump_flow / (p.discharge_coefficient * ca.sqrt(
             2.0 * p.relief_cracking_pressure / p.oil_density))) if fault == "supply-leak" else 0.0
         w_burst = orifice_flow(a_burst, ps - p0, **orf) if fault == "supply-leak" else 0 * ps
-        w_relief = relief_flow(ps - p0, cracking=p.relief_cracking_pressure,
+        # the fail-safe solenoid (safe = 1 once switched) vents the relief, which then unloads the pump
+        safe = self.safe_valve
+        cracking = p.relief_cracking_pressure + safe * (p.fail_safe_vent_pressure - p.relief_cracking_pressure)
+        w_relief = relief_flow(ps - p0, cracking=cracking,
                                gradient=p.relief_flow_gradient, width=p.relief_smoothing_pressure)
         w_leak = laminar_flow(pa - pb, p.leakage_conductance * (severity if fault == "seal-leak" else 1.0))  # A -> B
-        # fail-safe bypass A -> B, piloted by the supply pressure: exactly closed above pilot + 0.5 MPa
-        bypass_open = ca.fmin(ca.fmax((p.bypass_pilot_pressure + 0.5e6 - (ps - p0)) / 1.0e6, 0.0), 1.0)
+        # fail-safe bypass A -> B, piloted by the supply pressure: exactly closed above pilot + 0.5 MPa;
+        # the switched fail-safe solenoid vents its pilot and opens it fully
+        bypass_open = ca.fmax(ca.fmin(ca.fmax((p.bypass_pilot_pressure + 0.5e6 - (ps - p0)) / 1.0e6, 0.0), 1.0),
+                              safe)
         w_bypass = orifice_flow(p.bypass_area * bypass_open, pa - pb, **orf)
         # supply node: gallery oil plus the accumulator (seed C3 = V/E) as a parallel compliance
         gas = p.accumulator_volume * (1.0 - severity if fault == "gas-loss" else 1.0)
@@ -160,7 +172,7 @@ class HydraulicSuspension(Plant):
         signals.update({"actuator_force": force, "p_supply": ps, "p_a": pa, "p_b": pb, "spool": spool,
                         "p_port_a": pva, "p_port_b": pvb, "q_pa": w_pa, "q_at": w_at, "q_pb": w_pb,
                         "q_bt": w_bt, "q_relief": w_relief, "q_leak": w_leak, "q_burst": w_burst, "q_bypass": w_bypass,
-                        "q_pump": w_pump + 0 * ps,
+                        "q_pump": w_pump + 0 * ps, "pump_speed": p.pump_speed * pump_share + 0 * ps,
                         "q_line_a": qa, "q_line_b": qb,
                         "supply_power": (w_pa + w_pb) * g(ps), "pump_power": w_pump * g(ps),
                         "actuator_power": force * v_rel})

@@ -142,6 +142,15 @@ class Parameters:
         3.6e6, "Pa", "engineering choice (gauge): 1.2 MPa below the lowest supply pressure a healthy run of the "
         "shipped designs reaches (thesis LQR, 8 cm bump: 5.3 MPa); the supply monitor of every shipped design "
         "centres the valve at 0.28 of the relief setting (2.9 MPa), where the bypass is fully open")
+    fail_safe_vent_pressure: float = _p(
+        0.3e6, "Pa", "engineering choice: the fail-safe solenoid vents the pilot-operated relief valve, which then "
+        "passes the pump flow at a few bar (a solenoid-vented relief's unloading pressure)",
+        note="The same solenoid vents the bypass pilot: once it has switched, the bypass is fully open whatever "
+             "the supply pressure and the pump unloads, so the cylinder floats even with a stuck spool "
+             "(hasctl.synthesis.supervisor)")
+    fail_safe_response: float = _p(
+        0.02, "s", "engineering choice: the switching time of a solenoid cartridge valve (catalogue values "
+        "20-50 ms); the plant follows the supervisor's trip this long after it", lower=0.0, strict=False)
 
     # --- lines between valve ports and cylinder (seed I9, I10) --------------------------------------
     line_length: float = _p(0.5, "m", "engineering choice: short hoses, valve close to the cylinder")

@@ -29,19 +29,26 @@ import numpy as np
 
 from .parameters import Parameters
 
-__all__ = ["ParametricModel", "parametric_model", "theta_of", "output_offsets", "THETA_NAMES", "model_key"]
+__all__ = ["ParametricModel", "parametric_model", "theta_of", "output_offsets", "THETA_NAMES", "SAFE_INDEX",
+           "model_key"]
 
 #: the numeric fields of Parameters, in the order of ``theta``
 THETA_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Parameters) if f.type in ("float", float))
 
 
-def theta_of(params: Parameters) -> np.ndarray:
-    """A car's parameter vector (the order of :data:`THETA_NAMES`)."""
-    return np.array([float(getattr(params, n)) for n in THETA_NAMES])
+#: the index in ``theta`` of the fail-safe solenoid's state (after the fields of :data:`THETA_NAMES`)
+SAFE_INDEX = len(THETA_NAMES)
+
+
+def theta_of(params: Parameters, *, safe_valve: float = 0.0) -> np.ndarray:
+    """A car's run-time vector: its parameters (the order of :data:`THETA_NAMES`), then the state of
+    the fail-safe solenoid valve (0 energised, 1 switched: :meth:`~hasctl.model.plant.Plant.fail_safe`)."""
+    return np.array([float(getattr(params, n)) for n in THETA_NAMES] + [float(safe_valve)])
 
 
 def model_key(plant) -> tuple:
-    """What makes two plants the same model up to parameter values: class, tyre contact, fault."""
+    """What makes two plants the same model up to parameter values and the fail-safe valve's state:
+    class, tyre contact, fault."""
     return (type(plant).__module__, type(plant).__qualname__, plant.tyre_contact, plant.fault)
 
 
@@ -73,10 +80,11 @@ class ParametricModel:
 
 def parametric_model(plant) -> ParametricModel:
     """The plant's equations with ``theta`` (:data:`THETA_NAMES`) as an input (module docstring)."""
-    theta = ca.SX.sym("theta", len(THETA_NAMES))
+    theta = ca.SX.sym("theta", len(THETA_NAMES) + 1)
     shadow = object.__new__(type(plant))
     shadow.__dict__.update(plant.__dict__)
     shadow.params = _SymbolicParameters(plant.params, {n: theta[i] for i, n in enumerate(THETA_NAMES)})
+    shadow.safe_valve = theta[SAFE_INDEX]
     x, u = ca.SX.sym("x", len(plant.state_names)), ca.SX.sym("u", len(plant.input_names))
     model = type(plant)._model(shadow, x, u)
     sig = model["signals"]

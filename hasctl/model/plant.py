@@ -38,15 +38,20 @@ class Plant:
     #: (output name, signal name, is a deviation from the reference equilibrium)
     _outputs: ClassVar[tuple[tuple[str, str, bool], ...]]
 
+    #: the fail-safe solenoid valve: 0.0 energised (the healthy circuit), 1.0 switched (:meth:`fail_safe`)
+    safe_valve: float = 0.0
+
     def __init__(self, params: Parameters, *, tyre_contact: TyreContact = "unilateral", fault=None,
-                 healthy: "Plant | None" = None) -> None:
+                 healthy: "Plant | None" = None, safe_valve: bool = False) -> None:
         if not isinstance(params, Parameters):
             raise TypeError(f"params must be hasctl.Parameters, not {type(params).__name__}")
         self.params = params
         self.tyre_contact = tyre_contact
         self.fault = fault
-        if fault is not None and healthy is None:
-            raise ValueError("a faulted plant is built by Plant.faulted(fault) from its healthy plant")
+        self.safe_valve = 1.0 if safe_valve else 0.0
+        if (fault is not None or safe_valve) and healthy is None:
+            raise ValueError("a faulted or fail-safe plant is built by Plant.faulted(fault) or Plant.fail_safe() "
+                             "from its healthy plant")
         n, m = len(self.state_names), len(self.input_names)
         x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
         model = self._model(x, u)
@@ -112,7 +117,20 @@ class Plant:
             raise ValueError(f"the {self.name} plant already has the fault {self.fault}")
         if not self.has_supply:
             raise ValueError(f"the {self.name} plant has no hydraulics to fail: {fault.kind} needs the hydraulic plant")
-        return type(self)(self.params, tyre_contact=self.tyre_contact, fault=fault, healthy=self)
+        return type(self)(self.params, tyre_contact=self.tyre_contact, fault=fault, healthy=self,
+                          safe_valve=bool(self.safe_valve))
+
+    def fail_safe(self) -> "Plant":
+        """The same plant (with its fault, if any) once the fail-safe solenoid valve has switched: the relief
+        valve vented (the pump unloads) and the chamber bypass open, so the cylinder floats and the car rides
+        on its spring and damper.  It keeps this plant's reference and output offsets; the supervisor of
+        every shipped valve design switches to it (:mod:`hasctl.synthesis.supervisor`)."""
+        if not self.has_valve:
+            raise ValueError(f"the {self.name} plant has no fail-safe valve (it needs the hydraulic plant)")
+        if self.safe_valve:
+            return self
+        return type(self)(self.params, tyre_contact=self.tyre_contact, fault=self.fault, healthy=self,
+                          safe_valve=True)
 
     def _input_vector(self, values: dict) -> np.ndarray:
         unknown = set(values) - set(self.input_names)

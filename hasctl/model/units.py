@@ -44,6 +44,7 @@ SIGNALS: dict[str, tuple[str, str, float]] = {
     "p_supply": ("Pa", "MPa", 1e6), "p_port_a": ("Pa", "MPa", 1e6), "p_port_b": ("Pa", "MPa", 1e6),
     "p_a": ("Pa", "MPa", 1e6), "p_b": ("Pa", "MPa", 1e6),
     "q_line_a": ("m^3/s", "L/s", 1e-3), "q_line_b": ("m^3/s", "L/s", 1e-3),
+    "pump_speed": ("rad/s", "rad/s", 1.0),
     "body_acc": ("m/s^2", "m/s^2", 1.0), "tyre_force_dyn": ("N", "kN", 1e3), "actuator_force": ("N", "kN", 1e3),
 }
 

@@ -34,7 +34,7 @@ from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.designs import passive
 from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
-from ..synthesis.monitor import MONITOR_THRESHOLD
+from ..synthesis.supervisor import SUPPLY_THRESHOLD
 from . import plots, tables
 from ..files import write_atomic
 from .pages import ENV, page_file, stamp
@@ -374,7 +374,7 @@ def _faults_page(params, valve, nav, out, parts) -> str:
                                    title=f"fault at 2 s; ISO 8608 class C, 60 km/h, seed {seed}"))]
     html = ENV.get_template("faults.html.j2").render(
         rows=[r for p in parts for r in p["rows"]], figures=figures, duration=duration, seed=seed, tail=tail,
-        threshold=MONITOR_THRESHOLD, nav=nav, has_faults=True, generated=stamp(), params=params)
+        threshold=SUPPLY_THRESHOLD, nav=nav, has_faults=True, generated=stamp(), params=params)
     path = out / "faults.html"
     write_atomic(path, html)
     return str(path)

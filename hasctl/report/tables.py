@@ -186,7 +186,7 @@ def design_rows(design, plant=None) -> dict:
     """
     info = dict(getattr(design.controller, "info", None) or {})
     inner = getattr(design.controller, "inner", None)
-    if inner is not None:           # a supply monitor around a controller: the inner one's data too
+    if inner is not None:           # a supervisor around a controller: the inner one's data too
         info = {**(getattr(inner, "info", None) or {}), **info}
     info.update(design.details)
     command = plant.input_names[0] if plant is not None and plant.input_names else ""
@@ -195,11 +195,19 @@ def design_rows(design, plant=None) -> dict:
     for key, value in info.items():
         if key in _SKIP:
             continue
-        if key == "supply_monitor" and isinstance(value, dict):
-            rows.append({"label": "supply monitor: trips below this fraction of the relief setting",
-                         "value": fmt(value.get("threshold")), "unit": "-"})
-            rows.append({"label": "supply monitor: for at least", "value": fmt(value.get("confirm_s")), "unit": "s"})
-            rows.append({"label": "supply monitor: then commands (safe state, valve centred)",
+        if key == "supervisor" and isinstance(value, dict):
+            dt = design.controller.dt
+            rows.append({"label": "supervisor: trips when the supply pressure stays below",
+                         "value": fmt(value.get("supply_threshold_pa", 0.0) / 1e6), "unit": "MPa"})
+            rows.append({"label": "supervisor: or the spool leaves its expected path by more than",
+                         "value": fmt(value.get("spool_tolerance")), "unit": "of the stroke"})
+            rows.append({"label": "supervisor: or the pump speed stays below",
+                         "value": fmt(value.get("pump_threshold_rad_s", 0.0) * 30 / np.pi), "unit": "rpm"})
+            rows.append({"label": "supervisor: for at least", "value": fmt(value.get("supply_confirm_samples", 0) * dt),
+                         "unit": "s"})
+            rows.append({"label": "supervisor: a motion sensor frozen for", "value":
+                         fmt(value.get("frozen_samples", 0) * dt), "unit": "s"})
+            rows.append({"label": "supervisor: then commands (valve centred, fail-safe valve released)",
                          "value": fmt(value.get("safe_command")), "unit": command_unit})
             continue
         if key == "design_speed" and isinstance(value, (int, float)):

@@ -30,7 +30,7 @@ from ..synthesis.controllers import ConstantController, LinearController
 from ..model.parameters import Parameters
 from ..model.parametric import model_key
 from .closedloop import (CHUNK, SUBSTEPS, _Noise, _check_inputs, _check_noise, _chunk, _fused_loop_cars,
-                         _measurement_function, _pack, _result, car_inputs, parametric_step)
+                         _measurement_function, _note_trip, _pack, _result, car_inputs, loop_state, parametric_step)
 from .compiled import Buffered
 
 __all__ = ["simulate_many"]
@@ -108,8 +108,8 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
     tb = time.perf_counter()
     _, jit_info = parametric_step(plant, dt=roads[0].dt, substeps=substeps, jacobian_every=substeps)
     step_key = (roads[0].dt, substeps, None, False)
-    monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
-    fused = _fused_loop_cars(plant, step_key, measurements, nk, nu, d, monitor)
+    sup = getattr(lin, "supervision", None) if plant.has_valve else None
+    fused = _fused_loop_cars(plant, step_key, measurements, nk, nu, d, sup)
     sigma = np.array([noise.get(k, 0.0) for k in measurements])
     seeds = [int(seed) + i for i in range(R)] if np.ndim(seed) == 0 else [int(v) for v in seed]
     if len(seeds) != R:
@@ -118,12 +118,7 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
     S0, CAR, scales = [], [], []
     for q in plants:
         scale = np.asarray(q.state_scale, float)
-        s = np.concatenate([q.reference.x / scale, np.zeros(nk), lin.u0 if lin is not None else [],
-                            np.zeros(nm * d), np.zeros(2)])
-        if lin is not None and d:
-            m0 = np.asarray(_measurement_function(q, measurements)(q.reference.x, np.r_[lin.u0, 0.0])).ravel()
-            s[n + nk + nu:n + nk + nu + nm * d] = np.tile(m0, d)
-        S0.append(s)
+        S0.append(loop_state(q, lin, q.reference.x, d, _measurement_function(q, measurements)))
         CAR.append(car_inputs(q))
         scales.append(scale)
     S0, CAR, scales = np.array(S0), np.array(CAR), np.array(scales)
@@ -132,7 +127,7 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
     X = np.empty((R, N + 1, n))
     X[:, 0] = np.array([q.reference.x for q in plants])
     U = np.empty((R, N, nu))
-    trip = np.full(R, -1)
+    trips, k_safe = [None] * R, [None] * R
     maps = fused.setdefault("batch", {})
     build = time.perf_counter() - tb
     tw = time.perf_counter()
@@ -143,7 +138,7 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
             maps[key] = Buffered(_chunk(fused["loop"], L).map(R, "thread", threads) if threads > 1
                                  else _chunk(fused["loop"], L).map(R))
         Sc, Uc = maps[key](S0, V[:, k0:k0 + L], eta[:, k0:k0 + L], P, CAR)
-        Sc, Uc = Sc.reshape(R, L, -1), Uc.reshape(R, L, nu + 1)
+        Sc, Uc = Sc.reshape(R, L, -1), Uc.reshape(R, L, nu + 3)
         bad = ~np.all(np.isfinite(Sc), axis=2)
         if bad.any():
             i, j = map(int, np.argwhere(bad)[0])
@@ -151,10 +146,14 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
                                   time=float(t0[k0 + j + 1]), state=X[i, k0 + j])
         X[:, k0 + 1:k0 + L + 1] = Sc[:, :, :n] * scales[:, None, :]
         U[:, k0:k0 + L] = Uc[:, :, :nu]
-        if monitor is not None:
-            hit = Uc[:, :, nu] > 0.5
-            for i in np.flatnonzero((trip < 0) & hit.any(axis=1)):
-                trip[i] = k0 + int(np.argmax(hit[i]))
+        if sup is not None:
+            for i in range(R):
+                hit, safe = Uc[i, :, nu] > 0.5, Uc[i, :, nu + 2] > 0.5
+                if trips[i] is None and hit.any():
+                    j = int(np.argmax(hit))
+                    trips[i] = (k0 + j, int(Uc[i, j, nu]), int(Uc[i, j, nu + 1]))
+                if k_safe[i] is None and safe.any():
+                    k_safe[i] = k0 + int(np.argmax(safe))
         S0 = Sc[:, -1, :]
     wall = time.perf_counter() - tw
     out = []
@@ -166,7 +165,11 @@ def simulate_many(design, roads, *, params=None, noise: dict | None = None, seed
                 "realtime_factor": R * road.duration / wall if wall > 0 else math.inf, "seed": seeds[i],
                 "delay_samples": d, "noise": noise, "road": road.name, "speed": road.speed, "fault": None,
                 "fault_time": None}
-        if monitor is not None:
-            info["supply_monitor_tripped_at"] = float(t0[trip[i]]) if trip[i] >= 0 else None
-        out.append(_result(plants[i], lin, road, X[i], U[i], commands, info, None, name or design.name))
+        if sup is not None:
+            trip_info = {}
+            _note_trip(trip_info, sup, road, trips[i])
+            info.update(trip_info)
+            info["fail_safe_at"] = float(t0[k_safe[i]]) if k_safe[i] is not None else None
+        out.append(_result(plants[i], lin, road, X[i], U[i], commands, info, None, name or design.name,
+                           k_safe=k_safe[i]))
     return out

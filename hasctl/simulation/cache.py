@@ -1,4 +1,4 @@
-"""The simulator's caches: compiled plant steps, fused loops, output maps and faulted plants.
+"""The simulator's caches: compiled plant steps, fused loops, output maps, faulted and fail-safe plants.
 
 They are keyed by what a plant *is* (its class, parameters, tyre contact and fault), not by the plant
 object, so every plant built for the same car (a Design builds a fresh one per evaluation) shares its
@@ -24,8 +24,9 @@ __all__ = ["SimulationCache", "CACHE", "plant_key"]
 
 
 def plant_key(plant) -> tuple:
-    """What makes two plants the same model: class, parameters, tyre contact, fault."""
-    return (type(plant).__module__, type(plant).__qualname__, plant.params, plant.tyre_contact, plant.fault)
+    """What makes two plants the same car: class, parameters, tyre contact, fault, fail-safe valve."""
+    return (type(plant).__module__, type(plant).__qualname__, plant.params, plant.tyre_contact, plant.fault,
+            plant.safe_valve)
 
 
 class SimulationCache:
@@ -61,6 +62,13 @@ class SimulationCache:
         if fault not in d:
             d[fault] = plant.faulted(fault)
         return d[fault]
+
+    def fail_safe(self, plant):
+        """``plant.fail_safe()``, built once per car (and fault)."""
+        d = self.entry(plant)
+        if "fail_safe" not in d:
+            d["fail_safe"] = plant.fail_safe()
+        return d["fail_safe"]
 
     def clear(self) -> None:
         self._cars.clear()

@@ -48,7 +48,7 @@ from .compiled import Buffered, native_controller, run_compiled, NativeFunction
 from .integrators import cvodes_step, rosenbrock_step_parametric
 from ..jit import compile_info, compiled
 from .metrics import MetricsAccumulator
-from ..model.parametric import output_offsets, parametric_model, theta_of
+from ..model.parametric import SAFE_INDEX, THETA_NAMES, output_offsets, parametric_model, theta_of
 from ..model.plant import Plant
 from .result import SimulationResult
 from ..model.roads import Road
@@ -88,8 +88,9 @@ def plant_step(plant: Plant, *, dt: float, substeps: int = SUBSTEPS, jacobian_ev
 
 
 def car_vector(plant: Plant) -> np.ndarray:
-    """The run-time input of the parametric step: the car's parameters, then its state scales."""
-    return np.r_[theta_of(plant.params), np.asarray(plant.state_scale, float)]
+    """The run-time input of the parametric step: the car's parameters and fail-safe valve state
+    (:func:`~hasctl.model.parametric.theta_of`), then its state scales."""
+    return np.r_[theta_of(plant.params, safe_valve=plant.safe_valve), np.asarray(plant.state_scale, float)]
 
 
 def parametric_step(plant: Plant, *, dt: float, substeps: int, jacobian_every: int) -> tuple[ca.Function, dict]:
@@ -173,7 +174,7 @@ def native_measurement(plant: Plant, names: tuple[str, ...]) -> NativeFunction |
         native_fn = None
         if path is not None:
             native_fn = NativeFunction(fun, path)
-            native_fn.inputs[2][:] = theta_of(plant.params)
+            native_fn.inputs[2][:] = theta_of(plant.params, safe_valve=plant.safe_valve)
             native_fn.inputs[3][:] = output_offsets(plant)
         cache[names] = native_fn
     return cache[names]
@@ -310,8 +311,8 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     if progress is None:
         progress = sys.stderr.isatty() and road.duration > 5.0
     t0 = time.perf_counter()
-    step_fun, jit_info = plant_step(plant, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
-                                    reference=engine == "reference")
+    _, jit_info = plant_step(plant, dt=road.dt, substeps=substeps, jacobian_every=jacobian_every,
+                             reference=engine == "reference")
     step_key = (road.dt, substeps, jacobian_every, engine == "reference")
     t_build = time.perf_counter() - t0
     if plant2 is not None:
@@ -321,18 +322,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
     recorder = _Recorder(plant, road, commands, travel_limit, record, (k_fault, plant2))
     if engine == "compiled":
         x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta.full(), d, step_key, measurements,
-                               k_fault, plant2, dropout)
+                               k_fault, plant2, dropout, recorder)
         if x is None:                     # no compiled plant step after all (no gcc): the Python loop
             engine = "python"
     if engine == "fused":                 # it feeds the recorder as it goes
-        _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, (k_fault, plant2), recorder)
+        _run_fused(plant, lin, road, x0, eta, d, step_key, commands, progress, (k_fault, plant2), recorder)
     elif engine != "compiled":
-        meas = (native_measurement(plant, measurements) if engine == "python" else None) \
-            or _measurement_function(plant, measurements)
-        steppers = [PlantStepper(p_, dt=road.dt, substeps=substeps, reference=engine == "reference")
-                    for p_ in ((plant,) if plant2 is None else (plant, plant2))]
+        meas = [(native_measurement(p_, measurements) if engine == "python" else None)
+                or _measurement_function(p_, measurements) for p_ in ((plant,) if plant2 is None else (plant, plant2))]
+        steppers = _steppers(plant, plant2, road.dt, substeps, engine == "reference")
         x, cmd = _run_python(plant, controller, road, x0, eta.full(), d, steppers, meas, commands, progress,
-                             k_fault=k_fault, dropout=dropout)
+                             k_fault=k_fault, faults_plant=plant2 is not None, dropout=dropout, sink=recorder)
     if engine != "fused":
         _feed(recorder, x, cmd, commands)
     wall = time.perf_counter() - t0 - t_build
@@ -348,9 +348,33 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         info["fault_target"] = measurements[dropout]
     if noisy is not None:
         info["fault_target"], info["fault_noise_std"] = measurements[noisy[0]], noisy[1]
-    if controller is not None and "tripped_at" in getattr(controller, "info", {}):
-        info["supply_monitor_tripped_at"] = controller.info["tripped_at"]
+    _trip_info(info, controller, road, recorder)
     return recorder.result(controller, info, name)
+
+
+def _trip_info(info: dict, controller, road, recorder) -> None:
+    """The supervisor's trip (time, cause, signal) and the fail-safe valve's switch into a run's ``info``."""
+    cinfo = getattr(controller, "info", None) or {}
+    if "tripped_at" in cinfo:
+        info["tripped_at"] = cinfo["tripped_at"]
+        info["trip_cause"] = cinfo.get("trip_cause")
+        info["trip_signal"] = cinfo.get("trip_signal")
+    if getattr(controller, "supervision", None) is not None:
+        info["fail_safe_at"] = float(road.t[recorder.k_safe]) if recorder.k_safe is not None else None
+
+
+def _steppers(plant, plant2, dt, substeps, reference):
+    """``get(faulted, safe)`` -> the :class:`PlantStepper` of that plant variant, built on first use."""
+    made = {}
+
+    def get(faulted: bool, safe: bool) -> PlantStepper:
+        key = (faulted, safe)
+        if key not in made:
+            base = plant2 if faulted else plant
+            made[key] = PlantStepper(CACHE.fail_safe(base) if safe else base, dt=dt, substeps=substeps,
+                                     reference=reference)
+        return made[key]
+    return get
 
 
 def _check_noise(noise: dict, measurements, who: str) -> None:
@@ -436,18 +460,24 @@ def _fault_setup(fault, plant, measurements, road):
     return fault, k, None, None, (i, NOISY_SENSOR_FRACTION * abs(value))
 
 
-def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measurements, k_fault, plant2, dropout):
+def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measurements, k_fault, plant2, dropout,
+                  sink):
     """The closed loop in C (:mod:`hasctl.simulation.compiled`); ``(None, None)`` when the plant step has
-    no compiled form.  The controller's ``info`` gets the counts the Python controller keeps."""
+    no compiled form.  The controller's ``info`` gets the counts the Python controller keeps, ``sink``
+    (the recorder) the sample the fail-safe valve switched at."""
     lib, linfo = loop
     step0, meas = native_step(plant, step_key), native_measurement(plant, measurements)
     step1 = native_step(plant2, step_key) if plant2 is not None else None
-    if step0 is None or meas is None or (plant2 is not None and step1 is None):
+    meas1 = native_measurement(plant2, measurements) if plant2 is not None else None
+    if step0 is None or meas is None or (plant2 is not None and (step1 is None or meas1 is None)):
         return None, None
     scale = np.asarray(plant.state_scale, float)
+    supervised = plant.has_valve and getattr(controller, "supervision", None) is not None
+    n_resp = _response_samples(plant, road.dt) if supervised else -1
     code, X, U, stats, move_s = run_compiled(lib, linfo, controller=controller, road=road, z0=x0 / scale,
                                              scale=scale, eta=eta, d=d, step0=step0, step1=step1,
-                                             k_fault=k_fault, meas=meas, dropout=dropout)
+                                             k_fault=k_fault, meas=meas, dropout=dropout, n_resp=n_resp,
+                                             safe_index=SAFE_INDEX, meas1=meas1)
     k = int(stats[0])
     moves = int(stats[2])
     info = controller.info
@@ -456,8 +486,10 @@ def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measureme
         info.update(kkt_max=float(stats[3]), active_travel=int(stats[5]))
     else:
         info.update(iterations=[1] * moves)
-    if "tripped_at" in info or getattr(controller, "inner", None) is not None:
-        info["tripped_at"] = float(road.t[int(stats[4])]) if stats[4] >= 0 else None
+    if supervised:
+        _note_trip(info, controller.supervision, road,
+                   (int(stats[4]), int(stats[6]), int(stats[7])) if stats[4] >= 0 else None)
+        sink.k_safe = int(stats[8]) if stats[8] >= 0 else None
     if code == 2:
         raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]), state=X[k])
     if code == 3:
@@ -469,51 +501,69 @@ def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measureme
     return X, U[:, None]
 
 
-def _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor=None):
+def _fused_loop(plant, step_key, measurements, nk, nu, d, sup=None):
     """The closed-loop step as one MX Function, the controller's matrices a parameter vector.
 
-    Cached per car and structure (dimensions, measured names, delay, supply-monitor input), with
-    its chunked ``mapaccum``s, so a new controller of the same shape reuses everything.  The loop state
-    is ``(z, xi, u_prev, delay line, below-count, tripped)``; the second output is the tripped flag.
+    Cached per car and structure (dimensions, measured names, delay, supervision), with its chunked
+    ``mapaccum``s, so a new controller of the same shape reuses everything.  The loop state is
+    ``(z, xi, u_prev, delay line, supervisor state, samples since the trip)``; the second output is
+    ``(u, trip code, trip channel, fail-safe valve switched)``.
     """
     cache = CACHE.entry(plant).setdefault("loop", {})
-    key = (step_key, measurements, nk, nu, d, monitor)
+    key = (step_key, measurements, nk, nu, d, sup)
     if key in cache:
         return cache[key]
+    dt, substeps, jac, _ = step_key
+    fun, _ = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)
+    car = car_vector(plant)
+    head, tail = ca.DM(car[:SAFE_INDEX]), ca.DM(car[SAFE_INDEX + 1:])
     n, nm = len(plant.state_names), len(measurements)
     meas = _measurement_function(plant, measurements)
-    loop = _loop_graph(n, nk, nu, d, nm, monitor, meas, ca.DM(plant.state_scale), step_fun)
+    loop = _loop_graph(n, nk, nu, d, nm, sup, meas, ca.DM(plant.state_scale),
+                       lambda z, u, safe: fun(z, u, ca.vertcat(head, safe, tail)), _response_samples(plant, dt))
     cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
     return cache[key]
 
 
-def _loop_graph(n, nk, nu, d, nm, monitor, meas, scale, step, extra=()):
-    """The loop step ``(state, v, e, P, *extra) -> (state+, (u, tripped))`` of :func:`_fused_loop`."""
+def _response_samples(plant, dt: float):
+    """Samples from the supervisor's trip to the fail-safe valve's switch (``fail_safe_response``)."""
+    return int(round(plant.params.fail_safe_response / dt))
+
+
+def _loop_graph(n, nk, nu, d, nm, sup, meas, scale, step, n_resp, extra=()):
+    """The loop step ``(state, v, e, P, *extra) -> (state+, (u, code, channel, safe))`` of :func:`_fused_loop`;
+    ``step(z, u, safe)`` is the plant step with the fail-safe valve's state, ``n_resp`` the samples the valve
+    takes to follow a trip."""
+    from ..synthesis.supervisor import supervisor_function
+
+    nq = sup.state_size if sup is not None else 0
     z, xi, up, buf = ca.MX.sym("z", n), ca.MX.sym("xi", nk), ca.MX.sym("u_prev", nu), ca.MX.sym("buf", nm * d)
-    mon = ca.MX.sym("mon", 2)
+    q, age = ca.MX.sym("q", nq), ca.MX.sym("age")
     v, e = ca.MX.sym("v"), ca.MX.sym("e", nm)
-    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2, 3]
+    sizes = [nk * nk, nk * nm, nu * nk, nu * nm, nk * nu, nm, nu, 2]
     P = ca.MX.sym("P", sum(sizes))
-    A, B, C, D, E, m0, u0, lim, mp = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
+    A, B, C, D, E, m0, u0, lim = ca.vertsplit(P, list(np.cumsum([0] + sizes)))
     A, B, C, D, E = (ca.reshape(M, r, c) for M, r, c in ((A, nk, nk), (B, nk, nm), (C, nu, nk), (D, nu, nm),
                                                          (E, nk, nu)))
-    mon_next, trip = mon, ca.MX(0)
+    q_next, code, ch, safe, age_next = q, ca.MX(0), ca.MX(-1), ca.MX(0), age
     if nu:
         m_now = meas(scale * z, ca.vertcat(up, v)) + e
         m_used, buf_next = (buf[:nm], ca.vertcat(buf[nm:], m_now)) if d else (m_now, buf)
         dm = m_used - m0
         u = ca.fmin(ca.fmax(u0 + ca.mtimes(C, xi) + ca.mtimes(D, dm), lim[0]), lim[1])
         xi_next = ca.mtimes(A, xi) + ca.mtimes(B, dm) + ca.mtimes(E, u - u0)
-        if monitor is not None:           # the LinearController's supply monitor, as in its step()
-            below = ca.if_else(mon[1] > 0.5, mon[0], ca.if_else(m_used[monitor] < mp[0], mon[0] + 1, 0))
-            trip = ca.if_else(ca.logic_or(mon[1] > 0.5, below >= mp[1] - 0.5), 1, 0)
-            u = ca.if_else(trip > 0.5, mp[2] * ca.DM.ones(nu), u)
-            mon_next = ca.vertcat(below, trip)
+        if sup is not None:               # the LinearController's supervisor, as in its step()
+            q_next, code, ch = supervisor_function(sup)(q, m_used, up[0])
+            tripped = code > 0.5
+            u = ca.if_else(tripped, sup.safe_command * ca.DM.ones(nu), u)
+            xi_next = ca.if_else(tripped, xi, xi_next)
+            safe = ca.if_else(ca.logic_and(tripped, age >= n_resp - 0.5), 1, 0)
+            age_next = ca.if_else(tripped, age + 1, 0)
     else:
         u, xi_next, buf_next = ca.MX(0, 1), xi, buf
-    z_next = step(z, ca.vertcat(u, v))
-    return ca.Function("loop", [ca.vertcat(z, xi, up, buf, mon), v, e, P, *extra],
-                       [ca.vertcat(z_next, xi_next, u, buf_next, mon_next), ca.vertcat(u, trip)])
+    z_next = step(z, ca.vertcat(u, v), safe)
+    return ca.Function("loop", [ca.vertcat(z, xi, up, buf, q, age), v, e, P, *extra],
+                       [ca.vertcat(z_next, xi_next, u, buf_next, q_next, age_next), ca.vertcat(u, code, ch, safe)])
 
 
 def _chunk(loop: ca.Function, L: int) -> ca.Function:
@@ -525,23 +575,25 @@ def _chunk(loop: ca.Function, L: int) -> ca.Function:
     return ca.Function(f"{loop.name()}_{L}", ins, acc(*args))
 
 
-def _fused_loop_cars(plant, step_key, measurements, nk, nu, d, monitor=None):
+def _fused_loop_cars(plant, step_key, measurements, nk, nu, d, sup=None):
     """:func:`_fused_loop` with the car as a fifth input ``car = (parameters, state scales, output
     offsets)`` (:func:`car_inputs`): the model's parametric measurement and compiled step, so one loop
     serves every car of the model (a batch of perturbed cars); cached per model."""
     cache = CACHE.model(plant).setdefault("loop", {})
-    key = (step_key, measurements, nk, nu, d, monitor)
+    key = (step_key, measurements, nk, nu, d, sup)
     if key in cache:
         return cache[key]
     dt, substeps, jac, _ = step_key
     step, _ = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)
-    n, nt, ny = len(plant.state_names), len(theta_of(plant.params)), len(plant.output_names)
+    n, nt, ny = len(plant.state_names), SAFE_INDEX + 1, len(plant.output_names)
     car = ca.MX.sym("car", nt + n + ny)
     theta, scale, off = car[:nt], car[nt:nt + n], car[nt + n:]
     meas_p = _parametric_measurement(plant, measurements)[0] if measurements else None
     meas = (lambda x, u: meas_p(x, u, theta, off)) if meas_p is not None else None     # noqa: E731
-    single = _loop_graph(n, nk, nu, d, len(measurements), monitor, meas, scale,
-                         lambda z, u: step(z, u, ca.vertcat(theta, scale)), extra=[car])
+    n_resp = ca.floor(theta[THETA_NAMES.index("fail_safe_response")] / dt + 0.5)
+    single = _loop_graph(n, nk, nu, d, len(measurements), sup, meas, scale,
+                         lambda z, u, safe: step(z, u, ca.vertcat(theta[:SAFE_INDEX], safe, scale)), n_resp,
+                         extra=[car])
     cache[key] = {"loop": single, "chunks": {}}
     return cache[key]
 
@@ -553,11 +605,23 @@ def car_inputs(plant) -> np.ndarray:
 
 def _pack(lin) -> np.ndarray:
     if lin is None:
-        return np.zeros(5)
-    mp = [lin.monitor[1], lin.monitor[2], lin.monitor[3]] if getattr(lin, "monitor", None) else [0.0, 0.0, 0.0]
+        return np.zeros(2)
     return np.concatenate([lin.A.ravel(order="F"), lin.B.ravel(order="F"), lin.C.ravel(order="F"),
-                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper],
-                           mp])
+                           lin.D.ravel(order="F"), lin.E.ravel(order="F"), lin.m0, lin.u0, [lin.lower, lin.upper]])
+
+
+def loop_state(plant, lin, x0, d: int, meas) -> np.ndarray:
+    """The fused loop's state at the start of a run from ``x0`` (the delay line full of the measurement
+    at rest, the supervisor reset)."""
+    from ..synthesis.supervisor import initial_state
+
+    n, nk = len(plant.state_names), lin.nstates if lin is not None else 0
+    u0 = lin.u0 if lin is not None else np.zeros(0)
+    nm = len(lin.measurements) if lin is not None else 0
+    sup = getattr(lin, "supervision", None)
+    line = np.tile(np.asarray(meas(x0, np.r_[u0, 0.0])).ravel(), d) if (lin is not None and d) else np.zeros(nm * d)
+    q = initial_state(sup, float(u0[0]) if len(u0) else 0.0) if sup is not None else np.zeros(0)
+    return np.concatenate([x0 / np.asarray(plant.state_scale), np.zeros(nk), u0, line, q, [0.0]])
 
 
 class _Noise:
@@ -596,26 +660,22 @@ class _Noise:
         return e
 
 
-def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progress, switch, sink) -> None:
+def _run_fused(plant, lin, road, x0, eta, d, step_key, commands, progress, switch, sink) -> None:
     """The fused engine: it feeds each chunk's samples to ``sink`` (a :class:`_Recorder`) and keeps no
     full-rate trajectory."""
     n, N = len(plant.state_names), len(road.t) - 1
     measurements = tuple(lin.measurements) if lin is not None else ()
-    nm, nu = len(measurements), len(commands)
+    nu = len(commands)
     nk = lin.nstates if lin is not None else 0
-    monitor = lin.monitor[0] if lin is not None and getattr(lin, "monitor", None) else None
-    fused = _fused_loop(plant, step_fun, step_key, measurements, nk, nu, d, monitor)
+    sup = getattr(lin, "supervision", None) if plant.has_valve else None
+    fused = _fused_loop(plant, step_key, measurements, nk, nu, d, sup)
     k_fault, plant2 = switch
     if plant2 is not None:
-        step2, _ = plant_step(plant2, dt=step_key[0], substeps=step_key[1], jacobian_every=step_key[2],
-                              reference=step_key[3])
-        fused2 = _fused_loop(plant2, step2, step_key, measurements, nk, nu, d, monitor)
+        fused2 = _fused_loop(plant2, step_key, measurements, nk, nu, d, sup)
     P = _pack(lin)
-    s = np.concatenate([x0 / np.asarray(plant.state_scale), np.zeros(nk), lin.u0 if lin is not None else [],
-                        np.zeros(nm * d), np.zeros(2)])
-    if lin is not None and d:
-        s[n + nk + nu:n + nk + nu + nm * d] = np.tile(np.asarray(fused["meas"](x0, np.r_[lin.u0, 0.0])).ravel(), d)
-    x_last, tripped = x0, None
+    s = loop_state(plant, lin, x0, d, fused["meas"])
+    x_last = x0
+    trip = None
     bar = _bar(progress, N)
     scale = np.asarray(plant.state_scale)
     starts = sorted(set(range(0, N, CHUNK)) | ({k_fault} if plant2 is not None and k_fault < N else set()))
@@ -632,20 +692,41 @@ def _run_fused(plant, lin, road, x0, eta, d, step_fun, step_key, commands, progr
             j = int(np.argmax(bad))
             raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k0 + j + 1]),
                                   state=Xc[j - 1] if j else x_last)
+        if sup is not None:
+            if trip is None and np.any(Uc[nu] > 0.5):
+                j = int(np.argmax(Uc[nu] > 0.5))
+                trip = (k0 + j, int(Uc[nu, j]), int(Uc[nu + 1, j]))
+            if sink.k_safe is None and np.any(Uc[nu + 2] > 0.5):
+                sink.k_safe = k0 + int(np.argmax(Uc[nu + 2] > 0.5))
         sink.feed(k0, np.vstack([x_last[None, :], Xc[:-1]]), Uc[:nu].T)
         x_last, u_last = Xc[-1], Uc[:nu, -1]
-        if tripped is None and monitor is not None and np.any(Uc[nu] > 0.5):
-            tripped = float(road.t[k0 + int(np.argmax(Uc[nu] > 0.5))])
         s = S[:, -1]
         bar.update(L)
     bar.close()
-    if monitor is not None:
-        lin.info["tripped_at"] = tripped
+    if sup is not None:
+        _note_trip(lin.info, sup, road, trip)
     sink.feed(N, x_last[None, :], (u_last if nu else np.zeros(0))[None, :])
 
 
+def _note_trip(info: dict, sup, road, trip) -> None:
+    """Put a trip ``(sample, code, channel)`` (or None) into a controller's ``info`` as its own step does."""
+    from ..synthesis.supervisor import CAUSES
+
+    if trip is None:
+        info.update(tripped_at=None)
+        info.pop("trip_cause", None)
+        info.pop("trip_signal", None)
+        return
+    k, code, ch = trip
+    info.update(tripped_at=float(road.t[k]), trip_cause=CAUSES[code],
+                trip_signal=sup.names[ch] if ch >= 0 and sup.names else None)
+
+
 def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress, *, k_fault=None,
-                dropout=None):
+                faults_plant=False, dropout=None, sink=None):
+    """The Python loop; ``steppers(faulted, safe)`` gives the plant stepper of that variant, ``meas`` the
+    measurement functions of the healthy and the faulted plant, and the sample the fail-safe valve
+    switched at goes to ``sink.k_safe``."""
     n, N = len(plant.state_names), len(road.t) - 1
     nu = len(commands)
     X = np.empty((N + 1, n))
@@ -656,11 +737,16 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
         controller.reset()
         if getattr(controller, "wants_road", False):     # a preview controller sees the road ahead
             controller.set_road(road)
+    supervised = plant.has_valve and getattr(controller, "supervision", None) is not None
+    n_resp = _response_samples(plant, road.dt)
+    k_trip = None
+    meas_all, meas = meas, meas[0]
     line = []
     if d:
         m0 = np.asarray(meas(x0, np.r_[u_prev, 0.0])).ravel()
         line = [m0.copy() for _ in range(d)]
-    stepper = steppers[0]
+    faulted = safe = False
+    stepper = steppers(faulted, safe)
     stepper.reset(x0)
     bar = _bar(progress, N)
     frozen = None
@@ -669,9 +755,11 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
     t, v = road.t.tolist(), road.velocity.tolist()
     for k in range(N):
         xk = X[k]
-        if len(steppers) > 1 and k == k_fault:
-            stepper = steppers[1]
+        if faults_plant and k == k_fault and not faulted:
+            faulted = True
+            stepper = steppers(faulted, safe)
             stepper.reset(xk)
+            meas = meas_all[-1]
         uin[nu] = v[k]
         if controller is not None:
             uin[:nu] = u_prev
@@ -689,6 +777,13 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
                 raise SimulationError(f"controller {controller.name!r} returned a non-finite command {u.tolist()}",
                                       time=t[k], state=xk)
             uin[:nu] = u
+            if supervised and k_trip is None and controller.info.get("tripped_at") is not None:
+                k_trip = k
+            if k_trip is not None and not safe and k - k_trip >= n_resp:
+                safe = True
+                sink.k_safe = k
+                stepper = steppers(faulted, safe)
+                stepper.reset(xk)
         else:
             u = _NO_COMMAND
         try:
@@ -733,6 +828,7 @@ class _Recorder:
     def __init__(self, plant, road, commands, travel_limit, record, switch=(None, None)):
         self.plant, self.road, self.commands, self.record = plant, road, commands, int(record)
         self.k_fault, self.plant2 = switch
+        self.k_safe = None                  # the sample the fail-safe valve switched at (the engines set it)
         p = plant.params
         self.static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
         if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
@@ -753,13 +849,16 @@ class _Recorder:
         (for the last sample, the last command)."""
         if k0 != self.next:
             raise RuntimeError(f"recorder fed sample {k0}, expected {self.next}")
-        if self.plant2 is not None and k0 < self.k_fault < k0 + len(X):
-            j = self.k_fault - k0
-            self.feed(k0, X[:j], U[:j])
-            self.feed(k0 + j, X[j:], U[j:])
-            return
+        for k_switch in (self.k_fault if self.plant2 is not None else None, self.k_safe):
+            if k_switch is not None and k0 < k_switch < k0 + len(X):
+                j = k_switch - k0
+                self.feed(k0, X[:j], U[:j])
+                self.feed(k0 + j, X[j:], U[j:])
+                return
         n = len(X)
         plant = self.plant2 if self.plant2 is not None and k0 >= self.k_fault else self.plant
+        if self.k_safe is not None and k0 >= self.k_safe:
+            plant = CACHE.fail_safe(plant)
         ks = np.arange(k0, k0 + n)
         u_in = np.column_stack([U, self.road.velocity[ks]]) if len(self.commands) else self.road.velocity[ks, None]
         YS = _post_map(plant, n)(X, u_in)[0]
@@ -796,11 +895,17 @@ class _Recorder:
             if cinfo.get("fallbacks"):
                 warnings.append(f"MPC fell back to the LQR move in {cinfo['fallbacks']} of {cinfo['solves']} solves "
                                 f"(solver failure, KKT residual above tolerance or time budget exceeded)")
+        trip = info.get("tripped_at")
+        tripped = (f"the supervisor tripped at t = {trip:.3f} s ({info.get('trip_cause')}"
+                   + (f": {info['trip_signal']}" if info.get("trip_signal") and "(" not in str(info.get("trip_cause"))
+                      else "") + ")"
+                   + (f", the fail-safe valve open from t = {info['fail_safe_at']:.3f} s" if info.get("fail_safe_at")
+                      is not None else "")) if trip is not None else None
         if info.get("fault"):
-            trip = info.get("supply_monitor_tripped_at")
             warnings.insert(0, f"fault {info['fault']} from t = {info['fault_time']:.3f} s"
-                            + (f"; the supply monitor put the valve in its safe state at t = {trip:.3f} s"
-                               if trip is not None else ""))
+                            + (f"; {tripped}" if tripped else ""))
+        elif tripped:
+            warnings.insert(0, tripped)
         cat = {k: np.vstack(v) for k, v in self.parts.items()}
         sig = {k: cat["s"][:, i] for i, k in enumerate(self.plant.signal_names)}
         sig.update({k: cat["y"][:, i] for i, k in enumerate(self.plant.output_names)})
@@ -838,9 +943,10 @@ def _evidence(plant, t, ks, sig, k_fault, ev) -> None:
 
 
 def _result(plant, controller, road, X, U, commands, info, travel_limit, name, switch=(None, None),
-            record: int = 1) -> SimulationResult:
+            record: int = 1, k_safe: int | None = None) -> SimulationResult:
     """A run's result from its full state and command arrays (fed to a :class:`_Recorder` by chunks)."""
     rec = _Recorder(plant, road, commands, travel_limit, record, switch)
+    rec.k_safe = k_safe
     _feed(rec, X, U, commands)
     return rec.result(controller, info, name)
 
@@ -866,7 +972,7 @@ def _post_map(plant, n: int) -> Buffered:
         post = mcache["post"]
         nx, nu = len(plant.state_names), len(plant.input_names)
         X, U = ca.MX.sym("X", nx, n), ca.MX.sym("U", nu, n)
-        theta = ca.DM(theta_of(plant.params))
+        theta = ca.DM(theta_of(plant.params, safe_valve=plant.safe_valve))
         off = ca.vertcat(ca.DM(output_offsets(plant)), ca.DM.zeros(len(plant.signal_names)))
         ys = post.map(n)(X, U, ca.repmat(theta, 1, n)) - ca.repmat(off, 1, n)
         cache[n] = Buffered(ca.Function(f"post_{n}", [X, U], [ys]))

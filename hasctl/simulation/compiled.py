@@ -8,7 +8,7 @@ conversion.  The Python loop (any controller) uses it for the plant step and the
 :func:`run_compiled` runs a whole closed loop in C for a controller that has generated C (the linear
 MPCs, :mod:`hasctl.codegen.mpc`): the measurements (with their noise, delay and a frozen sensor),
 the controller's move (the exported ``NAME_step``: DAQP set up once and warm-started, the KKT test,
-the LQR fallback, the supply monitor), the plant step and the switch to a faulted plant are one call,
+the LQR fallback, the supervisor), the plant step and the switches to a faulted and a fail-safe plant are one call,
 written in C once in :data:`LOOP_C` and compiled with the controller's sources into one cached
 library.  The plant step and the measurement function are the ones the other engines use (compiled once per
 model, the car's parameters a run-time input: :mod:`hasctl.model.parametric`), passed in as function
@@ -147,28 +147,36 @@ LOOP_C = r"""
 #include "@NAME@.h"
 #define MAXN 64
 #define MAXM 64
+#define MAXCAR 256
 typedef long long int cint;
 typedef int (*cfun)(const double **arg, double **res, cint *iw, double *w, int mem);
 
-/* stats: [0] samples done, [1] fallbacks, [2] moves, [3] largest KKT residual, [4] sample the supply
-   monitor tripped at (-1: never), [5] moves with the travel constraint active.
+/* stats: [0] samples done, [1] fallbacks, [2] moves, [3] largest KKT residual, [4] sample the supervisor
+   tripped at (-1: never), [5] moves with the travel constraint active, [6] the trip code, [7] the trip
+   channel, [8] the sample the fail-safe valve switched at (-1: never; n_resp samples after the trip,
+   n_resp < 0: no fail-safe valve).
    returns 0; 1 the controller's set-up failed; 2 a non-finite state after sample stats[0]; 3 a
    non-finite command at sample stats[0]; 4 sizes out of range; 5 out of memory */
 int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, void *step0p, void *step1p,
                 long k_fault, void *measp, cint *iw, double *w, double *z, const double *v, const double *eta,
                 const double *road, long dropout, double u_init, double *X, double *U, double *move_s,
-                double *stats, const double *car, const double *theta, const double *offsets) {
-    cfun step0 = (cfun)step0p, step1 = (cfun)step1p, meas = (cfun)measp;
+                double *stats, const double *car, const double *theta, const double *offsets, long n_resp,
+                long safe_index, long ncar, void *meas1p) {
+    cfun step0 = (cfun)step0p, step1 = (cfun)step1p, meas0 = (cfun)measp, meas1 = (cfun)meas1p, meas = meas0;
     @NAME@_state *s = malloc(sizeof *s);
     double *line = d > 0 ? malloc((size_t)(d * nm) * sizeof(double)) : NULL;
-    double x[MAXN], zn[MAXN], m[MAXM], old[MAXM], uin[2], u[1] = {0.0}, frozen = 0.0;
+    double x[MAXN], zn[MAXN], m[MAXM], old[MAXM], uin[2], u[1] = {0.0}, frozen = 0.0, carw[MAXCAR];
     const double *arg[4];
     double *res[1];
     int code = 0, inited = 0, frozen_set = 0;
     long k, i, head = 0;
     stats[0] = 0; stats[1] = 0; stats[2] = 0; stats[3] = 0; stats[4] = -1; stats[5] = 0;
+    stats[6] = 0; stats[7] = -1; stats[8] = -1;
     if (!s || (d > 0 && !line)) { code = 5; goto done; }
-    if (n > MAXN || nm > MAXM || nm != @N@_NM || nv != @N@_NV) { code = 4; goto done; }
+    if (n > MAXN || nm > MAXM || nm != @N@_NM || nv != @N@_NV || ncar > MAXCAR || safe_index >= ncar) {
+        code = 4; goto done;
+    }
+    memcpy(carw, car, (size_t)ncar * sizeof(double));
     if (@NAME@_init(s) != 0) { code = 1; goto done; }
     inited = 1;
     uin[0] = u_init;
@@ -186,6 +194,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         struct timespec t0, t1;
         for (i = 0; i < n; ++i) x[i] = scale[i] * z[i];
         uin[1] = v[k];
+        meas = (k >= k_fault && meas1) ? meas1 : meas0;     /* a fault can change what a sensor reads */
         arg[0] = x; arg[1] = uin; arg[2] = theta; arg[3] = offsets; res[0] = m;
         meas(arg, res, iw, w, 0);
         for (i = 0; i < nm; ++i) m[i] += eta[k * nm + i];
@@ -201,6 +210,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         }
         if (move) clock_gettime(CLOCK_MONOTONIC, &t0);
         tripped = @NAME@_step(s, m_used, road + (k / @N@_EVERY) * nv, u);
+        if (tripped) move = 0;               /* the supervisor's safe command: no move made */
         if (move) {
             clock_gettime(CLOCK_MONOTONIC, &t1);
             move_s[k / @N@_EVERY] = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
@@ -208,10 +218,18 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
             stats[3] = isfinite(s->kkt) ? fmax(stats[3], s->kkt) : INFINITY;
             if (s->fallbacks == fb0 && @NAME@_travel_active(s)) stats[5] += 1;
         }
-        if (tripped && stats[4] < 0) stats[4] = (double)k;
+        if (tripped && stats[4] < 0) {
+            stats[4] = (double)k;
+            stats[6] = (double)s->sup_code;
+            stats[7] = (double)s->sup_channel;
+        }
+        if (tripped && n_resp >= 0 && stats[8] < 0 && k - (long)stats[4] >= n_resp) {
+            stats[8] = (double)k;            /* the fail-safe valve has switched */
+            carw[safe_index] = 1.0;
+        }
         if (!isfinite(u[0])) { code = 3; goto done; }
         uin[0] = u[0];
-        arg[0] = z; arg[1] = uin; arg[2] = car; res[0] = zn;
+        arg[0] = z; arg[1] = uin; arg[2] = carw; res[0] = zn;
         ((k >= k_fault && step1) ? step1 : step0)(arg, res, iw, w, 0);
         for (i = 0; i < n; ++i) if (!isfinite(zn[i])) { code = 2; goto done; }
         memcpy(z, zn, (size_t)n * sizeof(double));
@@ -257,8 +275,6 @@ def native_controller(controller):
         return _LOOPS[key]
     if mpc.settings.time_budget is not None:
         return None, "a time budget per solve (wall-clock fallbacks) is checked in the Python loop"
-    if controller is not mpc and tuple(controller.measurements) != tuple(mpc.measurements):
-        return None, "its supply monitor measures a signal the MPC does not"
     try:
         src = (nmpc_sources if isinstance(mpc, NonlinearMPC) else mpc_sources)(controller, name="ctl")
     except ValueError as exc:
@@ -273,7 +289,8 @@ def native_controller(controller):
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_long] * 5 + [_P, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                                          ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, _P, ctypes.c_long,
-                                         ctypes.c_double, _P, _P, _P, _P, _P, _P, _P]
+                                         ctypes.c_double, _P, _P, _P, _P, _P, _P, _P,
+                                         ctypes.c_long, ctypes.c_long, ctypes.c_long, ctypes.c_void_p]
     info = dict(info, every=src.every, nv=src.nv, nm=src.nm, linear=not isinstance(mpc, NonlinearMPC))
     _LOOPS[key] = (lib, info)
     weakref.finalize(controller, _LOOPS.pop, key, None)
@@ -285,7 +302,8 @@ def _ptr(a: np.ndarray):
 
 
 def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: NativeFunction,
-                 step1: NativeFunction | None, k_fault: int, meas: NativeFunction, dropout: int | None):
+                 step1: NativeFunction | None, k_fault: int, meas: NativeFunction, dropout: int | None,
+                 n_resp: int = -1, safe_index: int = 0, meas1: NativeFunction | None = None):
     """One closed loop in C (module docstring).  Returns ``(code, X, U, stats, move_s)``: the loop's
     return code (0 done), the physical states (``(N + 1) x n``; rows after a failure undefined), the commands, the
     statistics and each move's wall time."""
@@ -302,7 +320,7 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
     if mpc.preview:
         for j in range(moves):
             R[j] = previewed_road(road, float(road.t[j * every]), mpc.dt, nv, every)
-    work = [f.work for f in (step0, meas) + ((step1,) if step1 is not None else ())]
+    work = [f.work for f in (step0, meas) + tuple(f for f in (step1, meas1) if f is not None)]
     iw = np.zeros(max(max(w[2] for w in work), 1), dtype=np.int64)
     w = np.zeros(max(max(w[3] for w in work), 1))
     z = np.ascontiguousarray(z0, float).copy()
@@ -310,7 +328,7 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
     X[0] = z * scale
     U = np.empty(N)
     move_s = np.zeros(moves)
-    stats = np.zeros(6)
+    stats = np.zeros(9)
     E = np.ascontiguousarray(eta, float)
     v = np.ascontiguousarray(road.velocity, float)
     code = lib.hasctl_loop(N, n, E.shape[1], d, nv, _ptr(np.ascontiguousarray(scale, float)), step0.address,
@@ -319,5 +337,6 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
                            _ptr(np.ascontiguousarray(R)), -1 if dropout is None else int(dropout),
                            float(np.ravel(getattr(controller, "u0", [0.0]))[0]),
                            _ptr(X), _ptr(U), _ptr(move_s), _ptr(stats), _ptr(step0.inputs[2]),
-                           _ptr(meas.inputs[2]), _ptr(meas.inputs[3]))
+                           _ptr(meas.inputs[2]), _ptr(meas.inputs[3]), int(n_resp), int(safe_index),
+                           len(step0.inputs[2]), meas1.address if meas1 is not None else None)
     return code, X, U, stats, move_s

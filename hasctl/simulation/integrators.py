@@ -50,15 +50,17 @@ def rosenbrock_step(plant: Plant, *, dt: float, substeps: int = 4, jacobian_ever
 
 def rosenbrock_step_parametric(plant: Plant, *, dt: float, substeps: int = 4, jacobian_every: int = 1) -> ca.Function:
     """``Phi(z, u, p) -> z+`` as :func:`rosenbrock_step` with the car as a run-time input: ``p`` is the
-    parameter vector (:func:`hasctl.model.parametric.theta_of`) followed by the state scales, so one
+    car's run-time vector (:func:`hasctl.model.parametric.theta_of`: its parameters and the fail-safe
+    valve's state) followed by the state scales, so one
     compiled step serves every car of the same model (:func:`hasctl.model.parametric.model_key`)."""
-    from ..model.parametric import THETA_NAMES, parametric_model
+    from ..model.parametric import SAFE_INDEX, parametric_model
 
     _check(dt, substeps)
     n, m = len(plant.state_names), len(plant.input_names)
     rhs = parametric_model(plant).rhs
-    z, u, p = ca.SX.sym("z", n), ca.SX.sym("u", m), ca.SX.sym("p", len(THETA_NAMES) + n)
-    theta, scale = p[:len(THETA_NAMES)], p[len(THETA_NAMES):]
+    nt = SAFE_INDEX + 1
+    z, u, p = ca.SX.sym("z", n), ca.SX.sym("u", m), ca.SX.sym("p", nt + n)
+    theta, scale = p[:nt], p[nt:]
     zk = _ros2(lambda zz: rhs(scale * zz, u, theta) / scale, z, [u, p], dt=dt, substeps=substeps,
                jacobian_every=jacobian_every)
     return ca.Function("plant_step_p", [z, u, p], [zk], ["z", "u", "p"], ["z_next"])

@@ -26,32 +26,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "LinearController", "ConstantController", "SupplyLatch"]
+from .supervisor import Supervisor, record_trip
 
-
-@dataclass
-class SupplyLatch:
-    """Latches once a pressure stays below ``threshold`` [Pa] for ``confirm`` consecutive samples
-    (the supply monitor of :mod:`hasctl.synthesis.monitor`; the fused loop and the C export do the same)."""
-
-    threshold: float
-    confirm: int
-    below: int = 0
-    tripped_at: float | None = None
-
-    def reset(self) -> None:
-        self.below, self.tripped_at = 0, None
-
-    def update(self, t: float, pressure: float) -> bool:
-        """Count this sample; True once tripped (and from then on).  A non-finite pressure trips at once
-        (a failed transducer says nothing about the supply)."""
-        if self.tripped_at is None and not np.isfinite(pressure):
-            self.tripped_at = float(t)
-        if self.tripped_at is None:
-            self.below = self.below + 1 if pressure < self.threshold else 0
-            if self.below >= self.confirm:
-                self.tripped_at = float(t)
-        return self.tripped_at is not None
+__all__ = ["Controller", "LinearController", "ConstantController"]
 
 
 @runtime_checkable
@@ -94,10 +71,9 @@ class LinearController:
     upper: float = 1.0
     E: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False, compare=False)
-    #: supply monitor ``(measurement index, absolute pressure threshold [Pa], samples to confirm, safe
-    #: command)``: latches the safe command once that measurement stays below the threshold
-    #: (:func:`hasctl.synthesis.monitor.add_supply_monitor`)
-    monitor: tuple | None = None
+    #: the supervisor (:mod:`hasctl.synthesis.supervisor`; :func:`~hasctl.synthesis.failsafe.add_supervisor`):
+    #: fault detection that latches the safe command and releases the fail-safe valve
+    supervision: object | None = None
     _xi: np.ndarray = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -142,16 +118,27 @@ class LinearController:
     def reset(self) -> None:
         self._xi = np.zeros(self.nstates)
         self._failed = False
-        self.info.pop("trip_cause", None)
-        self._latch = SupplyLatch(self.monitor[1], self.monitor[2]) if self.monitor is not None else None
-        if self.monitor is not None:
+        self._u_last = float(self.u0[0]) if len(self.u0) else 0.0
+        for key in ("trip_cause", "trip_signal"):
+            self.info.pop(key, None)
+        if self.supervision is not None:
+            if getattr(self, "_sup", None) is None or self._sup.s is not self.supervision:
+                self._sup = Supervisor(self.supervision)
+            self._sup.reset(self._u_last)
             self.info["tripped_at"] = None
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
         m = np.asarray(m, float)
-        if self._failed or not np.isfinite(m).all():
-            # a NaN or infinite measurement is a failed sensor: the safe command from now on, the state
-            # kept as it was (never NaN); the C export does the same
+        if self.supervision is not None:
+            if self._sup.update(t, m, self._u_last):
+                if self.info.get("tripped_at") is None:
+                    record_trip(self.info, self._sup)
+                u = np.full(len(self.commands), self.safe_command)
+                self._u_last = float(u[0]) if len(u) else 0.0
+                return u
+        elif self._failed or not np.isfinite(m).all():
+            # without a supervisor a NaN or infinite measurement still latches the operating-point command,
+            # the state kept as it was (never NaN); the C export does the same
             if not self._failed:
                 self._failed = True
                 self.info["tripped_at"] = float(t)
@@ -160,16 +147,15 @@ class LinearController:
         dm = m - self.m0
         u = np.clip(self.u0 + self.C @ self._xi + self.D @ dm, self.lower, self.upper)
         self._xi = self.A @ self._xi + self.B @ dm + self.E @ (u - self.u0)
-        if self._latch is not None and self._latch.update(t, m[self.monitor[0]]):
-            self.info["tripped_at"] = self._latch.tripped_at
-            self.info.setdefault("trip_cause", "supply pressure low")
-            return np.full_like(u, self.monitor[3])
+        self._u_last = float(u[0]) if len(u) else 0.0
         return u
 
     @property
     def safe_command(self) -> float:
-        """The command of the safe state (the monitor's, else the operating point's)."""
-        return float(self.monitor[3]) if self.monitor is not None else float(np.ravel(self.u0)[0])
+        """The command of the safe state (the supervisor's, else the operating point's)."""
+        if self.supervision is not None:
+            return float(self.supervision.safe_command)
+        return float(np.ravel(self.u0)[0]) if len(np.ravel(self.u0)) else 0.0
 
 
 @dataclass

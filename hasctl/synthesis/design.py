@@ -166,19 +166,19 @@ class Design:
                sensor_noise: Mapping[str, float] | None = None, monitor: bool = False) -> "Design":
         """Wrap any object with the Controller protocol (``name``, ``dt``, ``measurements``, ``commands``,
         ``reset()``, ``step(t, m)``) as a design on ``params``.  A LinearController gets its linear
-        equivalent automatically; ``monitor=True`` adds the supply monitor the catalogue's valve designs
-        carry (:func:`hasctl.synthesis.monitor.add_supply_monitor`)."""
+        equivalent automatically; ``monitor=True`` adds the supervisor the catalogue's valve designs
+        carry (fault detection and the fail-safe valve: :func:`hasctl.synthesis.failsafe.add_supervisor`)."""
         if controller is None and plant == "hydraulic":
             raise ValueError(f"design {name!r}: the hydraulic plant needs a controller (e.g. ConstantController)")
         check_controller(controller, f"design {name!r}")
         if linear_equivalent is None and isinstance(controller, LinearController):
             linear_equivalent = as_state_space(controller)
         if monitor:
-            from .monitor import add_supply_monitor
+            from .failsafe import add_supervisor
 
             if plant != "hydraulic":
-                raise ValueError(f"design {name!r}: the supply monitor needs the hydraulic plant, not {plant!r}")
-            controller = add_supply_monitor(controller, PLANTS[plant](params))
+                raise ValueError(f"design {name!r}: the supervisor needs the hydraulic plant, not {plant!r}")
+            controller = add_supervisor(controller, PLANTS[plant](params))
         return cls(name=name, controller=controller, params=params, plant=plant, summary=summary,
                    linear_equivalent=linear_equivalent, sensor_noise=dict(sensor_noise or {}))
 

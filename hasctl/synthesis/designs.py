@@ -26,7 +26,7 @@ import numpy as np
 from ..model.parameters import Parameters
 from .controllers import ConstantController, LinearController
 from .design import ConstraintUse, Design, LoopShapes, RobustnessCheck, as_state_space
-from .monitor import add_supply_monitor
+from .failsafe import add_supervisor
 
 __all__ = ["lqr", "lqg", "hinf_ls", "mpc", "nmpc", "skyhook", "passive", "valve_closed", "ideal_lqr", "MPC_TS"]
 
@@ -68,11 +68,11 @@ def _hydraulic(params: Parameters):
 
 def _finish(name, ctrl, params, *, plant="hydraulic", summary="", monitor=True, linear=None, data=(),
             details=None, noise=None) -> Design:
-    """Monitor, linear equivalent and the Design value."""
+    """Supervisor, linear equivalent and the Design value."""
     plant_ = None
     if monitor and ctrl is not None and "valve_command" in ctrl.commands and not isinstance(ctrl, ConstantController):
         plant_ = _hydraulic(params)
-        ctrl = add_supply_monitor(ctrl, plant_)
+        ctrl = add_supervisor(ctrl, plant_)
     if linear is None and isinstance(ctrl, LinearController):
         linear = as_state_space(ctrl)
     elif isinstance(linear, LinearController):
