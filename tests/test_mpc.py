@@ -1,6 +1,8 @@
 """Linear MPC: equals the LQR when no constraint is active, KKT-checked solutions, the travel
 budget, fallback counting."""
 
+import shutil
+
 import numpy as np
 import pytest
 
@@ -82,8 +84,9 @@ def test_infeasible_constraints_stay_feasible_and_are_reported(setup):
     assert res.info["mpc_fallbacks"] == 0
     # the compiled loop (DAQP, primal tolerance 1e-9): the same moves, no fallback, the slack in use; its
     # residual (3e-6 here) is inside the controller's own test, kkt_tol relative to the linear term
-    if not _has_compiled_loop(mpc):
+    if shutil.which("gcc") is None:
         pytest.skip("no compiler for the compiled loop")
+    assert _has_compiled_loop(mpc)                 # with gcc the loop must build (a build error is a failure)
     cres = simulate(plant, mpc, road, engine="compiled")
     assert cres.info["engine"] == "compiled" and cres.info["mpc_fallbacks"] == 0
     assert mpc.info["active_travel"] > 0 and mpc.info["kkt_max"] < 1e-5

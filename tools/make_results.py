@@ -36,7 +36,7 @@ from hasctl.linear.modes import modal_analysis
 from hasctl.linear.reduction import reduce_model
 from hasctl.linear.scaling import scale_model
 from hasctl.studies.evaluate import SCENARIOS, passive_run, scenario_road
-from hasctl.studies.faults import STUDY_FAULTS, fault_study
+from hasctl.studies.faults import STUDY_FAULTS, TARGET_ACC_VS_PASSIVE, fault_study
 from hasctl.studies.robustness import ROBUSTNESS_CASES, robustness
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +50,7 @@ ACCEPTANCE_RUNS = (
 #: design -> the design-specific criterion checked besides iso-comfort and bump
 OWN_CRITERION = {"hinf-ls": "hinf-ls", "mpc-preview": "preview"}
 SCENARIO_NAMES = ("iso-c-60", "bump5")
-FAULT_DESIGNS = ("lqr", "lqg", "skyhook", "mpc")
+FAULT_DESIGNS = ("skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc")
 LINEAR_SETS = ("thesis", "upgraded")
 ROBUSTNESS_DESIGNS = ("hinf-ls", "lqr")
 
@@ -256,19 +256,25 @@ def faults(duration: float) -> dict:
 
 def faults_md(study: dict, duration: float) -> list[str]:
     tail = study["tail"]
+    rows = study["rows"]
+    met = sum(r["meets_target"] for r in rows)
     out = ["## Fault study", "",
            (f"`hasctl.studies.faults.fault_study` on the upgraded set: ISO 8608 class C at 60 km/h, {duration:g} s "
-           f"(road seed 3), each fault of `{', '.join(STUDY_FAULTS)}` from 2 s on; the supply monitor's trip time, "
-           f"the whole run against the healthy run, and the last {tail:g} s against the passive car on the same "
-           "road (see docs/faults.md)."), "",
-           ("| design | fault | monitor tripped [s] | acc / healthy | travel / healthy | acc / passive (tail) | "
-           "travel / passive (tail) |"), "|---|---|---|---|---|---|---|"]
-    for r in study["rows"]:
-        trip = "–" if r["tripped_at"] is None else f"{r['tripped_at']:.3f}"
-        out.append(f"| `{r['design']}` | {r['fault']} | {trip} | {f3(r['acc_vs_healthy'])} | "
-                   f"{f3(r['travel_vs_healthy'])} | {f3(r['acc_vs_passive_tail'])} | {f3(r['travel_vs_passive_tail'])} |")
+            f"(road seed 3), each fault of `{', '.join(STUDY_FAULTS)}` from 2 s on. For each run: when the "
+            "supervisor tripped after the fault and why, the whole run's RMS body acceleration against the passive "
+            f"car on the same road (the target: at most {TARGET_ACC_VS_PASSIVE:g}, no travel stop) and against the "
+            f"healthy run, and the last {tail:g} s against the passive car (see docs/faults.md)."), "",
+           f"{met} of {len(rows)} runs meet the target.", "",
+           ("| design | fault | tripped after [ms] | cause | acc / passive | travel stop | acc / healthy | "
+            "acc / passive (tail) | travel / passive (tail) |"), "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lat = "–" if r["trip_latency"] is None else f"{1e3 * r['trip_latency']:.0f}"
+        cause = "–" if not r["trip_cause"] else r["trip_cause"] + (f" ({r['trip_signal']})" if r["trip_signal"] else "")
+        out.append(f"| `{r['design']}` | {r['fault']} | {lat} | {cause} | {f3(r['acc_vs_passive'])} | "
+                   f"{'yes' if r['travel_stop'] else 'no'} | {f3(r['acc_vs_healthy'])} | "
+                   f"{f3(r['acc_vs_passive_tail'])} | {f3(r['travel_vs_passive_tail'])} |")
     out.append("")
-    warned = [(r, w) for r in study["rows"] for w in r["warnings"]]
+    warned = [(r, w) for r in rows for w in r["warnings"]]
     if warned:
         out += ["Warnings of the faulted runs:", ""]
         out += [f"* `{r['design']}`, {r['fault']}: {w}" for r, w in warned]

@@ -31,8 +31,8 @@ import numpy as np
 from .carrays import c_array as _arr, failed_sensor_c
 from ..synthesis.supervisor import supervisor_c
 
-#: the state field of the last command, for a controller without a supervisor
-_U_LAST = "    double u_last;\n"
+#: the state fields of a controller without a supervisor: the last command, the (never set) trip code
+_U_LAST = "    double u_last;\n    int sup_code, sup_channel;\n"
 
 __all__ = ["PRIMAL_TOL", "MPCSources", "daqp_build_flags", "mpc_sources"]
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 from ..synthesis.supervisor import supervisor_c
 from .mpc import PRIMAL_TOL, MPCSources, _entry_c, _generated_work, generate_pair, work_fields_c
 
-#: the state field of the last command, for a controller without a supervisor
-_U_LAST = "    double u_last;\n"
+#: the state fields of a controller without a supervisor: the last command, the (never set) trip code
+_U_LAST = "    double u_last;\n    int sup_code, sup_channel;\n"
 
 __all__ = ["nmpc_sources"]
 

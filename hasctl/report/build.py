@@ -29,7 +29,7 @@ from ..registry import WeightsMissing, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
 from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
-from ..studies.faults import fault_study
+from ..studies.faults import TARGET_ACC_VS_PASSIVE, fault_study
 from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.designs import passive
@@ -374,7 +374,8 @@ def _faults_page(params, valve, nav, out, parts) -> str:
                                    title=f"fault at 2 s; ISO 8608 class C, 60 km/h, seed {seed}"))]
     html = ENV.get_template("faults.html.j2").render(
         rows=[r for p in parts for r in p["rows"]], figures=figures, duration=duration, seed=seed, tail=tail,
-        threshold=SUPPLY_THRESHOLD, nav=nav, has_faults=True, generated=stamp(), params=params)
+        threshold=SUPPLY_THRESHOLD, target=TARGET_ACC_VS_PASSIVE, nav=nav, has_faults=True, generated=stamp(),
+        params=params)
     path = out / "faults.html"
     write_atomic(path, html)
     return str(path)

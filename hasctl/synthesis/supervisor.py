@@ -309,7 +309,7 @@ def supervisor_function(s: Supervision) -> ca.Function:
             anyf = ca.logic_or(anyf, flags[i])
         return anyf, idx
 
-    bad = ca.vertcat(*[ca.logic_not(m[i] - m[i] == 0) for i in range(nm)]) if nm else ca.SX(0, 1)
+    bad = ca.vertcat(*[ca.logic_not(ca.fabs(m[i]) < ca.inf) for i in range(nm)]) if nm else ca.SX(0, 1)
     out = ca.vertcat(*[ca.logic_or(m[i] < lo[i], m[i] > hi[i]) for i in range(nm)]) if nm else ca.SX(0, 1)
     jump = ca.vertcat(*[ca.logic_and(have > 0.5, d[i] > jmp[i]) for i in range(nm)]) if nm else ca.SX(0, 1)
     any_bad, i_bad = first(bad)
