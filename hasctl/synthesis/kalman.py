@@ -111,4 +111,8 @@ def lqg_controller(plant: Plant, *, dt: float, limits: dict[str, float], command
                  "filter_noise": sensors, "filter_model": filter_model,
                  "estimator_poles": np.linalg.eigvals(A_c), "design_states": list(d.states),
                  "road_class": road_class, "design_speed": speed}
+    # the innovation test's model: the measurement predicted from the controller state (the predicted
+    # state, scaled), in SI deviations, and the innovation's standard deviation the filter expects
+    S = Cm @ P @ Cm.T + Rn
+    ctrl.info["innovation"] = {"H": sy[:, None] * Cm, "std": sy * np.sqrt(np.diag(S))}
     return ctrl
