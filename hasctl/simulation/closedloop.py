@@ -321,20 +321,17 @@ def simulate(plant: Plant, controller: Controller | None, road: Road, *, x0=None
         t_build = time.perf_counter() - t0
     recorder = _Recorder(plant, road, commands, travel_limit, record, (k_fault, plant2))
     if engine == "compiled":
-        x, cmd = _run_compiled(plant, controller, native_loop, road, x0, eta.full(), d, step_key, measurements,
-                               k_fault, plant2, dropout, recorder)
-        if x is None:                     # no compiled plant step after all (no gcc): the Python loop
-            engine = "python"
+        if not _run_compiled(plant, controller, native_loop, road, x0, eta, d, step_key, measurements,
+                             k_fault, plant2, dropout, recorder):
+            engine = "python"             # no compiled plant step after all (no gcc): the Python loop
     if engine == "fused":                 # it feeds the recorder as it goes
         _run_fused(plant, lin, road, x0, eta, d, step_key, commands, progress, (k_fault, plant2), recorder)
     elif engine != "compiled":
         meas = [(native_measurement(p_, measurements) if engine == "python" else None)
                 or _measurement_function(p_, measurements) for p_ in ((plant,) if plant2 is None else (plant, plant2))]
         steppers = _steppers(plant, plant2, road.dt, substeps, engine == "reference")
-        x, cmd = _run_python(plant, controller, road, x0, eta.full(), d, steppers, meas, commands, progress,
-                             k_fault=k_fault, faults_plant=plant2 is not None, dropout=dropout, sink=recorder)
-    if engine != "fused":
-        _feed(recorder, x, cmd, commands)
+        _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress,
+                    k_fault=k_fault, faults_plant=plant2 is not None, dropout=dropout, sink=recorder)
     wall = time.perf_counter() - t0 - t_build
     info = {"engine": engine, "dt": road.dt, "substeps": substeps if engine != "reference" else None,
             "jacobian_every": (jacobian_every or substeps) if engine != "reference" else None,
@@ -461,23 +458,33 @@ def _fault_setup(fault, plant, measurements, road):
 
 
 def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measurements, k_fault, plant2, dropout,
-                  sink):
-    """The closed loop in C (:mod:`hasctl.simulation.compiled`); ``(None, None)`` when the plant step has
-    no compiled form.  The controller's ``info`` gets the counts the Python controller keeps, ``sink``
-    (the recorder) the sample the fail-safe valve switched at."""
+                  sink) -> bool:
+    """The closed loop in C (:mod:`hasctl.simulation.compiled`), fed to ``sink`` (the recorder) chunk by chunk
+    with the sample the fail-safe valve switched at; False (nothing run) when the plant step has no compiled
+    form.  The controller's ``info`` gets the counts the Python controller keeps."""
     lib, linfo = loop
     step0, meas = native_step(plant, step_key), native_measurement(plant, measurements)
     step1 = native_step(plant2, step_key) if plant2 is not None else None
     meas1 = native_measurement(plant2, measurements) if plant2 is not None else None
     if step0 is None or meas is None or (plant2 is not None and (step1 is None or meas1 is None)):
-        return None, None
+        return False
     scale = np.asarray(plant.state_scale, float)
     supervised = plant.has_valve and getattr(controller, "supervision", None) is not None
     n_resp = _response_samples(plant, road.dt) if supervised else -1
-    code, X, U, stats, move_s = run_compiled(lib, linfo, controller=controller, road=road, z0=x0 / scale,
-                                             scale=scale, eta=eta, d=d, step0=step0, step1=step1,
-                                             k_fault=k_fault, meas=meas, dropout=dropout, n_resp=n_resp,
-                                             safe_index=SAFE_INDEX, meas1=meas1)
+    state = {"stats": None}
+
+    def take(k0, X, U):
+        if supervised and sink.k_safe is None:       # the C loop writes the switch sample as it happens
+            ks = state["stats"][8]
+            sink.k_safe = int(ks) if ks >= 0 else None
+        sink.feed(k0, X, U[:, None])
+
+    stats = np.zeros(9)
+    state["stats"] = stats
+    code, z, u_last, stats, move_s = run_compiled(
+        lib, linfo, controller=controller, road=road, z0=x0 / scale, scale=scale, eta=eta, d=d, step0=step0,
+        step1=step1, k_fault=k_fault, meas=meas, dropout=dropout, n_resp=n_resp, safe_index=SAFE_INDEX,
+        meas1=meas1, sink=take, chunk=CHUNK, stats=stats)
     k = int(stats[0])
     moves = int(stats[2])
     info = controller.info
@@ -489,16 +496,17 @@ def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measureme
     if supervised:
         _note_trip(info, controller.supervision, road,
                    (int(stats[4]), int(stats[6]), int(stats[7])) if stats[4] >= 0 else None)
-        sink.k_safe = int(stats[8]) if stats[8] >= 0 else None
     if code == 2:
-        raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]), state=X[k])
+        raise SimulationError(f"non-finite state on the {plant.name} plant", time=float(road.t[k + 1]),
+                              state=z * scale)
     if code == 3:
         raise SimulationError(f"controller {controller.name!r} returned a non-finite command",
-                              time=float(road.t[k]), state=X[k])
+                              time=float(road.t[k]), state=z * scale)
     if code:
         raise SimulationError(f"the compiled loop of {controller.name!r} failed to start (code {code})",
                               time=0.0, state=x0)
-    return X, U[:, None]
+    sink.feed(len(road.t) - 1, (z * scale)[None, :], np.array([[u_last]]))
+    return True
 
 
 def _fused_loop(plant, step_key, measurements, nk, nu, d, sup=None):
@@ -723,15 +731,13 @@ def _note_trip(info: dict, sup, road, trip) -> None:
 
 
 def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, progress, *, k_fault=None,
-                faults_plant=False, dropout=None, sink=None):
+                faults_plant=False, dropout=None, sink=None) -> None:
     """The Python loop; ``steppers(faulted, safe)`` gives the plant stepper of that variant, ``meas`` the
-    measurement functions of the healthy and the faulted plant, and the sample the fail-safe valve
-    switched at goes to ``sink.k_safe``."""
+    measurement functions of the healthy and the faulted plant, ``eta`` the run's :class:`_Noise`.  It
+    feeds ``sink`` (a :class:`_Recorder`) one chunk at a time, so a long run holds no full-rate trajectory,
+    and tells it the sample the fail-safe valve switched at (``sink.k_safe``)."""
     n, N = len(plant.state_names), len(road.t) - 1
     nu = len(commands)
-    X = np.empty((N + 1, n))
-    X[0] = x0
-    U = np.empty((N, nu))
     u_prev = np.asarray(getattr(controller, "u0", np.zeros(nu)), float).reshape(nu)
     if controller is not None:
         controller.reset()
@@ -753,52 +759,59 @@ def _run_python(plant, controller, road, x0, eta, d, steppers, meas, commands, p
     fast = isinstance(meas, NativeFunction)
     uin = np.zeros(nu + 1)                   # (commands, road velocity), one buffer for the whole run
     t, v = road.t.tolist(), road.velocity.tolist()
-    for k in range(N):
-        xk = X[k]
-        if faults_plant and k == k_fault and not faulted:
-            faulted = True
-            stepper = steppers(faulted, safe)
-            stepper.reset(xk)
-            meas = meas_all[-1]
-        uin[nu] = v[k]
-        if controller is not None:
-            uin[:nu] = u_prev
-            m_now = (meas(xk, uin) if fast else np.asarray(meas(xk, uin)).ravel()) + eta[k]
-            if dropout is not None and k >= k_fault:
-                frozen = m_now[dropout] if frozen is None else frozen
-                m_now[dropout] = frozen
-            if d:
-                line.append(m_now)
-                m_used = line.pop(0)
-            else:
-                m_used = m_now
-            u = np.asarray(controller.step(t[k], m_used), float).reshape(nu)
-            if not np.isfinite(u).all():
-                raise SimulationError(f"controller {controller.name!r} returned a non-finite command {u.tolist()}",
-                                      time=t[k], state=xk)
-            uin[:nu] = u
-            if supervised and k_trip is None and controller.info.get("tripped_at") is not None:
-                k_trip = k
-            if k_trip is not None and not safe and k - k_trip >= n_resp:
-                safe = True
-                sink.k_safe = k
+    Xb, Ub = np.empty((CHUNK, n)), np.empty((CHUNK, nu))
+    xk = np.asarray(x0, float)
+    u = u_prev
+    for k0 in range(0, N, CHUNK):
+        L = min(CHUNK, N - k0)
+        E = eta.chunk(k0, L)
+        for j in range(L):
+            k = k0 + j
+            Xb[j] = xk
+            if faults_plant and k == k_fault and not faulted:
+                faulted = True
                 stepper = steppers(faulted, safe)
                 stepper.reset(xk)
-        else:
-            u = _NO_COMMAND
-        try:
-            x_next = stepper.step(uin)
-        except SimulationError as exc:
-            raise SimulationError(str(exc).split(" (t = ")[0], time=t[k], state=xk) from None
-        if not np.isfinite(x_next).all():
-            raise SimulationError(f"non-finite state on the {plant.name} plant", time=t[k + 1], state=xk)
-        X[k + 1] = x_next
-        U[k] = u
-        u_prev = u
-        if k % CHUNK == CHUNK - 1:
-            bar.update(CHUNK)
+                meas = meas_all[-1]
+            uin[nu] = v[k]
+            if controller is not None:
+                uin[:nu] = u_prev
+                m_now = (meas(xk, uin) if fast else np.asarray(meas(xk, uin)).ravel()) + E[j]
+                if dropout is not None and k >= k_fault:
+                    frozen = m_now[dropout] if frozen is None else frozen
+                    m_now[dropout] = frozen
+                if d:
+                    line.append(m_now)
+                    m_used = line.pop(0)
+                else:
+                    m_used = m_now
+                u = np.asarray(controller.step(t[k], m_used), float).reshape(nu)
+                if not np.isfinite(u).all():
+                    raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
+                                          f"{u.tolist()}", time=t[k], state=xk)
+                uin[:nu] = u
+                if supervised and k_trip is None and controller.info.get("tripped_at") is not None:
+                    k_trip = k
+                if k_trip is not None and not safe and k - k_trip >= n_resp:
+                    safe = True
+                    sink.k_safe = k
+                    stepper = steppers(faulted, safe)
+                    stepper.reset(xk)
+            else:
+                u = _NO_COMMAND
+            try:
+                x_next = stepper.step(uin)
+            except SimulationError as exc:
+                raise SimulationError(str(exc).split(" (t = ")[0], time=t[k], state=xk) from None
+            if not np.isfinite(x_next).all():
+                raise SimulationError(f"non-finite state on the {plant.name} plant", time=t[k + 1], state=xk)
+            Ub[j] = u
+            u_prev = u
+            xk = x_next
+        sink.feed(k0, Xb[:L], Ub[:L])
+        bar.update(L)
     bar.close()
-    return X, U
+    sink.feed(N, xk[None, :], np.asarray(u, float).reshape(1, nu) if nu else np.zeros((1, 0)))
 
 
 _NO_COMMAND = np.zeros(0)
@@ -884,7 +897,8 @@ class _Recorder:
         info["travel_limit"] = self.limit
         if self.record > 1:
             info["record"] = self.record
-        warnings = _warnings(self.plant, self.ev, metrics, self.limit, fault=info.get("fault"))
+        warnings = _warnings(self.plant, self.ev, metrics, self.limit, fault=info.get("fault"),
+                             vented=self.k_safe is not None)
         cinfo = getattr(controller, "info", None) or {}
         if cinfo.get("solves"):                 # an optimising controller: its fallbacks are the user's business
             info.update(mpc_solves=int(cinfo["solves"]), mpc_fallbacks=int(cinfo.get("fallbacks", 0)),
@@ -985,9 +999,9 @@ def _sx_io(fun: ca.Function):
     return ins, fun.call(ins)
 
 
-def _warnings(plant, ev, metrics, limit, *, fault=None) -> list[str]:
+def _warnings(plant, ev, metrics, limit, *, fault=None, vented=False) -> list[str]:
     """What a run's evidence (:class:`_Recorder`) says went wrong; a supply that falls only after a
-    fault is put down to it."""
+    fault is put down to it (and to the fail-safe valve, which vents it, when that opened)."""
     p = plant.params
     out = []
     if plant.has_chambers:
@@ -1000,7 +1014,8 @@ def _warnings(plant, ev, metrics, limit, *, fault=None) -> list[str]:
         if ev["ps_min_before"] < low_p:
             out.append(f"supply pressure fell to {ev['ps_min_before'] / 1e6:.2f} MPa ({relief}): the pump cannot keep up")
         elif ev["ps_min"] < low_p:
-            out.append(f"supply pressure fell to {ev['ps_min'] / 1e6:.2f} MPa after the fault {fault} ({relief})")
+            out.append(f"supply pressure fell to {ev['ps_min'] / 1e6:.2f} MPa after the fault {fault} ({relief})"
+                       + ("; the fail-safe valve vents the supply" if vented else ""))
         if metrics["spool_saturation_fraction"] > 0.05:
             out.append(f"valve command saturated {100 * metrics['spool_saturation_fraction']:.1f} % of the time")
     if ev["stop_first"] is not None:

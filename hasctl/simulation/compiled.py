@@ -150,18 +150,24 @@ LOOP_C = r"""
 #define MAXCAR 256
 typedef long long int cint;
 typedef int (*cfun)(const double **arg, double **res, cint *iw, double *w, int mem);
+typedef int (*sinkfun)(long k0, long L);
 
 /* stats: [0] samples done, [1] fallbacks, [2] moves, [3] largest KKT residual, [4] sample the supervisor
    tripped at (-1: never), [5] moves with the travel constraint active, [6] the trip code, [7] the trip
    channel, [8] the sample the fail-safe valve switched at (-1: never; n_resp samples after the trip,
    n_resp < 0: no fail-safe valve).
+   The run goes by chunks of `chunk` samples: X (chunk x n) gets the states at the chunk's samples, U the
+   commands applied from them, and after each chunk sink(k0, L) takes them and refills eta (the next
+   chunk's noise, chunk x nm) and road (the preview of the next chunk's moves, from move ceil(k0 / EVERY)).
    returns 0; 1 the controller's set-up failed; 2 a non-finite state after sample stats[0]; 3 a
-   non-finite command at sample stats[0]; 4 sizes out of range; 5 out of memory */
+   non-finite command at sample stats[0]; 4 sizes out of range; 5 out of memory; 6 the sink failed */
 int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, void *step0p, void *step1p,
                 long k_fault, void *measp, cint *iw, double *w, double *z, const double *v, const double *eta,
                 const double *road, long dropout, double u_init, double *X, double *U, double *move_s,
                 double *stats, const double *car, const double *theta, const double *offsets, long n_resp,
-                long safe_index, long ncar, void *meas1p) {
+                long safe_index, long ncar, void *meas1p, long chunk, void *sinkp) {
+    sinkfun sink = (sinkfun)sinkp;
+    long k0 = 0, j0 = 0;
     cfun step0 = (cfun)step0p, step1 = (cfun)step1p, meas0 = (cfun)measp, meas1 = (cfun)meas1p, meas = meas0;
     @NAME@_state *s = malloc(sizeof *s);
     double *line = d > 0 ? malloc((size_t)(d * nm) * sizeof(double)) : NULL;
@@ -197,7 +203,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         meas = (k >= k_fault && meas1) ? meas1 : meas0;     /* a fault can change what a sensor reads */
         arg[0] = x; arg[1] = uin; arg[2] = theta; arg[3] = offsets; res[0] = m;
         meas(arg, res, iw, w, 0);
-        for (i = 0; i < nm; ++i) m[i] += eta[k * nm + i];
+        for (i = 0; i < nm; ++i) m[i] += eta[(k - k0) * nm + i];
         if (dropout >= 0 && k >= k_fault) {
             if (!frozen_set) { frozen = m[dropout]; frozen_set = 1; }
             m[dropout] = frozen;
@@ -209,7 +215,7 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
             m_used = old;
         }
         if (move) clock_gettime(CLOCK_MONOTONIC, &t0);
-        tripped = @NAME@_step(s, m_used, road + (k / @N@_EVERY) * nv, u);
+        tripped = @NAME@_step(s, m_used, road + (k / @N@_EVERY - j0) * nv, u);
         if (tripped) move = 0;               /* the supervisor's safe command: no move made */
         if (move) {
             clock_gettime(CLOCK_MONOTONIC, &t1);
@@ -232,10 +238,15 @@ int hasctl_loop(long N, long n, long nm, long d, long nv, const double *scale, v
         arg[0] = z; arg[1] = uin; arg[2] = carw; res[0] = zn;
         ((k >= k_fault && step1) ? step1 : step0)(arg, res, iw, w, 0);
         for (i = 0; i < n; ++i) if (!isfinite(zn[i])) { code = 2; goto done; }
+        for (i = 0; i < n; ++i) X[(k - k0) * n + i] = x[i];
+        U[k - k0] = u[0];
         memcpy(z, zn, (size_t)n * sizeof(double));
-        for (i = 0; i < n; ++i) X[(k + 1) * n + i] = scale[i] * z[i];
-        U[k] = u[0];
         stats[0] = (double)(k + 1);
+        if (k + 1 - k0 == chunk || k + 1 == N) {     /* the chunk is done: hand it over, get the next */
+            if (sink(k0, k + 1 - k0) != 0) { code = 6; goto done; }
+            k0 = k + 1;
+            j0 = (k0 + @N@_EVERY - 1) / @N@_EVERY;
+        }
     }
 done:
     if (inited) { stats[1] = (double)s->fallbacks; @NAME@_free(s); }
@@ -290,7 +301,8 @@ def native_controller(controller):
     fn.argtypes = [ctypes.c_long] * 5 + [_P, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                                          ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, _P, ctypes.c_long,
                                          ctypes.c_double, _P, _P, _P, _P, _P, _P, _P,
-                                         ctypes.c_long, ctypes.c_long, ctypes.c_long, ctypes.c_void_p]
+                                         ctypes.c_long, ctypes.c_long, ctypes.c_long, ctypes.c_void_p,
+                                         ctypes.c_long, ctypes.c_void_p]
     info = dict(info, every=src.every, nv=src.nv, nm=src.nm, linear=not isinstance(mpc, NonlinearMPC))
     _LOOPS[key] = (lib, info)
     weakref.finalize(controller, _LOOPS.pop, key, None)
@@ -301,12 +313,19 @@ def _ptr(a: np.ndarray):
     return a.ctypes.data_as(_P)
 
 
+#: the C signature of the loop's sink (the chunk's first sample and length; non-zero stops the run)
+_SINK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_long, ctypes.c_long)
+
+
 def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: NativeFunction,
                  step1: NativeFunction | None, k_fault: int, meas: NativeFunction, dropout: int | None,
-                 n_resp: int = -1, safe_index: int = 0, meas1: NativeFunction | None = None):
-    """One closed loop in C (module docstring).  Returns ``(code, X, U, stats, move_s)``: the loop's
-    return code (0 done), the physical states (``(N + 1) x n``; rows after a failure undefined), the commands, the
-    statistics and each move's wall time."""
+                 n_resp: int = -1, safe_index: int = 0, meas1: NativeFunction | None = None, sink=None,
+                 chunk: int = 1000, stats: np.ndarray | None = None):
+    """One closed loop in C (module docstring), by chunks of ``chunk`` samples: after each,
+    ``sink(k0, X, U)`` gets the physical states at samples ``k0 .. k0 + L - 1`` and the commands applied
+    from them (views, valid during the call), and ``eta.chunk`` the next chunk's noise, so a long run holds
+    no full-rate trajectory.  Returns ``(code, z, u_last, stats, move_s)``: the loop's return code (0
+    done), the last (scaled) state, the last command, the statistics and each move's wall time."""
     from ..synthesis.mpc_qp import previewed_road
 
     mpc = _mpc_of(controller)
@@ -316,27 +335,51 @@ def run_compiled(lib, info, *, controller, road, z0, scale, eta, d, step0: Nativ
     N, n = len(road.t) - 1, len(scale)
     every, nv = info["every"], info["nv"]
     moves = -(-N // every)
-    R = np.zeros((moves, nv))
-    if mpc.preview:
-        for j in range(moves):
-            R[j] = previewed_road(road, float(road.t[j * every]), mpc.dt, nv, every)
+    R = np.zeros((-(-chunk // every) + 1, nv))
+    nm = len(eta.sigma)
+    E = np.zeros((chunk, nm))
+    X, U = np.empty((chunk, n)), np.empty(chunk)
+    failure = []
+
+    def fill(k0: int) -> None:
+        """The noise and the road preview of the chunk from sample ``k0``."""
+        L = min(chunk, N - k0)
+        E[:L] = eta.chunk(k0, L)
+        if mpc.preview:
+            j0, j1 = -(-k0 // every), -(-(k0 + L) // every)
+            for j in range(j0, j1):
+                R[j - j0] = previewed_road(road, float(road.t[j * every]), mpc.dt, nv, every)
+
+    def take(k0, L):
+        try:
+            sink(int(k0), X[:L], U[:L])
+            if k0 + L < N:
+                fill(int(k0 + L))
+            return 0
+        except BaseException as exc:            # noqa: BLE001 - re-raised below, outside the C frame
+            failure.append(exc)
+            return 1
+
+    fill(0)
+    callback = _SINK(take)
     work = [f.work for f in (step0, meas) + tuple(f for f in (step1, meas1) if f is not None)]
     iw = np.zeros(max(max(w[2] for w in work), 1), dtype=np.int64)
     w = np.zeros(max(max(w[3] for w in work), 1))
     z = np.ascontiguousarray(z0, float).copy()
-    X = np.empty((N + 1, n))
-    X[0] = z * scale
-    U = np.empty(N)
     move_s = np.zeros(moves)
-    stats = np.zeros(9)
-    E = np.ascontiguousarray(eta, float)
+    stats = np.zeros(9) if stats is None else stats       # the sink may read it between chunks
     v = np.ascontiguousarray(road.velocity, float)
-    code = lib.hasctl_loop(N, n, E.shape[1], d, nv, _ptr(np.ascontiguousarray(scale, float)), step0.address,
+    code = lib.hasctl_loop(N, n, nm, d, nv, _ptr(np.ascontiguousarray(scale, float)), step0.address,
                            step1.address if step1 is not None else None, min(int(k_fault), N),
                            meas.address, iw.ctypes.data, w.ctypes.data, _ptr(z), _ptr(v), _ptr(E),
-                           _ptr(np.ascontiguousarray(R)), -1 if dropout is None else int(dropout),
+                           _ptr(R), -1 if dropout is None else int(dropout),
                            float(np.ravel(getattr(controller, "u0", [0.0]))[0]),
                            _ptr(X), _ptr(U), _ptr(move_s), _ptr(stats), _ptr(step0.inputs[2]),
                            _ptr(meas.inputs[2]), _ptr(meas.inputs[3]), int(n_resp), int(safe_index),
-                           len(step0.inputs[2]), meas1.address if meas1 is not None else None)
-    return code, X, U, stats, move_s
+                           len(step0.inputs[2]), meas1.address if meas1 is not None else None, int(chunk),
+                           ctypes.cast(callback, ctypes.c_void_p))
+    if failure:
+        raise failure[0]
+    k = int(stats[0])
+    u_last = float(U[(k - 1) % chunk]) if k else float(np.ravel(getattr(controller, "u0", [0.0]))[0])
+    return code, z, u_last, stats, move_s
