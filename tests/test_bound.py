@@ -1,0 +1,77 @@
+"""The full-preview NLP machinery against theory: the collocation NLP on the linear ideal-force car
+reproduces the exact non-causal LQ optimum; the recursion itself against a direct least-squares solve."""
+
+import numpy as np
+import pytest
+
+import hasctl
+from hasctl.roads import iso8608
+from hasctl.studies.bound import BoundSettings, PlaybackController, lq_bound, lq_check
+
+
+def test_lq_recursion_is_the_least_squares_optimum():
+    """The backward Riccati / feed-forward recursion against the same problem written as one linear
+    least-squares problem in the commands (states eliminated), on a random stable system."""
+    rng = np.random.default_rng(4)
+    n, N = 3, 25
+    A = 0.6 * rng.standard_normal((n, n)) / np.sqrt(n)
+    B, G = rng.standard_normal((n, 1)), rng.standard_normal((n, 1))
+    Cy, Dy = rng.standard_normal((2, n)), rng.standard_normal((2, 1))
+    Q, r = np.diag([1.0, 0.3]), 0.05
+    w = rng.standard_normal(N)
+    u, x, J = lq_bound(A, B, G, Cy, Dy, Q, r, w)
+    # x_k = sum_j A^(k-1-j) (B u_j + G w_j): y = Fu u + Fw w, cost |Q^1/2 y|^2 + r |u|^2
+    Fu, Fw = np.zeros((2 * N, N)), np.zeros((2 * N, N))
+    for k in range(N):
+        Fu[2 * k:2 * k + 2, k] = Dy[:, 0]
+        for j in range(k):
+            P = Cy @ np.linalg.matrix_power(A, k - 1 - j)
+            Fu[2 * k:2 * k + 2, j] += (P @ B)[:, 0]
+            Fw[2 * k:2 * k + 2, j] += (P @ G)[:, 0]
+    S = np.kron(np.eye(N), np.sqrt(Q))
+    M = np.vstack([S @ Fu, np.sqrt(r) * np.eye(N)])
+    rhs = -np.r_[S @ Fw @ w, np.zeros(N)]
+    u_ls = np.linalg.lstsq(M, rhs, rcond=None)[0]
+    J_ls = float(np.sum((M @ u_ls - rhs) ** 2))
+    np.testing.assert_allclose(u[:, 0], u_ls, rtol=1e-9, atol=1e-12)
+    assert J == pytest.approx(J_ls, rel=1e-10)
+
+
+@pytest.mark.parametrize("subintervals", [1, 2])
+def test_collocation_nlp_reproduces_the_non_causal_lq_optimum(subintervals):
+    """The linear ideal-force car (seed 5.3, bilateral tyre) on 2 s of class C road: the collocation NLP
+    solved by ipopt against the exact LQ optimum of the ZOH-discretised car, to far better than the 2 %
+    the physical-limit study asks of it."""
+    road = iso8608("C", speed=60 / 3.6, duration=2.0, seed=1)
+    r = lq_check(hasctl.parameters.upgraded(), road, settings=BoundSettings(warm_start=None, subintervals=subintervals))
+    assert r["status"] == "Solve_Succeeded"
+    assert r["cost_nlp"] == pytest.approx(r["cost_lq"], rel=1e-6)
+    assert np.max(np.abs(r["u_nlp"] - r["u_lq"])) <= 1e-5 * np.max(np.abs(r["u_lq"]))
+
+
+def test_the_optimum_beats_any_causal_law_on_the_same_cost():
+    """A sanity check on the theory: the non-causal optimum costs less than the LQ cost of doing nothing
+    (zero force), which is the passive car's."""
+    road = iso8608("C", speed=60 / 3.6, duration=1.0, seed=2)
+    r = lq_check(hasctl.parameters.upgraded(), road, weights={"susp_travel": 0.0, "tyre_force_dyn": 0.0})
+    from hasctl.model.passive import IdealForceSuspension
+    from hasctl.synthesis.analysis import discretize
+
+    plant = IdealForceSuspension(hasctl.parameters.upgraded(), tyre_contact="bilateral")
+    Gd = discretize(plant, dt=road.dt)
+    i = list(Gd.output_labels).index("body_acc")
+    jr = list(Gd.input_labels).index("road_velocity")
+    x, J0 = np.zeros(Gd.nstates), 0.0
+    for v in road.velocity[:-1]:
+        J0 += float(Gd.C[i] @ x) ** 2
+        x = Gd.A @ x + Gd.B[:, jr] * v
+    assert r["cost_lq"] < 0.1 * J0
+
+
+def test_playback_controller_and_settings():
+    c = PlaybackController([0.1, -0.2, 0.3], dt=1e-3)
+    c.reset()
+    assert [c.step(k * 1e-3, [])[0] for k in range(4)] == [0.1, -0.2, 0.3, 0.3]
+    for kw in ({"degree": 0}, {"subintervals": 0}, {"tol": -1.0}, {"hessian": "newton"}, {"stop_margin": -1.0}):
+        with pytest.raises(ValueError):
+            BoundSettings(**kw)
