@@ -1,18 +1,31 @@
-"""Full-preview optimal control on a plant's own equations: the collocation transcription and its check.
+"""The physical limit of the hardware: the least body acceleration any valve command history achieves.
 
-The physical limit of the hardware is the least RMS body acceleration that *any* command history achieves
-with the whole road known (full preview), within the limits.  It is an optimal-control problem on the
-plant's equations: :func:`collocation_nlp` transcribes it by direct collocation (Radau IIA,
-``degree`` points per interval and ``subintervals`` intervals per sample, stiffly accurate), on the
-simulator's scaled states, the command held over each sample as the simulation holds a controller's,
-stage-wise ordered so the KKT system is banded; ipopt solves it with exact Hessians from CasADi.
+:func:`bound` answers, for one car and one road known in advance (full preview), how far any controller
+could go: the valve command history, one value per sample held over it as the simulation holds a
+controller's command, that minimises the RMS body acceleration of the **full nonlinear plant** within
 
-:func:`lq_bound` is the theory it must reproduce: on a linear car with a quadratic cost the exact
-finite-horizon non-causal LQ optimum, by the backward Riccati and feed-forward recursion of dynamic
-programming (no optimiser).  :func:`lq_check` solves the linear ideal-force car (seed 5.3) both ways;
-``tests/test_bound.py`` holds them together.  On the nonlinear hydraulic plant the same transcription
-does not yet converge reliably beyond a fraction of a second of road (``tools/bound_experiment.py``
-measures it), so no hydraulic bound is reported.
+* RMS suspension travel and RMS dynamic tyre load at most ``acceptance`` times the passive car's on the
+  same road (default :data:`ACCEPTANCE`: 1.0 and 1.2, the ISO limits of the acceptance criteria);
+* the valve command within its stroke, [-1, 1], changing by at most ``BoundSettings.slew`` (0.2 of the
+  stroke) from one sample to the next: every shipped design's commands stay within it, and a command
+  that jumps further rings the lines' lightly damped 600 Hz modes, which the transcription does not
+  resolve (the replay then disagrees);
+* no travel stop: the travel within the distance from the equilibrium to the nearer stroke end, less
+  ``stop_margin``;
+* both chamber pressures above the oil's vapour pressure (the model has no cavitation).
+
+:func:`collocation_nlp` transcribes the problem by direct collocation on the plant's own equations (Radau
+IIA, ``degree`` points per interval and ``subintervals`` intervals per sample, stiffly accurate), on the
+simulator's scaled states, stage-wise ordered so the KKT system is banded; ipopt solves it with exact
+Hessians from CasADi and a monotone barrier, warm-started from a causal design's closed-loop run on the
+same road.  A bound is a trajectory the plant really follows: :func:`bound` replays the optimal command
+history open loop through the ordinary simulation at the reference accuracy (CVODES, rtol 1e-10) and
+reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the replay).
+
+:func:`lq_bound` is the theory the NLP machinery must reproduce: on a linear car with a quadratic cost,
+the exact finite-horizon non-causal LQ optimum by the backward Riccati and feed-forward recursion of
+dynamic programming (no optimiser); :func:`lq_check` solves the linear ideal-force car (seed 5.3) both
+ways.  ``tests/test_bound.py`` holds the NLP to the LQ optimum and the replay to the NLP.
 
 Examples
 --------
@@ -26,7 +39,8 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -34,7 +48,8 @@ import numpy as np
 from ..model.parameters import Parameters
 from ..model.roads import Road
 
-__all__ = ["ACCEPTANCE", "RATIO_KEYS", "BoundSettings", "PlaybackController", "collocation_nlp", "lq_bound", "lq_check"]
+__all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp", "lq_bound",
+           "lq_check"]
 
 #: the default limits: RMS travel and tyre load against the passive car on the same road
 ACCEPTANCE = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
@@ -50,8 +65,10 @@ class BoundSettings:
     hydraulic lines ring at about 600 Hz, above the 500 Hz Nyquist frequency of a 1 kHz command: one
     interval per sample lets the optimiser excite them unseen); ``tol``: ipopt's tolerance; ``max_iter``: its
     iteration limit; ``warm_start``: the catalogue design whose closed-loop run starts the solver (None:
-    the passive-like zero command); ``stop_margin``: what the travel keeps from the stops [m]; ``hessian``: ``"gauss-newton"`` (default),
-    ``"exact"`` or ``"limited-memory"`` (ipopt's L-BFGS);
+    the passive-like zero command); ``stop_margin``: what the travel keeps from the stops [m]; ``slew``: the largest change of the command
+    from one sample to the next (None: any); ``hessian``: ``"exact"`` (default), ``"gauss-newton"`` or
+    ``"limited-memory"`` (ipopt's L-BFGS); ``mu_strategy``: ipopt's barrier update (``"monotone"``, the
+    default, or ``"adaptive"``, faster where it converges);
     ``linear_solver``: ipopt's (``mumps`` ships with CasADi); ``print_level``: ipopt's output (0 silent).
     """
 
@@ -61,7 +78,9 @@ class BoundSettings:
     max_iter: int = 400
     warm_start: str | None = "lqr"
     stop_margin: float = 0.005
-    hessian: str = "gauss-newton"
+    slew: float | None = 0.2
+    hessian: str = "exact"
+    mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
     print_level: int = 0
 
@@ -76,6 +95,10 @@ class BoundSettings:
             raise ValueError(f"BoundSettings.max_iter {self.max_iter!r} must be a positive integer")
         if self.hessian not in ("gauss-newton", "exact", "limited-memory"):
             raise ValueError(f"BoundSettings.hessian {self.hessian!r} is not one of gauss-newton, exact, limited-memory")
+        if self.mu_strategy not in ("monotone", "adaptive"):
+            raise ValueError(f"BoundSettings.mu_strategy {self.mu_strategy!r} is not one of monotone, adaptive")
+        if self.slew is not None and not (math.isfinite(self.slew) and 0 < self.slew <= 2):
+            raise ValueError(f"BoundSettings.slew {self.slew!r} must be in (0, 2] (command change per sample) or None")
         if not (math.isfinite(self.stop_margin) and self.stop_margin >= 0):
             raise ValueError(f"BoundSettings.stop_margin {self.stop_margin!r} m must be non-negative")
 
@@ -161,6 +184,181 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int) -> dict:
     g_eq = ca.vertcat(ca.vec(resid), ca.vec(ends - nxt))
     Y = outputs.map(N)(X, U, V)
     return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "stage": stage, "n": n, "nu": nu, "X": X, "U": U, "XN": XN}
+
+
+@dataclass
+class Bound:
+    """What :func:`bound` found: the optimal command history ``u`` (one per sample), the NLP's states
+    ``x`` at the samples, its ``metrics`` and ``ratios`` against the ``passive`` run, the open-loop
+    ``replay`` (a :class:`~hasctl.simulation.result.SimulationResult`) and its ``replay_ratios``, the
+    solver's ``status``, ``iterations`` and ``solve_s``, and ``limits`` (the acceptance it was held to)."""
+
+    u: np.ndarray
+    x: np.ndarray
+    metrics: dict
+    ratios: dict
+    replay: object
+    replay_ratios: dict
+    passive: object
+    status: str
+    iterations: int
+    solve_s: float
+    limits: dict
+    road: Road
+    info: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+    def to_json(self) -> dict:
+        """The contract's JSON: ``ratios``, ``replay_ratios`` and ``metrics`` beside the solver's account."""
+        num = (int, float, np.floating, np.integer)
+        return {"ratios": {k: float(v) for k, v in self.ratios.items()},
+                "replay_ratios": {k: float(v) for k, v in self.replay_ratios.items()},
+                "metrics": {k: float(v) for k, v in self.metrics.items() if isinstance(v, num)},
+                "replay_metrics": {k: float(v) for k, v in self.replay.metrics.items() if isinstance(v, num)},
+                "limits": dict(self.limits), "status": self.status, "iterations": self.iterations,
+                "solve_s": self.solve_s, "road": self.road.name, "speed": self.road.speed,
+                "duration": self.road.duration, "samples": len(self.u), **self.info}
+
+
+def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, preview: str = "full",
+          settings: BoundSettings | None = None, replay: bool = True) -> Bound:
+    """The least RMS body acceleration any valve command history achieves on ``road`` with the whole road
+    known (module docstring); ``acceptance`` overrides :data:`ACCEPTANCE` (ratios against the passive car,
+    keys ``susp_travel_rms``, ``tyre_load_rms_rel``)."""
+    from ..errors import ArgumentError
+    from ..model.hydraulic import HydraulicSuspension
+    from ..simulation.closedloop import simulate
+    from .evaluate import passive_run, ratios
+
+    if not isinstance(params, Parameters):
+        raise ArgumentError(f"params must be hasctl.Parameters, not {type(params).__name__}")
+    if not isinstance(road, Road):
+        raise ArgumentError(f"road must be a hasctl.roads.Road, not {type(road).__name__}")
+    if preview != "full":
+        raise ValueError(f"preview {preview!r}: only 'full' (the whole road known in advance) is a bound")
+    settings = BoundSettings() if settings is None else settings
+    if not isinstance(settings, BoundSettings):
+        raise ArgumentError(f"settings must be a BoundSettings, not {type(settings).__name__}")
+    limits = dict(ACCEPTANCE)
+    for k, v in (acceptance or {}).items():
+        if k not in ACCEPTANCE:
+            raise ValueError(f"acceptance {k!r} is not one of {', '.join(ACCEPTANCE)}")
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"acceptance {k}={v!r} must be a positive ratio against the passive car")
+        limits[k] = float(v)
+    plant = HydraulicSuspension(params)
+    dt, N = road.dt, len(road.t) - 1
+    if N > 20000:
+        raise ValueError(f"road of {N} samples: a bound takes at most 20000 (20 s at 1 kHz); use 5-10 s and seeds")
+    pas = passive_run(params, road)
+    tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals)
+    n, nu, stage = tr["n"], tr["nu"], tr["stage"]
+    scale = np.asarray(plant.state_scale, float)
+    Y = tr["Y"]
+    acc, travel, tyre = Y[0, :], Y[1, :], Y[2, :]
+    static = float(plant.reference.x[plant.state_index("tyre_ext")]) * -params.tyre_stiffness
+    a0 = pas.metrics["body_acc_rms"]
+    t_lim = (limits["susp_travel_rms"] * pas.metrics["susp_travel_rms"]) ** 2 * N
+    f_lim = (limits["tyre_load_rms_rel"] * pas.metrics["tyre_load_rms_rel"] * static) ** 2 * N
+    J = ca.sumsqr(acc) / (N * a0 ** 2)
+    g = ca.vertcat(tr["g_eq"], ca.sumsqr(travel) / t_lim, ca.sumsqr(tyre) / f_lim)
+    neq = tr["g_eq"].numel()
+    lbg = np.r_[np.zeros(neq), -np.inf, -np.inf]
+    ubg = np.r_[np.zeros(neq), 1.0, 1.0]
+    if settings.slew is not None:          # the command's change per sample
+        du = ca.vec(tr["U"][:, 1:] - tr["U"][:, :-1])
+        g = ca.vertcat(g, du)
+        lbg = np.r_[lbg, -settings.slew * np.ones(du.numel())]
+        ubg = np.r_[ubg, settings.slew * np.ones(du.numel())]
+    # simple bounds: the command; travel away from the stops and chamber pressures above vapour, at every
+    # state variable (nodes and collocation points); the initial state fixed at the equilibrium
+    x_ref = plant.reference.x
+    offset = x_ref[plant.state_index("spring_ext")] - params.cylinder_reference_extension
+    reach = 0.5 * params.stroke - abs(offset) - settings.stop_margin
+    lo_x, hi_x = np.full(n, -np.inf), np.full(n, np.inf)
+    i_s = plant.state_index("spring_ext")
+    lo_x[i_s], hi_x[i_s] = (x_ref[i_s] - reach) / scale[i_s], (x_ref[i_s] + reach) / scale[i_s]
+    for name in ("p_a", "p_b"):
+        lo_x[plant.state_index(name)] = params.vapour_pressure / scale[plant.state_index(name)]
+    pts = settings.degree * settings.subintervals
+    lo_stage = np.r_[lo_x, -np.ones(nu), np.tile(lo_x, pts)]
+    hi_stage = np.r_[hi_x, np.ones(nu), np.tile(hi_x, pts)]
+    lbw, ubw = np.r_[np.tile(lo_stage, N), lo_x], np.r_[np.tile(hi_stage, N), hi_x]
+    z0 = x_ref / scale
+    lbw[:n], ubw[:n] = z0, z0
+    w0 = _warm_start(plant, road, settings, N, n, nu, stage, scale)
+    opts = {"ipopt": {"tol": settings.tol, "max_iter": settings.max_iter, "print_level": settings.print_level,
+                      "linear_solver": settings.linear_solver, "mu_strategy": settings.mu_strategy, "sb": "yes",
+                      "print_timing_statistics": "yes" if settings.print_level >= 5 else "no"},
+            "print_time": False}
+    if settings.hessian == "gauss-newton":
+        opts["hess_lag"] = _gauss_newton(tr, [acc, travel, tyre], [1.0 / (N * a0 ** 2), 1.0 / t_lim, 1.0 / f_lim], neq)
+    elif settings.hessian == "limited-memory":
+        opts["ipopt"]["hessian_approximation"] = "limited-memory"
+    solver = ca.nlpsol("bound", "ipopt", {"x": tr["w"], "p": tr["v"], "f": J, "g": g}, opts)
+    t0 = time.perf_counter()
+    sol = solver(x0=w0, p=road.velocity[:N][None, :], lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    solve_s = time.perf_counter() - t0
+    stats = solver.stats()
+    w = np.asarray(sol["x"]).ravel()
+    S = w[:stage * N].reshape(N, stage)
+    u = np.clip(S[:, n:n + nu].ravel(), -1.0, 1.0)
+    X = np.vstack([S[:, :n], w[stage * N:stage * N + n][None, :]]) * scale
+    # the NLP's own metrics, from its states (samples 0..N-1 carry the command applied from them)
+    ys = np.asarray(ca.Function("y", [tr["w"], tr["v"]], [Y])(w[:stage * N + n], road.velocity[:N][None, :]))
+    metrics = {"body_acc_rms": float(np.sqrt(np.mean(ys[0] ** 2))),
+               "susp_travel_rms": float(np.sqrt(np.mean(ys[1] ** 2))),
+               "tyre_load_rms_rel": float(np.sqrt(np.mean(ys[2] ** 2)) / static),
+               "objective": float(sol["f"])}
+    from ..simulation.metrics import wk_filter
+    metrics["body_acc_wk_rms"] = float(np.sqrt(np.mean(wk_filter(ys[0], dt) ** 2)))
+    nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
+    rep, rep_ratios = None, {}
+    if replay:
+        rep = simulate(plant, PlaybackController(u, dt=dt), road, engine="reference", name="bound")
+        rep_ratios = {k: v for k, v in ratios(rep.metrics, pas.metrics).items() if k in RATIO_KEYS}
+    return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
+                 status=str(stats.get("return_status")), iterations=int(stats.get("iter_count", 0)),
+                 solve_s=solve_s, limits=limits, road=road,
+                 info={"params": params.name, "degree": settings.degree, "subintervals": settings.subintervals,
+                       "slew": settings.slew, "warm_start": settings.warm_start})
+
+
+def _gauss_newton(tr, residuals, weights, neq) -> ca.Function:
+    """The Gauss-Newton Hessian of the Lagrangian, ``hess_lag(x, p, lam_f, lam_g)``: the objective and the
+    two sum-of-squares constraints as ``2 w J' J`` (their multipliers, clipped at zero, weighting the
+    constraints), the collocation equations' curvature left out.  Positive semi-definite by construction:
+    the orifice laws and the metering edges' smoothing near null are strongly curved, and an exact Hessian
+    there costs ipopt heavy regularisation and tiny steps."""
+    w, v = tr["w"], tr["v"]
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", neq + 2)
+    H = 0
+    for r, (res, wt) in enumerate(zip(residuals, weights)):
+        Jr = ca.jacobian(ca.vec(res), w)
+        mult = lam_f if r == 0 else ca.fmax(lam_g[neq + r - 1], 0)
+        H = H + 2 * wt * mult * ca.mtimes(Jr.T, Jr)
+    return ca.Function("hess_lag", [w, v, lam_f, lam_g], [ca.triu(H)], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+
+
+def _warm_start(plant, road, settings, N, n, nu, stage, scale) -> np.ndarray:
+    """The decision vector of a causal design's closed-loop run (states at the samples, its commands,
+    the collocation states set to the sample's state), or the equilibrium with zero command."""
+    from .. import registry
+    from ..simulation.closedloop import simulate
+
+    if settings.warm_start is None:
+        X = np.tile(plant.reference.x, (N + 1, 1))
+        U = np.zeros((N, nu))
+    else:
+        d = registry.design(settings.warm_start, plant.params, dt=road.dt)
+        r = simulate(plant, d.controller, road)
+        X, U = r.x, r.u[:N, :nu]
+    Zs = X[:-1] / scale
+    S = np.hstack([Zs, U, np.tile(Zs, settings.degree * settings.subintervals)])
+    return np.r_[S.ravel(), X[-1] / scale]
 
 
 def lq_bound(A, B, G, Cy, Dy, Q, r: float, w) -> tuple[np.ndarray, np.ndarray, float]:
