@@ -20,7 +20,11 @@ simulator's scaled states, stage-wise ordered so the KKT system is banded; ipopt
 Hessians from CasADi and a monotone barrier, warm-started from a causal design's closed-loop run on the
 same road.  A bound is a trajectory the plant really follows: :func:`bound` replays the optimal command
 history open loop through the ordinary simulation at the reference accuracy (CVODES, rtol 1e-10) and
-reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the replay).
+reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the replay).  Today the NLP
+converges on a second or two of road with a tight slew limit (0.02 per sample), which the shipped designs
+exceed; at the default slew ipopt stops at its iteration limit (the replay still agrees with its last
+iterate, which is then an achievable command history, not an optimum): check ``Bound.success``, and see
+``tools/bound_experiment.py``.
 
 :func:`lq_bound` is the theory the NLP machinery must reproduce: on a linear car with a quadratic cost,
 the exact finite-horizon non-causal LQ optimum by the backward Riccati and feed-forward recursion of
