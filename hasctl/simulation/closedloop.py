@@ -471,16 +471,13 @@ def _run_compiled(plant, controller, loop, road, x0, eta, d, step_key, measureme
     scale = np.asarray(plant.state_scale, float)
     supervised = plant.has_valve and getattr(controller, "supervision", None) is not None
     n_resp = _response_samples(plant, road.dt) if supervised else -1
-    state = {"stats": None}
+    stats = np.zeros(9)                # the C loop writes the fail-safe switch sample into it as it happens
 
     def take(k0, X, U):
-        if supervised and sink.k_safe is None:       # the C loop writes the switch sample as it happens
-            ks = state["stats"][8]
-            sink.k_safe = int(ks) if ks >= 0 else None
+        if supervised and sink.k_safe is None and stats[8] >= 0:
+            sink.k_safe = int(stats[8])
         sink.feed(k0, X, U[:, None])
 
-    stats = np.zeros(9)
-    state["stats"] = stats
     code, z, u_last, stats, move_s = run_compiled(
         lib, linfo, controller=controller, road=road, z0=x0 / scale, scale=scale, eta=eta, d=d, step0=step0,
         step1=step1, k_fault=k_fault, meas=meas, dropout=dropout, n_resp=n_resp, safe_index=SAFE_INDEX,
@@ -521,8 +518,8 @@ def _fused_loop(plant, step_key, measurements, nk, nu, d, sup=None):
     key = (step_key, measurements, nk, nu, d, sup)
     if key in cache:
         return cache[key]
-    dt, substeps, jac, _ = step_key
-    fun, _ = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)
+    dt = step_key[0]
+    fun = _model_step(plant, step_key)
     car = car_vector(plant)
     head, tail = ca.DM(car[:SAFE_INDEX]), ca.DM(car[SAFE_INDEX + 1:])
     n, nm = len(plant.state_names), len(measurements)
@@ -531,6 +528,12 @@ def _fused_loop(plant, step_key, measurements, nk, nu, d, sup=None):
                        lambda z, u, safe: fun(z, u, ca.vertcat(head, safe, tail)), _response_samples(plant, dt))
     cache[key] = {"loop": loop, "meas": meas, "chunks": {}}
     return cache[key]
+
+
+def _model_step(plant, step_key) -> ca.Function:
+    """The model's compiled parametric step for a ``step_key`` ``(dt, substeps, jacobian_every, reference)``."""
+    dt, substeps, jac, _ = step_key
+    return parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)[0]
 
 
 def _response_samples(plant, dt: float):
@@ -591,8 +594,8 @@ def _fused_loop_cars(plant, step_key, measurements, nk, nu, d, sup=None):
     key = (step_key, measurements, nk, nu, d, sup)
     if key in cache:
         return cache[key]
-    dt, substeps, jac, _ = step_key
-    step, _ = parametric_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps if jac is None else jac)
+    dt = step_key[0]
+    step = _model_step(plant, step_key)
     n, nt, ny = len(plant.state_names), SAFE_INDEX + 1, len(plant.output_names)
     car = ca.MX.sym("car", nt + n + ny)
     theta, scale, off = car[:nt], car[nt:nt + n], car[nt + n:]
