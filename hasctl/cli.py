@@ -54,6 +54,8 @@ def _emit_json(obj) -> None:
 
 #: the coarsest control interval simulate takes [s]: a tenth of the ~10 Hz wheel-hop period
 MAX_DT = 0.01
+#: the longest road a bound's NLP takes through the CLI [s]
+MAX_BOUND_S = 10.0
 
 
 def _out_dir(path: str | None) -> Path | None:
@@ -274,6 +276,65 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _cmd_bound(args) -> int:
+    from .model.parameters import named
+    from .model.roads import parse_road
+    from .studies.bound import RATIO_KEYS, BoundSettings, bound
+
+    if args.duration > MAX_BOUND_S:
+        raise UsageError(f"hasctl bound: --duration {args.duration:g} s: a bound takes at most {MAX_BOUND_S:g} s of "
+                         f"road (its NLP grows with the road; use several seeds)")
+    params = named(args.params)
+    road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
+    try:
+        settings = BoundSettings(max_iter=args.max_iter, slew=args.slew)
+    except ValueError as exc:
+        raise UsageError(f"hasctl bound: {exc}") from None
+    b = bound(params, road, settings=settings)
+    obj = b.to_json()
+    obj.update({"params": params.name, "seed": args.seed, "speed_kmh": args.speed_kmh, "success": b.success})
+    if args.json:
+        _emit_json(obj)
+        return 0
+    print(f"physical limit of the {params.name} hardware on {road.name} at {args.speed_kmh:g} km/h, "
+          f"{args.duration:g} s, seed {args.seed} (the whole road known; travel <= "
+          f"{b.limits['susp_travel_rms']:g} and tyre load <= {b.limits['tyre_load_rms_rel']:g} x passive)")
+    print(f"  ipopt: {b.status} after {b.iterations} iterations, {b.solve_s:.1f} s")
+    print(f"  {'ratio to passive':28s} {'NLP':>10s} {'replay':>10s}")
+    for k in RATIO_KEYS:
+        print(f"  {k:28s} {b.ratios[k]:10.4f} {b.replay_ratios[k]:10.4f}")
+    if not b.success:
+        print("  warning: ipopt did not converge: the replayed command history is achievable, not proven optimal")
+    return 0
+
+
+def _cmd_grid(args) -> int:
+    from .model.parameters import named
+    from .studies.grid import RoadGrid, evaluate_grid
+
+    params = named(args.params)
+    design = _one_design(args.design, params, 1e-3, "grid")
+    try:
+        grid = RoadGrid(duration=args.duration, seed=args.seed)
+    except ValueError as exc:
+        raise UsageError(f"hasctl grid: {exc}") from None
+    g = evaluate_grid(design, grid)
+    if args.json:
+        _emit_json(g.summary())
+        return 0
+    print(f"{design.name} ({params.name} parameters) on the acceptance grid: ISO 8608 classes "
+          f"{', '.join(grid.classes)} at {', '.join(f'{v:g}' for v in grid.speeds_kmh)} km/h ({grid.duration:g} s "
+          f"each), and the bump; ratios to the passive car on the same road")
+    print(f"  {'cell':6s} {'body acc':>9s} {'Wk acc':>9s} {'travel':>9s} {'tyre':>9s} {'peak acc':>9s}")
+    for r in g.table():
+        print(f"  {r['cell']:6s} {r['body_acc_rms']:9.3f} {r['body_acc_wk_rms']:9.3f} {r['susp_travel_rms']:9.3f} "
+              f"{r['tyre_load_rms_rel']:9.3f} {r['body_acc_peak']:9.3f}" + ("" if r["meets"] else "  breaks a limit"))
+    print(f"  comfort (mean body acc over the ISO cells) {g.comfort:.3f}, weighted {g.comfort_wk:.3f}")
+    print("  meets travel <= 1.0 and tyre load <= 1.2 x passive in every cell" if g.passed else
+          "  breaks: " + "; ".join(g.failures))
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from .studies.bench import format_bench, run_bench
 
@@ -458,7 +519,7 @@ def _cmd_params(args) -> int:
 #: what ``hasctl export`` does with each catalogue design (tests/test_cli.py holds this to hasctl.export.exportable)
 EXPORT_LTI = ("skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr")
 EXPORT_MPC = ("mpc", "mpc-preview")
-EXPORT_NONE = ("passive", "valve-closed", "nmpc")
+EXPORT_NONE = ("passive", "valve-closed", "nmpc", "lqr-scheduled")
 
 
 def _version() -> str:
@@ -475,7 +536,7 @@ def _version() -> str:
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hasctl", description=textwrap.fill(
                          "Control design for a hydraulic active suspension (quarter car).  The commands that take "
-                         f"--params (linearize, simulate, report, sweep, export, params) default to the "
+                         f"--params (linearize, simulate, bound, grid, report, sweep, export, params) default to the "
                          f"{DEFAULT_PARAMS!r} set; reproduce-seed and bench run the thesis car they are about.", 100),
                      formatter_class=argparse.RawDescriptionHelpFormatter,
                      epilog="Run 'hasctl COMMAND --help' for a command's options and an example.")
@@ -561,6 +622,41 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
     p.set_defaults(func=_cmd_simulate)
 
+    p = add("bound", "the physical limit: the least body acceleration any valve command history achieves on a road",
+            "hasctl bound --params upgraded --road iso8608:C --speed-kmh 60 --duration 1 --seed 1 --json",
+            "The physical limit of the hardware: the least RMS body acceleration any valve command history "
+            "achieves on the full nonlinear plant over the road, known in advance, within RMS travel <= 1.0 and "
+            "tyre load <= 1.2 x the passive car's, the valve stroke and slew, no travel stop and no cavitation "
+            "(a collocation NLP solved by ipopt), and its command history replayed through the reference "
+            "simulation.  --json: ratios (the NLP's) and replay_ratios against passive, beside metrics.  A "
+            "second of road takes minutes.")
+    add_params(p)
+    p.add_argument("--road", default="iso8608:C", help=f"road spec: {ROAD_HELP} (default iso8608:C)")
+    p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V", help="vehicle speed (default 60)")
+    p.add_argument("--duration", type=_positive_float, default=1.0, metavar="T",
+                   help=f"road length [s] (default 1, at most {MAX_BOUND_S:g})")
+    p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="seed of the road (default 1)")
+    p.add_argument("--max-iter", type=_positive_int, default=400, metavar="K", help="ipopt iterations (default 400)")
+    p.add_argument("--slew", type=_positive_float, default=0.2, metavar="DU",
+                   help="largest change of the valve command per 1 ms sample (default 0.2 of the stroke)")
+    add_json(p)
+    p.set_defaults(func=_cmd_bound)
+
+    p = add("grid", "a design on the acceptance grid: ISO 8608 classes A-D at 30, 60 and 100 km/h and the bump",
+            "hasctl grid --design lqr --params upgraded --json",
+            "A design and the passive car on every cell of the acceptance grid (ISO 8608 classes A-D at 30, 60 "
+            "and 100 km/h, and Alleyne's 5 cm bump): the ratios to passive per cell, the comfort (mean body "
+            "acceleration ratio over the ISO cells), and whether travel <= 1.0 and tyre load <= 1.2 x passive "
+            "hold in every cell.")
+    p.add_argument("--design", required=True,
+                   help="a name from 'hasctl designs', or script.py:function (returning exactly one design)")
+    add_params(p)
+    p.add_argument("--duration", type=_positive_float, default=20.0, metavar="T", help="seconds per cell (default 20)")
+    p.add_argument("--seed", type=_nonneg_int, default=101, metavar="S",
+                   help="road seed of the first cell, the others the next ones (default 101)")
+    add_json(p)
+    p.set_defaults(func=_cmd_grid)
+
     p = add("bench", "closed-loop speed against scipy solve_ivp and python-control, as ratios",
             "hasctl bench --duration 10 --repeats 5",
             "Closed-loop speed of an LQR on the nonlinear hydraulic plant (thesis parameters, class C at "
@@ -617,7 +713,7 @@ def _build_parser() -> argparse.ArgumentParser:
             f"A design's controller as C99.  The LTI designs ({', '.join(EXPORT_LTI)}) give NAME.h, NAME.c and "
             f"harness.c (plain C); the linear MPCs ({', '.join(EXPORT_MPC)}) give CasADi-generated QP code, "
             f"NAME.c around the DAQP solver, harness.c and a Makefile.  {', '.join(EXPORT_NONE)} have no C "
-            f"export (no controller, or a nonlinear MPC) and are refused.")
+            f"export (no controller, a nonlinear MPC, or a gain schedule) and are refused.")
     p.add_argument("--design", required=True,
                    help=f"{', '.join(EXPORT_LTI + EXPORT_MPC)}, or script.py:function (a function of the "
                         f"parameters returning one design with a discrete LTI controller or a linear MPC)")

@@ -90,6 +90,9 @@ def has_weights(name: str, params: Parameters) -> bool:
 #: "skyhook" are keys of hasctl/data/designs.json's sets, "hinf" is hasctl/data/hinf_ls.json
 _SOURCES = {"lqr": ("tools/lqr_pareto.py", "hasctl.synthesis.lqr(params, limits={...}) and weights of your own"),
             "skyhook": ("tools/lqr_pareto.py", "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)"),
+            "lqr-scheduled": ("tools/lqr_pareto.py",
+                              ("hasctl.synthesis.scheduled_lqr(params, smooth={...}, rough={...}, travel_lo=..., "
+                               "travel_hi=...)")),
             "hinf": ("tools/hinf_ls.py", "hasctl.synthesis.hinf_ls(params, settings=HinfLSSettings(...))")}
 
 
@@ -203,6 +206,16 @@ def _lqr(params, dt):
     pareto = ParetoSweep(points=tuple(c["lqr_sweep"]), chosen=c["lqr"],
                          title=f"{len(c['lqr_sweep'])} Bryson designs, ISO 8608 C, 60 km/h")
     return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=(pareto,))
+
+
+@register("lqr-scheduled", summary="two LQRs blended on the measured RMS suspension travel: the best fixed LQR "
+                                   "on the acceptance grid on smooth roads, the class C LQR on rough ones",
+          weights="lqr-scheduled")
+def _lqr_scheduled(params, dt):
+    c = _weights(params, "lqr-scheduled")
+    return syn.scheduled_lqr(params, dt=dt, smooth=c["smooth"], rough=c["rough"], travel_lo=c["travel_lo"],
+                             travel_hi=c["travel_hi"], tau=c["tau"], name="lqr-scheduled",
+                             summary=CATALOGUE["lqr-scheduled"].summary)
 
 
 @register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position",

@@ -129,9 +129,11 @@ def test_catalogue_refuses_weights_chosen_for_another_car(params):
 def test_has_weights_answers_without_building(params):
     assert hasctl.registry.has_weights("lqr", params) and hasctl.registry.has_weights("mpc-preview", params)
     assert not hasctl.registry.has_weights("hinf-ls", hasctl.parameters.thesis())
+    assert hasctl.registry.has_weights("lqr-scheduled", params)
+    assert not hasctl.registry.has_weights("lqr-scheduled", hasctl.parameters.thesis())    # scheduled on upgraded sets only
     assert not hasctl.registry.has_weights("lqr", dataclasses.replace(params, sprung_mass=300.0))
     assert hasctl.registry.has_weights("passive", dataclasses.replace(params, name="x"))   # needs no weights
-    assert {e.weights for e in hasctl.registry.CATALOGUE.values()} == {None, "lqr", "skyhook", "hinf"}
+    assert {e.weights for e in hasctl.registry.CATALOGUE.values()} == {None, "lqr", "lqr-scheduled", "skyhook", "hinf"}
 
 
 def test_export_refuses_a_non_lti_design_in_one_line(gh, mine, tmp_path):

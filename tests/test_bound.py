@@ -6,7 +6,7 @@ import pytest
 
 import hasctl
 from hasctl.roads import iso8608
-from hasctl.studies.bound import BoundSettings, PlaybackController, lq_bound, lq_check
+from hasctl.studies.bound import BoundSettings, PlaybackController, bound, lq_bound, lq_check
 
 
 def test_lq_recursion_is_the_least_squares_optimum():
@@ -75,3 +75,54 @@ def test_playback_controller_and_settings():
     for kw in ({"degree": 0}, {"subintervals": 0}, {"tol": -1.0}, {"hessian": "newton"}, {"stop_margin": -1.0}):
         with pytest.raises(ValueError):
             BoundSettings(**kw)
+
+
+def _limits_hold(ratios, limits, tol):
+    return all(ratios[k] <= v * (1 + tol) for k, v in limits.items())
+
+
+def test_hydraulic_bound_is_a_trajectory_the_plant_follows():
+    """50 ms of class C road on the upgraded car: ipopt converges, the NLP meets its limits, and the
+    command history replayed open loop through CVODES (rtol 1e-10) reproduces the NLP's ratios to 1 %."""
+    road = iso8608("C", speed=60 / 3.6, duration=0.05, seed=1)
+    b = bound(hasctl.parameters.upgraded(), road)
+    assert b.success, b.status
+    assert b.replay.info["engine"] == "reference"
+    for k in ("body_acc_rms", "body_acc_wk_rms", "susp_travel_rms", "tyre_load_rms_rel"):
+        assert b.replay_ratios[k] == pytest.approx(b.ratios[k], rel=0.01), k
+    assert _limits_hold(b.ratios, b.limits, 1e-6) and _limits_hold(b.replay_ratios, b.limits, 1e-3)
+    assert np.max(np.abs(np.diff(b.u))) <= 0.2 + 1e-6
+    assert b.ratios["body_acc_rms"] < 1.0                     # any command history that helps beats passive
+    assert set(b.to_json()) >= {"ratios", "replay_ratios", "metrics"}
+
+
+@pytest.mark.slow
+def test_hydraulic_bound_beats_the_causal_designs_and_replays():
+    """A quarter second of class C road: the bound (full preview, the designs' own slew) converges, replays to
+    1 %, and is below what the LQR it starts from achieves on the same road within the same limits."""
+    from hasctl.studies.evaluate import evaluate
+
+    params = hasctl.parameters.upgraded()
+    road = iso8608("C", speed=60 / 3.6, duration=0.25, seed=1)
+    b = bound(params, road)
+    assert b.success, b.status
+    for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
+        assert b.replay_ratios[k] == pytest.approx(b.ratios[k], rel=0.01), k
+    assert _limits_hold(b.replay_ratios, b.limits, 1e-3)
+    lqr = evaluate(hasctl.registry.design("lqr", params), road, passive=b.passive).ratios
+    assert b.replay_ratios["body_acc_rms"] < lqr["body_acc_rms"]
+
+
+def test_bound_rejects_bad_input():
+    from hasctl.errors import ArgumentError
+
+    road = iso8608("C", speed=60 / 3.6, duration=0.05, seed=1)
+    p = hasctl.parameters.upgraded()
+    with pytest.raises(ArgumentError):
+        bound("upgraded", road)
+    with pytest.raises(ValueError, match="preview"):
+        bound(p, road, preview="0.5")
+    with pytest.raises(ValueError, match="acceptance"):
+        bound(p, road, acceptance={"body_acc_rms": 1.0})
+    with pytest.raises(ValueError, match="positive"):
+        bound(p, road, acceptance={"susp_travel_rms": -1.0})

@@ -107,9 +107,9 @@ def test_upgraded_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
 
 
 def test_large_accumulator_lqr_meets_the_iso_and_bump_acceptance():
-    """The ISO and bump acceptance in full on the second parameter set (12 L accumulator): the ISO limits (60 s, seed 2)
+    """The ISO and bump acceptance in full on the second parameter set (16 L accumulator): the ISO limits (60 s, seed 2)
     and Alleyne's 5 cm bump at <= 0.6 x passive without a travel stop; and the mechanism: over the bump
-    the 1 L accumulator lets the supply droop by more than 1 MPa, the 12 L one by less than 0.4 MPa."""
+    the 1 L accumulator lets the supply droop by more than 1 MPa, the 16 L one by less than 0.4 MPa."""
     from hasctl.model.parameters import large_accumulator
     from hasctl.studies.evaluate import evaluate
 
@@ -122,8 +122,8 @@ def test_large_accumulator_lqr_meets_the_iso_and_bump_acceptance():
     small = evaluate(registry.design("lqr", upgraded()), "bump5")
     assert small.ratios["body_acc_peak"] > 0.7
     droop = {k: r.result.output("p_supply")[0] - np.min(r.result.output("p_supply"))
-             for k, r in (("1 L", small), ("12 L", bump))}
-    assert droop["1 L"] > 1.0e6 and droop["12 L"] < 0.4e6
+             for k, r in (("1 L", small), ("16 L", bump))}
+    assert droop["1 L"] > 1.0e6 and droop["16 L"] < 0.4e6
 
 
 def test_thesis_hardware_cannot(capsys):

@@ -120,7 +120,7 @@ def test_invariant_point(hydraulic, params, gains):
 
 def test_invariant_point_passive(passive, params):
     w1, level = invariant_point(tyre_stiffness=params.tyre_stiffness, unsprung_mass=params.unsprung_mass,
-                                body_mass=params.sprung_mass)
+                                body_mass=params.body_mass)
     h = frequency_responses(passive.linearize(), omega=[w1])["road->body_acc"].complex
     assert abs(h[0]) == pytest.approx(level, rel=1e-12)
 

@@ -23,21 +23,33 @@ def textbook_poles(p, m_s):
 def test_static_deflection_is_mg_over_k(passive, params):
     op = passive.equilibrium()
     g = params.gravity
-    assert op.state("spring_ext") == pytest.approx(-params.sprung_mass * g / params.spring_stiffness, rel=1e-13)
+    # the passive reference carries the hydraulic car's body: sprung mass plus piston and rod
+    assert params.body_mass == params.sprung_mass + params.piston_mass > params.sprung_mass
+    assert op.state("spring_ext") == pytest.approx(-params.body_mass * g / params.spring_stiffness, rel=1e-13)
     assert op.state("tyre_ext") == pytest.approx(
-        -(params.sprung_mass + params.unsprung_mass) * g / params.tyre_stiffness, rel=1e-13)
+        -(params.body_mass + params.unsprung_mass) * g / params.tyre_stiffness, rel=1e-13)
     assert op.residual < 1e-12
     assert np.allclose(op.y, 0.0, atol=1e-9)
 
 
+def test_the_passive_reference_weighs_what_the_hydraulic_car_weighs(params):
+    """Both cars hang the same body on the spring: their static spring forces are equal."""
+    from hasctl import HydraulicSuspension
+    hyd, pas = HydraulicSuspension(params).equilibrium(), PassiveSuspension(params).equilibrium()
+    assert pas.state("tyre_ext") == pytest.approx(hyd.state("tyre_ext"), rel=1e-9)
+    seed = PassiveSuspension(dataclasses.replace(params, piston_mass=0.0)).equilibrium()     # seed 5.2: 290 kg
+    assert seed.state("spring_ext") == pytest.approx(-params.sprung_mass * params.gravity / params.spring_stiffness,
+                                                     rel=1e-13)
+
+
 def test_poles_match_textbook_matrices(passive, params):
     poles = np.sort_complex(np.linalg.eigvals(passive.linearize().A))
-    assert np.allclose(poles, textbook_poles(params, params.sprung_mass), rtol=1e-12)
+    assert np.allclose(poles, textbook_poles(params, params.body_mass), rtol=1e-12)
 
 
 def test_undamped_natural_frequencies_closed_form(params):
-    p = dataclasses.replace(params, damping=0.0)
-    ms, mu, ks, kt = p.sprung_mass, p.unsprung_mass, p.spring_stiffness, p.tyre_stiffness
+    p = dataclasses.replace(params, damping=0.0, piston_mass=0.0)      # the seed's 290 kg body
+    ms, mu, ks, kt = p.body_mass, p.unsprung_mass, p.spring_stiffness, p.tyre_stiffness
     # m_s m_u w^4 - (m_s (k_s + k_t) + m_u k_s) w^2 + k_s k_t = 0
     w2 = np.roots([ms * mu, -(ms * (ks + kt) + mu * ks), ks * kt])
     expected = np.sort(np.sqrt(w2)) / (2 * np.pi)
@@ -53,7 +65,7 @@ def test_ideal_force_equilibrium_with_constant_force(params):
     F = 3000.0
     op = plant.equilibrium(actuator_force=F)
     assert op.state("spring_ext") == pytest.approx(
-        (F - params.sprung_mass * params.gravity) / params.spring_stiffness, rel=1e-12)
+        (F - params.body_mass * params.gravity) / params.spring_stiffness, rel=1e-12)
     assert op.output("susp_travel") == pytest.approx(F / params.spring_stiffness, rel=1e-12)
     assert op.output("actuator_force") == pytest.approx(F)
 

@@ -196,8 +196,8 @@ def test_valid_set_gives_passive_equilibrium_and_stable_linearisation(p):
     assert _implied_state_error(plant, op) < 1e-10
     assert _rate_residual(plant, op) < 1e-9
     g = p.gravity
-    assert op.state("spring_ext") == pytest.approx(-p.sprung_mass * g / p.spring_stiffness, rel=1e-9)
-    assert op.state("tyre_ext") == pytest.approx(-(p.sprung_mass + p.unsprung_mass) * g / p.tyre_stiffness,
+    assert op.state("spring_ext") == pytest.approx(-p.body_mass * g / p.spring_stiffness, rel=1e-9)
+    assert op.state("tyre_ext") == pytest.approx(-(p.body_mass + p.unsprung_mass) * g / p.tyre_stiffness,
                                                  rel=1e-9)
     assert op.state("v_body") == pytest.approx(0.0, abs=1e-12)
     poles = np.linalg.eigvals(plant.linearize(op).A)

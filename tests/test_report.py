@@ -221,7 +221,7 @@ def test_operating_point_has_units_and_round_off_as_zero():
 def test_mode_names_are_modal_analysis_names():
     plant = registry.design("passive", thesis()).build_plant()
     rows = tables.mode_rows(modal_analysis(plant.linearize()))
-    assert [(r["name"], r["f"]) for r in rows] == [("body", "1.169"), ("wheel", "9.359")]
+    assert [(r["name"], r["f"]) for r in rows] == [("body", "1.164"), ("wheel", "9.36")]
     hyd = tables.mode_rows(modal_analysis(registry.design("lqr", upgraded()).build_plant().linearize()))
     assert {r["name"] for r in hyd} <= set(MODE_GROUPS) and any(r["zeta"] == "1 (real)" for r in hyd)
 
@@ -236,7 +236,7 @@ def test_changed_parameters_show_their_own_source_and_note():
     thesis_rows = {r["name"]: r for r in tables.param_rows(thesis())}
     assert "35.1 L/min" in thesis_rows["pump_displacement"]["note"]
     big = {r["name"]: r for r in tables.param_rows(large_accumulator())}
-    assert big["accumulator_volume"]["source"].startswith("large-accumulator set: 12 L")
+    assert big["accumulator_volume"]["source"].startswith("large-accumulator set: 16 L")
     mine = dataclasses.replace(thesis(), name="heavy", sprung_mass=320.0)
     assert field_info("sprung_mass", mine)["source"] == "changed in the set 'heavy' from the thesis value 290 kg"
     for f in dataclasses.fields(thesis()):                       # existing callers see the same metadata

@@ -3,15 +3,15 @@
 ``ACCEPTANCE["iso-comfort"]`` asks for ISO 8608 class C at 60 km/h (RMS body acceleration <= 0.8,
 travel <= 1.0, tyre load <= 1.2 x passive) and ``ACCEPTANCE["bump"]`` for a peak body acceleration on
 Alleyne's 5 cm bump of at most 0.6 x passive.  The ``upgraded`` set meets the ISO limits only (bump
-0.739).  First this script shows why (:func:`mechanism`): the same LQR's bump ratio grows with the bump's
-height (0.487 at 1 %), and it does not change when the supply pressure is kept as a design state,
+0.744).  First this script shows why (:func:`mechanism`): the same LQR's bump ratio grows with the bump's
+height (0.491 at 1 %), and it does not change when the supply pressure is kept as a design state,
 because at the valve's null the linear model has no supply sensitivity: the supply's droop during the
 bump's flow peak is a large-signal effect.  Then it grows the accumulator (and the pump) from
 ``upgraded`` and, for each variant, chooses the LQR weights by the catalogue's procedure
 (:func:`hasctl.studies.selection.select`, with the bump as a fourth limit), and evaluates the winner on
 the acceptance roads (ISO class C 60 s seed 2, which is not the screening road, and the bump).  Printed:
 the ratios, the lowest supply pressure, whether a travel stop was hit and whether both criteria are met.
-The smallest accumulator that meets them, 12 L, is ``hasctl.parameters.large_accumulator()``.
+The smallest accumulator that meets them, 16 L, is ``hasctl.parameters.large_accumulator()``.
 
 Takes about 5 minutes on two cores (one variant per process).  ``--quick``: the mechanism at 1 % only
 and the first variant with 4 candidates screened.

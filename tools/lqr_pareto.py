@@ -9,7 +9,14 @@ regenerated when ``thesis`` is among them.  ``--out`` writes elsewhere (e.g. to 
 file).
 
 For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop, then
-:func:`hasctl.studies.selection.select` on the nonlinear plant (ISO 8608 class C, 60 km/h, 20 s, seed 1).
+:func:`hasctl.studies.selection.select` on the nonlinear plant (ISO 8608 class C, 60 km/h, 20 s, seed 1)
+for ``lqr`` and ``skyhook``.  For the sets in ``SCHEDULED_SETS``, the road-scheduled LQR
+(:mod:`hasctl.synthesis.scheduled`): :func:`hasctl.studies.selection.select_on_grid` picks the best fixed
+LQR on the acceptance grid (ISO 8608 classes A-D at 30, 60 and 100 km/h, 20 s each, and the bump; road
+seeds of its own, ``SELECTION_GRID`` seeds 1..12, where the report and the tests judge on 101..112) as the
+smooth-road gain, the class C choice is the rough-road gain, and the blend's travel thresholds are searched
+on the same grid: the lowest mean body acceleration with travel and tyre load within 0.98 x the limits in
+every cell.
 The large-accumulator set exists to meet the bump criterion (``ACCEPTANCE["bump"]``: peak body
 acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its LQR is selected with that limit too;
 the bump is the acceptance road itself, as there is only one.  The LQG, MPC and NMPC use the LQR's
@@ -31,14 +38,22 @@ warnings.filterwarnings("ignore", category=RuntimeWarning)
 
 from hasctl import ACCEPTANCE, HydraulicSuspension, IdealForceSuspension, PassiveSuspension  # noqa: E402
 from hasctl.model.parameters import SETS, named  # noqa: E402
+from hasctl.studies.grid import RoadGrid  # noqa: E402
 from hasctl.studies.evaluate import scenario_road  # noqa: E402
-from hasctl.studies.selection import select  # noqa: E402
+from hasctl.studies.selection import select, select_on_grid  # noqa: E402
 from hasctl.synthesis import bryson_lqr  # noqa: E402
 from hasctl.synthesis.sky import skyhook_controller  # noqa: E402
 from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, skyhook_sweep, sweep  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "designs.json"
 DT = 1e-3
+#: the roads weights are chosen on: the acceptance grid on seeds the report and tests do not use
+SELECTION_GRID = RoadGrid(seed=1)
+#: the sets given a road-scheduled LQR, and the blend thresholds searched (RMS travel [m], hi / lo, tau [s])
+SCHEDULED_SETS = ("upgraded", "large-accumulator")
+SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005)
+SCHEDULE_RATIO = (1.5, 2.0, 2.5)
+SCHEDULE_TAU = 1.0
 #: the sets whose LQR must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
 BUMP_SELECTED = ("large-accumulator",)
 
@@ -61,16 +76,57 @@ def choose_set(set_name: str) -> dict:
     if set_name in BUMP_SELECTED:
         (lim,) = ACCEPTANCE["bump"].limits
         peak = {"peak_road": scenario_road(lim.scenario), "peak_limit": lim.bound}
-    lqr_choice = select(lqr_sweep, lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"],
-                                                        command_limit=c["command_limit"]), plant, passive, **peak)
+    build = lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
+    lqr_choice = select(lqr_sweep, build, plant, passive, **peak)
     sky_sweep = skyhook_sweep(plant, passive, dt=DT)
     sky_choice = select(sky_sweep, lambda c: skyhook_controller(plant, dt=DT, c_sky=c["c_sky"],
                                                                 force_gain=c["force_gain"]), plant, passive)
+    scheduled = schedule_set(set_name, plant, lqr_sweep, lqr_choice, build, peak.get("peak_limit"))
     print(f"{set_name}: lqr {lqr_choice['limits']} u_max {lqr_choice['command_limit']} -> linear "
           f"{lqr_choice['ratios']['body_acc']:.3f}, nonlinear {lqr_choice['nonlinear']['body_acc']:.3f} "
           f"(feasible {lqr_choice['feasible']}); skyhook c_sky {sky_choice['c_sky']} k_f {sky_choice['force_gain']}"
           f" -> nonlinear {sky_choice['nonlinear']['body_acc']:.3f} (feasible {sky_choice['feasible']})", flush=True)
-    return {"lqr": lqr_choice, "skyhook": sky_choice, "lqr_sweep": lqr_sweep, "skyhook_sweep": sky_sweep}
+    out = {"lqr": lqr_choice, "skyhook": sky_choice, "lqr_sweep": lqr_sweep, "skyhook_sweep": sky_sweep}
+    if scheduled is not None:
+        out["lqr-scheduled"] = scheduled
+    return out
+
+
+def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict | None:
+    """The road-scheduled LQR of a set: the gentle gain is the best fixed LQR on the acceptance grid
+    (:func:`select_on_grid`), the rough-road gain the class C choice; the travel thresholds of the blend
+    searched on the grid (lowest comfort with every cell within 0.98 x the limits)."""
+    from hasctl.studies.grid import evaluate_grid
+    from hasctl.synthesis.scheduled import ScheduledGain
+    from hasctl.synthesis.failsafe import add_supervisor
+    from hasctl.synthesis.design import Design
+
+    if set_name not in SCHEDULED_SETS:
+        return None
+    smooth = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, peak_limit=peak_limit)
+    Ks, Kr = build(smooth), build(rough)
+    tried = []
+    for lo in SCHEDULE_LO:
+        for ratio in SCHEDULE_RATIO:
+            K = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=DT, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
+                              travel_lo=lo, travel_hi=lo * ratio, tau=SCHEDULE_TAU)
+            g = evaluate_grid(Design.custom("lqr-scheduled", add_supervisor(K, plant), params=plant.params),
+                              SELECTION_GRID)
+            worst = max(max(g.ratio(c, "susp_travel_rms") / 1.0, g.ratio(c, "tyre_load_rms_rel") / 1.2) for c in g.cells)
+            ok = worst <= 0.98 and not any("stop" in f for f in g.failures) and (
+                peak_limit is None or g.ratio("bump", "body_acc_peak") <= peak_limit)
+            tried.append({"travel_lo": lo, "travel_hi": lo * ratio, "comfort": g.comfort, "worst": worst, "ok": ok})
+            print(f"  {set_name} schedule {lo * 1e3:.1f}..{lo * ratio * 1e3:.1f} mm: comfort {g.comfort:.3f}, "
+                  f"worst limit use {worst:.3f}", flush=True)
+    feasible = [t for t in tried if t["ok"]]
+    best = min(feasible, key=lambda t: t["comfort"]) if feasible else min(tried, key=lambda t: t["worst"])
+    print(f"{set_name}: lqr-scheduled {best['travel_lo'] * 1e3:.1f}..{best['travel_hi'] * 1e3:.1f} mm, grid comfort "
+          f"{best['comfort']:.3f} (fixed on the grid {smooth['nonlinear']['body_acc']:.3f}); feasible {bool(feasible)}",
+          flush=True)
+    pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
+    return {"smooth": pick(smooth), "rough": pick(rough), "travel_lo": best["travel_lo"], "travel_hi": best["travel_hi"],
+            "tau": SCHEDULE_TAU, "comfort": best["comfort"], "feasible": bool(feasible), "tried": tried,
+            "fixed_on_grid": smooth, "grid": smooth["grid"]}
 
 
 def ideal_bound() -> dict:

@@ -245,6 +245,47 @@ def robustness_md(figs: dict) -> list[str]:
 
 # --- (d) faults ------------------------------------------------------------------------------------
 
+def grid_figures() -> list:
+    """Every valve design and the ideal-force LQR on the acceptance grid (upgraded set)."""
+    from hasctl.studies.grid import evaluate_grid
+
+    params = hasctl.parameters.upgraded()
+    out = []
+    for name in ("skyhook", "lqr", "lqr-scheduled") + FAULT_DESIGNS[2:] + ("ideal-lqr",):
+        log(f"acceptance grid: {name}")
+        out.append(evaluate_grid(registry.design(name, params)))
+    return out
+
+
+def grid_md(evs: list) -> list[str]:
+    from hasctl.studies.grid import DEFAULT_GRID, GRID_LIMITS
+
+    g = DEFAULT_GRID
+    out = ["## The acceptance grid", "",
+           (f"Each design on ISO 8608 classes {', '.join(g.classes)} at {', '.join(f'{v:g}' for v in g.speeds_kmh)} km/h "
+            f"({g.duration:g} s each, road seeds {g.seed}..{g.seed + len(g.classes) * len(g.speeds_kmh) - 1}) and "
+            f"Alleyne's 5 cm bump, against the passive car (same body mass) on the same road, upgraded set "
+            f"(`hasctl grid --design NAME --params upgraded`). The limits hold in every cell: travel <= "
+            f"{GRID_LIMITS['susp_travel_rms']:g}, tyre load <= {GRID_LIMITS['tyre_load_rms_rel']:g} x passive, no "
+            f"travel stop; comfort is the mean body-acceleration ratio over the ISO cells."), "",
+           "| design | comfort | comfort (Wk) | worst travel | worst tyre load | cells within the limits | bump peak acc |",
+           "|---|---|---|---|---|---|---|"]
+    for ev in evs:
+        (ct, t), (cf, f) = ev.worst("susp_travel_rms"), ev.worst("tyre_load_rms_rel")
+        ok = sum(r["meets"] for r in ev.table())
+        out.append(f"| `{ev.design.name}` | {f3(ev.comfort)} | {f3(ev.comfort_wk)} | {f3(t)} ({ct}) | {f3(f)} ({cf}) | "
+                   f"{ok} of {len(ev.cells)} | {f3(ev.ratio('bump', 'body_acc_peak'))} |")
+    cells = list(evs[0].cells)
+    out += ["", "Per cell, body acceleration / travel / tyre load against passive:", "",
+            "| cell | " + " | ".join(f"`{ev.design.name}`" for ev in evs) + " |",
+            "|---|" + "---|" * len(evs)]
+    for c in cells:
+        out.append(f"| {c} | " + " | ".join(
+            f"{ev.ratio(c, 'body_acc_rms'):.2f} / {ev.ratio(c, 'susp_travel_rms'):.2f} / "
+            f"{ev.ratio(c, 'tyre_load_rms_rel'):.2f}" for ev in evs) + " |")
+    return out + [""]
+
+
 def faults(duration: float) -> dict:
     params = hasctl.parameters.upgraded()
     designs = [registry.design(n, params) for n in FAULT_DESIGNS]
@@ -296,6 +337,7 @@ def main(argv=None) -> int:
     m = machine()
     log(f"measuring on {m['platform']}, {m['cpus']} CPUs, commit {m['commit']}")
     rows, skipped = acceptance_table()
+    grid = grid_figures()
     lin = linear_figures()
     rob = robustness_figures()
     study = faults(args.fault_duration)
@@ -311,7 +353,7 @@ def main(argv=None) -> int:
              f"* commit: {m['commit']}",
              (f"* the script took {wall / 60:.1f} min; load average {_load(m['load'])} at the start, "
              f"{_load(machine()['load'])} at the end (wall-clock figures such as × real time depend on it)"), ""]
-    lines += acceptance_md(rows, skipped) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
+    lines += acceptance_md(rows, skipped) + grid_md(grid) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
     lines += ["## Speed", "",
               ("`hasctl bench` on this machine (wall-clock medians; the peers run shorter records because they are "
                "slow, and every figure is per simulated second): the catalogue LQR's route through each engine, "

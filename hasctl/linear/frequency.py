@@ -12,7 +12,7 @@ Examples
 >>> plant = hasctl.PassiveSuspension(p)
 >>> w1 = np.sqrt(p.tyre_stiffness / p.unsprung_mass)
 >>> fr = frequency_responses(plant.linearize(), omega=[w1])
->>> bool(np.isclose(abs(fr["road->body_acc"].complex[0]), p.tyre_stiffness / p.sprung_mass))
+>>> bool(np.isclose(abs(fr["road->body_acc"].complex[0]), p.tyre_stiffness / p.body_mass))
 True
 """
 

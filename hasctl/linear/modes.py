@@ -12,7 +12,7 @@ Examples
 >>> import hasctl
 >>> modes = modal_analysis(hasctl.PassiveSuspension(hasctl.parameters.thesis()).linearize())
 >>> [(m.name, round(m.wn_hz, 2)) for m in modes if m.imag >= 0]
-[('body', 1.17), ('wheel', 9.36)]
+[('body', 1.16), ('wheel', 9.36)]
 """
 
 from __future__ import annotations

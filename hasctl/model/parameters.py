@@ -362,23 +362,24 @@ def upgraded() -> Parameters:
 
 
 #: the accumulator of :func:`large_accumulator` [m^3 of gas] and the reason
-LARGE_ACCUMULATOR = (12e-3, "12 L of gas instead of 1 L: the smallest accumulator of tools/bump_hardware.py "
-                            "(1-16 L) with which the LQR meets the bump criterion (0.6 x passive) as well as the "
-                            "ISO limits; the supply then droops by 0.3 MPa over the bump instead of 1.1 MPa")
+LARGE_ACCUMULATOR = (16e-3, "16 L of gas instead of 1 L: the smallest accumulator of tools/bump_hardware.py "
+                            "(1-16 L) with which the LQR meets the bump criterion (0.6 x passive, against a "
+                            "passive car of the same body mass) as well as the ISO limits; the supply then "
+                            "droops by 0.3 MPa over the bump instead of 1.1 MPa")
 
 
 def large_accumulator() -> Parameters:
-    """The :func:`upgraded` car with a 12 L gas accumulator (:data:`LARGE_ACCUMULATOR`).
+    """The :func:`upgraded` car with a 16 L gas accumulator (:data:`LARGE_ACCUMULATOR`).
 
     The second upgraded parameter set: the smallest hardware change found with which the registry's
-    LQR meets all four acceptance limits, the bump included (``tools/bump_hardware.py``).  Twelve
+    LQR meets all four acceptance limits, the bump included (``tools/bump_hardware.py``).  Sixteen
     litres per corner is not passenger-car hardware: the bump's 0.6 needs a nearly ideal supply.
 
     Examples
     --------
     >>> p = large_accumulator()
     >>> p.name, p.accumulator_volume / upgraded().accumulator_volume
-    ('large-accumulator', 12.0)
+    ('large-accumulator', 16.0)
     """
     return dataclasses.replace(upgraded(), name="large-accumulator", accumulator_volume=LARGE_ACCUMULATOR[0])
 

@@ -1,7 +1,10 @@
 """The passive quarter car (seed 5.2) and the ideal-force active quarter car (seed 5.3).
 
-Both use :class:`~hasctl.model.quarter_car.QuarterCar` with the body mass alone (no piston: these
-cars have no cylinder).  The ideal-force car has an actuator force input between the masses, the
+Both use :class:`~hasctl.model.quarter_car.QuarterCar` with the hydraulic car's body mass,
+``Parameters.body_mass`` (the sprung mass plus the cylinder's piston and rod, which a passive damper's
+piston and rod stand in for): the passive reference and the hydraulic car carry the same body, so no
+ratio to passive is flattered by a lighter reference.  The seed's own passive car (5.2) is the same
+model with ``piston_mass=0``.  The ideal-force car has an actuator force input between the masses, the
 benchmark against which any actuator's designs are measured.
 
 Examples
@@ -10,7 +13,7 @@ Examples
 >>> from hasctl.parameters import thesis
 >>> plant = PassiveSuspension(thesis())
 >>> op = plant.equilibrium()
->>> abs(op.state("spring_ext") + 290 * 9.81 / 16812) < 1e-12      # static deflection m g / k
+>>> abs(op.state("spring_ext") + (290 + 2.5) * 9.81 / 16812) < 1e-12      # static deflection m g / k
 True
 """
 
@@ -42,7 +45,7 @@ class _MechanicalPlant(Plant):
     rate_scale = _MECH_RATE
 
     def _car(self) -> QuarterCar:
-        return QuarterCar(self.params, body_mass=self.params.sprung_mass, tyre_contact=self.tyre_contact)
+        return QuarterCar(self.params, body_mass=self.params.body_mass, tyre_contact=self.tyre_contact)
 
     def _force(self, u):
         return 0.0

@@ -29,7 +29,9 @@ from ..registry import WeightsMissing, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
 from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
+from ..studies.bound import stored_bounds
 from ..studies.faults import TARGET_ACC_VS_PASSIVE, fault_study
+from ..studies.grid import RoadGrid, evaluate_grid
 from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.designs import passive
@@ -41,7 +43,7 @@ from .pages import ENV, page_file, stamp
 
 __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
 
-DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
+DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqr-scheduled", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
                    "ideal-lqr")
 _SCEN = ("iso-c-60", "bump5", "step5")
 #: column headers of the metrics table (the full descriptions are the headers' titles)
@@ -49,6 +51,8 @@ _SHORT = {"iso-c-60": "ISO C, 60 km/h", "bump5": "5 cm bump", "step5": "5 cm ste
 _OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
 #: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.studies.faults.fault_study)
 FAULT_RUN = (6.0, 3, 2.0)
+#: the acceptance grid the report judges every design on (10 s per cell: the report's time budget)
+REPORT_GRID = RoadGrid(duration=10.0)
 
 
 def _param_rows(params: Parameters):
@@ -73,13 +77,37 @@ def _passive_reference(params: Parameters):
     return roads, runs, frequency_responses(passive(params).build_plant().linearize(), omega=_OMEGA)
 
 
-def _row(design: Design, evs: dict) -> dict:
+def _row(design: Design, evs: dict, grid=None, bound=None) -> dict:
     iso, bump = evs["iso-c-60"], evs["bump5"]
     r = iso.ratios
-    return {"name": design.name, "file": page_file(design.name), "summary": design.summary,
-            "params": design.params.name, "acc": r["body_acc_rms"], "travel": r["susp_travel_rms"],
-            "tyre": r["tyre_load_rms_rel"], "bump": bump.ratios["body_acc_peak"], "comfort": iso.metrics["comfort"],
-            "power": iso.metrics["hydraulic_power_mean"], "warnings": sum(len(e.warnings) for e in evs.values())}
+    row = {"name": design.name, "file": page_file(design.name), "summary": design.summary,
+           "params": design.params.name, "acc": r["body_acc_rms"], "travel": r["susp_travel_rms"],
+           "tyre": r["tyre_load_rms_rel"], "bump": bump.ratios["body_acc_peak"], "comfort": iso.metrics["comfort"],
+           "power": iso.metrics["hydraulic_power_mean"], "warnings": sum(len(e.warnings) for e in evs.values()),
+           "grid": None, "efficiency": None}
+    if grid is not None:
+        (ct, t), (cf, f) = grid.worst("susp_travel_rms"), grid.worst("tyre_load_rms_rel")
+        row["grid"] = {"comfort": grid.comfort, "travel": t, "travel_cell": ct, "tyre": f, "tyre_cell": cf,
+                       "ok": sum(x["meets"] for x in grid.table()), "cells": len(grid.cells), "passed": grid.passed,
+                       "table": grid.table()}
+    if bound is not None:
+        row["efficiency"] = bound
+    return row
+
+
+def _bound_efficiency(design: Design) -> dict | None:
+    """The design on the roads of the stored physical-limit study of its car: its body-acceleration ratio
+    there and the efficiency, the bound's ratio over the design's (1: the design reaches the limit)."""
+    study = stored_bounds(design.params)
+    if study is None or design.controller is None or design.plant != "hydraulic":
+        return None
+    acc, lim = [], []
+    for b in study["bounds"]:
+        ev = evaluate(design, b["road"])
+        acc.append(ev.ratios["body_acc_rms"])
+        lim.append(b["replay_ratios"]["body_acc_rms"])
+    return {"acc": float(np.mean(acc)), "bound": float(np.mean(lim)), "efficiency": float(np.mean(lim) / np.mean(acc)),
+            "roads": len(acc)}
 
 
 def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict, str]:
@@ -94,7 +122,8 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
     metrics = [{"name": key, "unit": METRIC_UNITS.get(key, ""),
                 "cells": [tables.metric_cell(key, runs[sc].metrics[key], rel[sc].get(key)) for sc in _SCEN]}
                for key in keys]
-    row = _row(design, evs)
+    grid = evaluate_grid(design, REPORT_GRID) if design.controller is not None else None
+    row = _row(design, evs, grid, _bound_efficiency(design))
     name = design.name
     figures = []
     G = _linear(design, plant)
@@ -148,6 +177,10 @@ def _bode_caption(design: Design) -> str:
     if getattr(design.controller, "wants_road", False):
         text += (": the design's linear law without its preview feed-forward (the controller also reads the road "
                  "ahead; that part of its action is not in these curves, only in the time responses below)")
+    inner = getattr(design.controller, "inner", design.controller)
+    if hasattr(inner, "D_smooth"):
+        text += (": the smooth-road gain of the schedule (on rough roads the gain moves to the class C LQR's "
+                 "with the measured RMS travel; the time responses below show the scheduled law)")
     return text
 
 
@@ -273,8 +306,9 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
     lim = {lim.metric: lim.bound for a in ("iso-comfort", "bump") for lim in ACCEPTANCE[a].limits}
     iso = {lim.metric: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits}
     box = (iso["susp_travel_rms"], iso["body_acc_rms"])
+    study = stored_bounds(params)
     index = ENV.get_template("index.html.j2").render(
-        rows=rows, params=params, box=box,
+        rows=rows, params=params, box=box, grid=REPORT_GRID, bound=study,
         tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None], box=box),
         derived=derived(params), nav=nav, generated=stamp(), changed=changed_fields(params), has_faults=bool(valve),
         lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "")

@@ -52,8 +52,11 @@ import numpy as np
 from ..model.parameters import Parameters
 from ..model.roads import Road
 
-__all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp", "lq_bound",
-           "lq_check"]
+__all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp",
+           "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA"]
+
+#: the physical-limit study the report reads (``tools/bound_study.py`` writes it)
+BOUND_DATA = __import__("pathlib").Path(__file__).resolve().parents[1] / "data" / "bounds.json"
 
 #: the default limits: RMS travel and tyre load against the passive car on the same road
 ACCEPTANCE = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
@@ -70,14 +73,16 @@ class BoundSettings:
     interval per sample lets the optimiser excite them unseen); ``tol``: ipopt's tolerance; ``max_iter``: its
     iteration limit; ``warm_start``: the catalogue design whose closed-loop run starts the solver (None:
     the passive-like zero command); ``stop_margin``: what the travel keeps from the stops [m]; ``slew``: the largest change of the command
-    from one sample to the next (None: any); ``hessian``: ``"exact"`` (default), ``"gauss-newton"`` or
+    from one sample to the next (None: any); ``hessian``: ``"exact"`` (default) or
     ``"limited-memory"`` (ipopt's L-BFGS); ``mu_strategy``: ipopt's barrier update (``"monotone"``, the
     default, or ``"adaptive"``, faster where it converges);
     ``linear_solver``: ipopt's (``mumps`` ships with CasADi); ``print_level``: ipopt's output (0 silent).
     """
 
+    transcription: str = "collocation"
     degree: int = 3
-    subintervals: int = 4
+    subintervals: int = 2
+    substeps: int = 8
     tol: float = 1e-7
     max_iter: int = 400
     warm_start: str | None = "lqr"
@@ -87,18 +92,24 @@ class BoundSettings:
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
     print_level: int = 0
+    #: further ipopt options as ``(name, value)`` pairs (e.g. ``(("mumps_pivtol", 1e-8),)``)
+    ipopt: tuple = ()
 
     def __post_init__(self):
         if not (isinstance(self.degree, int) and 1 <= self.degree <= 5):
             raise ValueError(f"BoundSettings.degree {self.degree!r} must be an integer in 1..5")
+        if self.transcription not in ("collocation", "shooting"):
+            raise ValueError(f"BoundSettings.transcription {self.transcription!r} is not one of collocation, shooting")
+        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 64):
+            raise ValueError(f"BoundSettings.substeps {self.substeps!r} must be an integer in 1..64")
         if not (isinstance(self.subintervals, int) and 1 <= self.subintervals <= 16):
             raise ValueError(f"BoundSettings.subintervals {self.subintervals!r} must be an integer in 1..16")
         if not (math.isfinite(self.tol) and self.tol > 0):
             raise ValueError(f"BoundSettings.tol {self.tol!r} must be positive")
         if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
             raise ValueError(f"BoundSettings.max_iter {self.max_iter!r} must be a positive integer")
-        if self.hessian not in ("gauss-newton", "exact", "limited-memory"):
-            raise ValueError(f"BoundSettings.hessian {self.hessian!r} is not one of gauss-newton, exact, limited-memory")
+        if self.hessian not in ("exact", "limited-memory"):
+            raise ValueError(f"BoundSettings.hessian {self.hessian!r} is not one of exact, limited-memory")
         if self.mu_strategy not in ("monotone", "adaptive"):
             raise ValueError(f"BoundSettings.mu_strategy {self.mu_strategy!r} is not one of monotone, adaptive")
         if self.slew is not None and not (math.isfinite(self.slew) and 0 < self.slew <= 2):
@@ -151,12 +162,16 @@ def _signal_rows(plant, names):
     return [plant.output_names.index(n) for n in names]
 
 
-def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int) -> dict:
+def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: int = 0) -> dict:
     """The collocation NLP's pieces for ``N`` samples of ``sub`` Radau intervals each: the decision vector
-    ``w`` (stage-wise: for each sample the state, the command and the collocation states; then the final
-    state), the residuals (equalities), and the sampled outputs (body_acc, susp_travel, tyre_force_dyn) as
-    functions of ``w`` and the road velocities ``v`` (a parameter).  Radau's last point is its interval's
-    end, so the next interval starts there and needs no node of its own."""
+    ``w`` (stage-wise: for each sample the state, the command, the collocation states and ``sums``
+    running sums; then the final state and sums), the residuals (equalities), and the sampled outputs
+    (body_acc, susp_travel, tyre_force_dyn) at the samples 0..N as functions of ``w`` and the road
+    velocities ``v`` (a parameter, N + 1 values).  Radau's last point is its interval's end, so the next
+    interval starts there and needs no node of its own.  A running sum ``S`` (rows of ``"S"``, the final
+    values ``"SN"``) is a sum over the samples carried stage to stage, so that a constraint on a sum of
+    squares over the whole road stays banded in the KKT system (a dense row would fill the factorisation
+    in)."""
     n, nu = len(plant.state_names), len(plant.input_names) - 1
     scale = ca.DM(plant.state_scale)
     C, _ = _radau(degree)
@@ -175,19 +190,52 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int) -> dict:
     yx = plant.output(scale * x, ca.vertcat(u, vr))
     outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
     nz = n * degree * sub
-    stage = n + nu + nz
-    W = ca.MX.sym("w", stage * N + n)
-    V = ca.MX.sym("v", 1, N)
+    stage = n + nu + nz + sums
+    W = ca.MX.sym("w", stage * N + n + sums)
+    V = ca.MX.sym("v", 1, N + 1)
     S = ca.reshape(W[:stage * N], stage, N)
-    X, U, Z = S[:n, :], S[n:n + nu, :], S[n + nu:, :]
-    XN = W[stage * N:]
+    X, U, Z = S[:n, :], S[n:n + nu, :], S[n + nu:n + nu + nz, :]
+    XN = W[stage * N:stage * N + n]
     # each sample's collocation states are vec(n x degree sub) in its stage: reshaped, sample k's block is
     # the columns k*degree*sub .. , the layout the mapped interval function reads
-    resid, ends = interval.map(N)(X, ca.reshape(Z, n, degree * sub * N), U, V)
+    resid, ends = interval.map(N)(X, ca.reshape(Z, n, degree * sub * N), U, V[:, :N])
     nxt = ca.horzcat(X[:, 1:], XN)
     g_eq = ca.vertcat(ca.vec(resid), ca.vec(ends - nxt))
-    Y = outputs.map(N)(X, U, V)
-    return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "stage": stage, "n": n, "nu": nu, "X": X, "U": U, "XN": XN}
+    Y = outputs.map(N)(X, U, V[:, :N])
+    # the outputs at the last sample too (the last command held): a simulation's metrics count it, and
+    # an NLP that left it out would park the excess travel there
+    Y_all = ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N]))
+    return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "Y_all": Y_all, "stage": stage, "n": n, "nu": nu, "X": X,
+            "U": U, "XN": XN, "S": S[n + nu + nz:, :], "SN": W[stage * N + n:], "nz": nz}
+
+
+def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0) -> dict:
+    """:func:`collocation_nlp`'s pieces for multiple shooting on the simulator's own step: each sample's
+    state is a decision variable and the next one must equal the plant step from it
+    (:func:`hasctl.simulation.integrators.rosenbrock_step`, ``substeps`` ROS2 steps per sample, one
+    Jacobian per sample, as the fused engine integrates), so a stage holds only the state, the command
+    and the sums: the KKT system is banded with the width of one stage."""
+    from ..simulation.integrators import rosenbrock_step
+
+    n, nu = len(plant.state_names), len(plant.input_names) - 1
+    scale = ca.DM(plant.state_scale)
+    phi = rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps)
+    x, u, vr = ca.SX.sym("x", n), ca.SX.sym("u", nu), ca.SX.sym("v")
+    rows = _signal_rows(plant, ("body_acc", "susp_travel", "tyre_force_dyn"))
+    yx = plant.output(scale * x, ca.vertcat(u, vr))
+    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
+    stage = n + nu + sums
+    W = ca.MX.sym("w", stage * N + n + sums)
+    V = ca.MX.sym("v", 1, N + 1)
+    S = ca.reshape(W[:stage * N], stage, N)
+    X, U = S[:n, :], S[n:n + nu, :]
+    XN = W[stage * N:stage * N + n]
+    ends = phi.map(N)(X, ca.vertcat(U, V[:, :N]))
+    g_eq = ca.vec(ends - ca.horzcat(X[:, 1:], XN))
+    Y = outputs.map(N)(X, U, V[:, :N])
+    Y_all = ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N]))
+    return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "Y_all": Y_all, "stage": stage, "n": n, "nu": nu, "X": X,
+            "U": U, "XN": XN, "S": S[n + nu:, :], "SN": W[stage * N + n:], "nz": 0}
 
 
 @dataclass
@@ -258,18 +306,26 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     if N > 20000:
         raise ValueError(f"road of {N} samples: a bound takes at most 20000 (20 s at 1 kHz); use 5-10 s and seeds")
     pas = passive_run(params, road)
-    tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals)
+    if settings.transcription == "collocation":
+        tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals, sums=2)
+    else:
+        tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2)
     n, nu, stage = tr["n"], tr["nu"], tr["stage"]
     scale = np.asarray(plant.state_scale, float)
-    Y = tr["Y"]
+    Y = tr["Y_all"]
     acc, travel, tyre = Y[0, :], Y[1, :], Y[2, :]
     static = float(plant.reference.x[plant.state_index("tyre_ext")]) * -params.tyre_stiffness
     a0 = pas.metrics["body_acc_rms"]
-    t_lim = (limits["susp_travel_rms"] * pas.metrics["susp_travel_rms"]) ** 2 * N
-    f_lim = (limits["tyre_load_rms_rel"] * pas.metrics["tyre_load_rms_rel"] * static) ** 2 * N
-    J = ca.sumsqr(acc) / (N * a0 ** 2)
-    g = ca.vertcat(tr["g_eq"], ca.sumsqr(travel) / t_lim, ca.sumsqr(tyre) / f_lim)
-    neq = tr["g_eq"].numel()
+    t_lim = (limits["susp_travel_rms"] * pas.metrics["susp_travel_rms"]) ** 2 * (N + 1)
+    f_lim = (limits["tyre_load_rms_rel"] * pas.metrics["tyre_load_rms_rel"] * static) ** 2 * (N + 1)
+    J = ca.sumsqr(acc) / ((N + 1) * a0 ** 2)
+    # the travel and tyre-load budgets as running sums of their squares over the samples 0..N, each
+    # sample's share added stage to stage: S[:, 0] = 0, S[:, k+1] = S[:, k] + q_k, SN + q_N <= 1
+    q = ca.vertcat(travel ** 2 / t_lim, tyre ** 2 / f_lim)
+    Ssum = ca.horzcat(tr["S"], tr["SN"])
+    g_sum = ca.vec(Ssum[:, 1:] - Ssum[:, :-1] - q[:, :N])
+    g = ca.vertcat(tr["g_eq"], g_sum, tr["SN"] + q[:, N])
+    neq = tr["g_eq"].numel() + g_sum.numel()
     lbg = np.r_[np.zeros(neq), -np.inf, -np.inf]
     ubg = np.r_[np.zeros(neq), 1.0, 1.0]
     if settings.slew is not None:          # the command's change per sample
@@ -287,32 +343,33 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     lo_x[i_s], hi_x[i_s] = (x_ref[i_s] - reach) / scale[i_s], (x_ref[i_s] + reach) / scale[i_s]
     for name in ("p_a", "p_b"):
         lo_x[plant.state_index(name)] = params.vapour_pressure / scale[plant.state_index(name)]
-    pts = settings.degree * settings.subintervals
-    lo_stage = np.r_[lo_x, -np.ones(nu), np.tile(lo_x, pts)]
-    hi_stage = np.r_[hi_x, np.ones(nu), np.tile(hi_x, pts)]
-    lbw, ubw = np.r_[np.tile(lo_stage, N), lo_x], np.r_[np.tile(hi_stage, N), hi_x]
+    pts = tr["nz"] // n
+    # the sums are defined by their equalities: bounding them at zero would put a barrier on the road's
+    # first samples, where they are zero
+    lo_stage = np.r_[lo_x, -np.ones(nu), np.tile(lo_x, pts), -np.inf, -np.inf]
+    hi_stage = np.r_[hi_x, np.ones(nu), np.tile(hi_x, pts), np.inf, np.inf]
+    lbw, ubw = np.r_[np.tile(lo_stage, N), lo_x, -np.inf, -np.inf], np.r_[np.tile(hi_stage, N), hi_x, np.inf, np.inf]
     z0 = x_ref / scale
     lbw[:n], ubw[:n] = z0, z0
-    w0 = _warm_start(plant, road, settings, N, n, nu, stage, scale)
-    opts = {"ipopt": {"tol": settings.tol, "max_iter": settings.max_iter, "print_level": settings.print_level,
+    lbw[stage - 2:stage], ubw[stage - 2:stage] = 0.0, 0.0          # the sums start empty
+    w0 = _warm_start(plant, road, settings, N, n, nu, stage, scale, sums=(t_lim, f_lim), pts=pts)
+    opts = {"ipopt": {**dict(settings.ipopt), "tol": settings.tol, "max_iter": settings.max_iter, "print_level": settings.print_level,
                       "linear_solver": settings.linear_solver, "mu_strategy": settings.mu_strategy, "sb": "yes",
                       "print_timing_statistics": "yes" if settings.print_level >= 5 else "no"},
             "print_time": False}
-    if settings.hessian == "gauss-newton":
-        opts["hess_lag"] = _gauss_newton(tr, [acc, travel, tyre], [1.0 / (N * a0 ** 2), 1.0 / t_lim, 1.0 / f_lim], neq)
-    elif settings.hessian == "limited-memory":
+    if settings.hessian == "limited-memory":
         opts["ipopt"]["hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol("bound", "ipopt", {"x": tr["w"], "p": tr["v"], "f": J, "g": g}, opts)
     t0 = time.perf_counter()
-    sol = solver(x0=w0, p=road.velocity[:N][None, :], lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    sol = solver(x0=w0, p=road.velocity[:N + 1][None, :], lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     solve_s = time.perf_counter() - t0
     stats = solver.stats()
     w = np.asarray(sol["x"]).ravel()
     S = w[:stage * N].reshape(N, stage)
     u = np.clip(S[:, n:n + nu].ravel(), -1.0, 1.0)
     X = np.vstack([S[:, :n], w[stage * N:stage * N + n][None, :]]) * scale
-    # the NLP's own metrics, from its states (samples 0..N-1 carry the command applied from them)
-    ys = np.asarray(ca.Function("y", [tr["w"], tr["v"]], [Y])(w[:stage * N + n], road.velocity[:N][None, :]))
+    # the NLP's own metrics, from its states at the samples 0..N (as a simulation's metrics count them)
+    ys = np.asarray(ca.Function("y", [tr["w"], tr["v"]], [Y])(w, road.velocity[:N + 1][None, :]))
     metrics = {"body_acc_rms": float(np.sqrt(np.mean(ys[0] ** 2))),
                "susp_travel_rms": float(np.sqrt(np.mean(ys[1] ** 2))),
                "tyre_load_rms_rel": float(np.sqrt(np.mean(ys[2] ** 2)) / static),
@@ -327,42 +384,34 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
                  status=str(stats.get("return_status")), iterations=int(stats.get("iter_count", 0)),
                  solve_s=solve_s, limits=limits, road=road,
-                 info={"params": params.name, "degree": settings.degree, "subintervals": settings.subintervals,
+                 info={"params": params.name, "transcription": settings.transcription, "degree": settings.degree,
+                       "subintervals": settings.subintervals, "substeps": settings.substeps,
                        "slew": settings.slew, "warm_start": settings.warm_start})
 
 
-def _gauss_newton(tr, residuals, weights, neq) -> ca.Function:
-    """The Gauss-Newton Hessian of the Lagrangian, ``hess_lag(x, p, lam_f, lam_g)``: the objective and the
-    two sum-of-squares constraints as ``2 w J' J`` (their multipliers, clipped at zero, weighting the
-    constraints), the collocation equations' curvature left out.  Positive semi-definite by construction:
-    the orifice laws and the metering edges' smoothing near null are strongly curved, and an exact Hessian
-    there costs ipopt heavy regularisation and tiny steps."""
-    w, v = tr["w"], tr["v"]
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", neq + 2)
-    H = 0
-    for r, (res, wt) in enumerate(zip(residuals, weights)):
-        Jr = ca.jacobian(ca.vec(res), w)
-        mult = lam_f if r == 0 else ca.fmax(lam_g[neq + r - 1], 0)
-        H = H + 2 * wt * mult * ca.mtimes(Jr.T, Jr)
-    return ca.Function("hess_lag", [w, v, lam_f, lam_g], [ca.triu(H)], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-
-
-def _warm_start(plant, road, settings, N, n, nu, stage, scale) -> np.ndarray:
+def _warm_start(plant, road, settings, N, n, nu, stage, scale, *, sums, pts) -> np.ndarray:
     """The decision vector of a causal design's closed-loop run (states at the samples, its commands,
-    the collocation states set to the sample's state), or the equilibrium with zero command."""
+    the collocation states interpolated between the samples, the running sums of its squared travel and
+    tyre load), or the equilibrium with zero command."""
     from .. import registry
     from ..simulation.closedloop import simulate
 
     if settings.warm_start is None:
         X = np.tile(plant.reference.x, (N + 1, 1))
         U = np.zeros((N, nu))
+        q = np.zeros((N + 1, 2))
     else:
         d = registry.design(settings.warm_start, plant.params, dt=road.dt)
         r = simulate(plant, d.controller, road)
         X, U = r.x, r.u[:N, :nu]
-    Zs = X[:-1] / scale
-    S = np.hstack([Zs, U, np.tile(Zs, settings.degree * settings.subintervals)])
-    return np.r_[S.ravel(), X[-1] / scale]
+        q = np.c_[r.output("susp_travel") ** 2 / sums[0], r.output("tyre_force_dyn") ** 2 / sums[1]]
+    Zs = X / scale
+    _, tau = _radau(settings.degree)
+    frac = np.concatenate([(m + tau[1:]) / settings.subintervals for m in range(settings.subintervals)]) if pts else []
+    Zc = np.concatenate([Zs[:-1]] + [Zs[:-1] + f * (Zs[1:] - Zs[:-1]) for f in frac], axis=1)[:, n:]
+    run = np.vstack([np.zeros((1, 2)), np.cumsum(q[:N], axis=0)])
+    S = np.hstack([Zs[:-1], U, Zc, run[:N]])
+    return np.r_[S.ravel(), Zs[-1], run[N]]
 
 
 def lq_bound(A, B, G, Cy, Dy, Q, r: float, w) -> tuple[np.ndarray, np.ndarray, float]:
@@ -436,7 +485,7 @@ def lq_check(params: Parameters, road: Road, *, weights: dict | None = None, for
                        {"ipopt": {"tol": 1e-10, "print_level": settings.print_level, "sb": "yes",
                                   "linear_solver": settings.linear_solver},
                         "print_time": False})
-    sol = solver(x0=w0, p=road.velocity[:N][None, :], lbx=lbw, ubx=ubw, lbg=np.zeros(neq), ubg=np.zeros(neq))
+    sol = solver(x0=w0, p=road.velocity[:N + 1][None, :], lbx=lbw, ubx=ubw, lbg=np.zeros(neq), ubg=np.zeros(neq))
     w = np.asarray(sol["x"]).ravel()
     u_nlp = w[:stage * N].reshape(N, stage)[:, n]
     Gd = discretize(plant, dt=dt)
@@ -447,3 +496,25 @@ def lq_check(params: Parameters, road: Road, *, weights: dict | None = None, for
     u_lq, _, J_lq = lq_bound(Gd.A, Gd.B[:, [i_f]], Gd.B[:, [i_r]], Cy, Dy, Q, force_weight, road.velocity[:N])
     return {"cost_nlp": float(sol["f"]), "cost_lq": J_lq, "u_nlp": u_nlp, "u_lq": u_lq.ravel(),
             "status": str(solver.stats().get("return_status"))}
+
+
+def stored_bounds(params: Parameters) -> dict | None:
+    """The stored physical-limit study of a named parameter set (:data:`BOUND_DATA`, written by
+    ``tools/bound_study.py``), its roads rebuilt: ``{"bounds": [{"road": Road, "ratios", "replay_ratios",
+    "status", ...}], "settings": {...}}``; None when the file holds none for exactly this car."""
+    import json
+
+    from ..model.parameters import SETS
+    from ..model.roads import iso8608
+
+    if params.name not in SETS or SETS[params.name]() != params or not BOUND_DATA.is_file():
+        return None
+    study = json.loads(BOUND_DATA.read_text()).get("sets", {}).get(params.name)
+    if not study:
+        return None
+    out = []
+    for b in study["bounds"]:
+        r = b["road"]
+        out.append(dict(b, road=iso8608(r["road_class"], speed=r["speed_kmh"] / 3.6, duration=r["duration"],
+                                        seed=r["seed"]), road_spec=r))
+    return dict(study, bounds=out)

@@ -20,6 +20,8 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..model.parameters import Parameters, thesis
@@ -101,9 +103,11 @@ def reproduce_seed(params: Parameters | None = None, *, duration: float = 10.0, 
     """
     params = params or thesis()
     # The seed's tyre is linear (it pulls as well as pushes): keep it so for the comparison.
-    passive = PassiveSuspension(params, tyre_contact="bilateral")
+    # The seed's passive and ideal-force cars (5.2, 5.3) have no cylinder: their body is the sprung mass alone.
+    bare = replace(params, piston_mass=0.0)
+    passive = PassiveSuspension(bare, tyre_contact="bilateral")
     hyd = HydraulicSuspension(params, tyre_contact="bilateral")
-    ideal = IdealForceSuspension(params, tyre_contact="bilateral")
+    ideal = IdealForceSuspension(bare, tyre_contact="bilateral")
     force = infer_seed_force(params)
     x_mech = np.zeros(4)
     runs = {

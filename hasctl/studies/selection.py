@@ -10,6 +10,14 @@
    passive (the ``bump`` criterion's 0.6 on Alleyne's bump); if none qualifies, the one that violates
    the limits least, marked ``feasible: False``.
 
+With ``grid`` (a :class:`~hasctl.studies.grid.RoadGrid`) steps 2 and 3 judge a candidate on every road
+of the grid instead of the one class C road: the linear pre-filter keeps the candidates whose linear
+travel and tyre load are within ``1 + relax`` of the limits (on smooth roads the hydraulics are nearly
+linear, so a candidate far outside there breaks the limits on class A), the winner has the lowest grid
+comfort (mean body-acceleration ratio over the ISO cells) with travel and tyre load within ``margin``
+x the limits in **every** cell (the margin keeps a choice made on the selection's seeds within the
+limits on other seeds), and the bump cell's peak body acceleration within ``peak_limit`` when given.
+
 Every run is an :func:`~hasctl.studies.evaluate.evaluate` of the candidate against the passive car on
 the same road (the passive runs are made once).
 
@@ -27,7 +35,7 @@ from ..synthesis.design import Design
 from .acceptance import ACCEPTANCE
 from .evaluate import evaluate, passive_run
 
-__all__ = ["nonlinear_ratios", "select", "LIMITS"]
+__all__ = ["nonlinear_ratios", "select", "select_on_grid", "LIMITS"]
 
 _BOUND = {lim.metric: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits}
 #: the limits a candidate must meet (ratios to passive), from the ``iso-comfort`` criterion
@@ -88,3 +96,54 @@ def select(candidates: list[dict], build: Callable, plant, passive, *, screen: i
     else:
         best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried))
+
+
+def _grid_ratios(g) -> dict:
+    """A candidate's grid verdict in the form :func:`select` records: the comfort and the worst cells."""
+    iso = g.iso_labels
+    worst_t = max(iso + ["bump"] if "bump" in g.cells else iso, key=lambda k: g.ratio(k, "susp_travel_rms"))
+    worst_f = max(g.cells, key=lambda k: g.ratio(k, "tyre_load_rms_rel"))
+    out = {"body_acc": g.comfort, "body_acc_wk": g.comfort_wk,
+           "susp_travel": g.ratio(worst_t, "susp_travel_rms"), "susp_travel_cell": worst_t,
+           "tyre_force_dyn": g.ratio(worst_f, "tyre_load_rms_rel"), "tyre_force_dyn_cell": worst_f,
+           "travel_stop": any("travel stop" in f for f in g.failures),
+           "cells": {r["cell"]: {k: r[k] for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")}
+                     for r in g.table()}}
+    if "bump" in g.cells:
+        out["body_acc_peak"] = g.ratio("bump", "body_acc_peak")
+    return out
+
+
+def select_on_grid(candidates: list[dict], build: Callable, plant, *, grid, screen: int = 40, relax: float = 0.05,
+                   margin: float = 0.98, peak_limit: float | None = None) -> dict:
+    """Run the ``screen`` best linear candidates on every road of ``grid`` (module docstring); return the
+    winner, with ``nonlinear`` holding its grid comfort and worst cells, ``feasible``, ``screened``."""
+    from .grid import evaluate_grid
+
+    if not (0 < margin <= 1):
+        raise ValueError(f"select_on_grid: margin {margin!r} must be in (0, 1]")
+    lim_t, lim_f = LIMITS["susp_travel"] * (1 + relax), LIMITS["tyre_force_dyn"] * (1 + relax)
+    near = [c for c in candidates if c["ratios"]["susp_travel"] <= lim_t and c["ratios"]["tyre_force_dyn"] <= lim_f]
+    near.sort(key=lambda c: c["ratios"]["body_acc"])
+    tried = []
+    for c in near[:screen]:
+        g = evaluate_grid(_design(build(c), plant), grid)
+        tried.append(dict(c, nonlinear=_grid_ratios(g)))
+    if not tried:
+        raise ValueError("no candidate design within the relaxed linear limits")
+
+    def violation(r):
+        v = [r["susp_travel"] / (margin * LIMITS["susp_travel"]), r["tyre_force_dyn"] / (margin * LIMITS["tyre_force_dyn"]),
+             1.0 + (1.0 if r["travel_stop"] else 0.0)]
+        if peak_limit is not None:
+            v.append(r["body_acc_peak"] / peak_limit)
+        return max(v) - 1.0
+
+    feasible = [c for c in tried if violation(c["nonlinear"]) <= 0.0]
+    if feasible:
+        best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
+    else:
+        best = min(tried, key=lambda c: (violation(c["nonlinear"]), c["nonlinear"]["body_acc"]))
+    return dict(best, feasible=bool(feasible), screened=len(tried), selection="grid", margin=margin,
+                grid={"classes": list(grid.classes), "speeds_kmh": list(grid.speeds_kmh), "duration": grid.duration,
+                      "seed": grid.seed, "bump": grid.bump})

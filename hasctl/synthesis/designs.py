@@ -97,6 +97,27 @@ def lqr(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 
 
 @_rebuildable
+def scheduled_lqr(params: Parameters, *, smooth: dict, rough: dict, travel_lo: float, travel_hi: float,
+                  tau: float = 1.0, name: str = "lqr-scheduled", dt: float = 1e-3, monitor: bool = True,
+                  summary: str = "") -> Design:
+    """Two full-state LQRs blended on the RMS suspension travel (:class:`hasctl.synthesis.scheduled.ScheduledGain`):
+    ``smooth`` and ``rough`` are each ``{"limits": {...}, "command_limit": u}`` (Bryson weights); the blend goes
+    from the smooth-road gain at ``travel_lo`` to the rough-road gain at ``travel_hi`` [m RMS]."""
+    from .lq import bryson_lqr
+    from .scheduled import ScheduledGain
+
+    plant = _hydraulic(params)
+    Ks, Kr = (bryson_lqr(plant, dt=dt, limits=_check_limits(w["limits"], name), command_limit=w["command_limit"])
+              for w in (smooth, rough))
+    ctrl = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=dt, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
+                         travel_lo=travel_lo, travel_hi=travel_hi, tau=tau, name=name)
+    return _finish(name, ctrl, params, monitor=monitor, linear=Ks,
+                   summary=summary or "two LQRs blended on the RMS suspension travel (a road-roughness schedule)",
+                   details={"smooth": smooth, "rough": rough, "travel_lo": travel_lo, "travel_hi": travel_hi,
+                            "tau": tau})
+
+
+@_rebuildable
 def lqg(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "lqg", dt: float = 1e-3,
         sensors: dict | None = None, monitor: bool = True, summary: str = "") -> Design:
     """The LQR with a Kalman filter on the named sensors (:func:`hasctl.synthesis.kalman.lqg_controller`);

@@ -1,0 +1,130 @@
+"""The acceptance grid: its roads, a design's verdict over them, weight selection on it, and the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+import hasctl
+from hasctl.cli import main
+from hasctl.studies.evaluate import evaluate
+from hasctl.studies.grid import GRID_LIMITS, GridEvaluation, RoadGrid, evaluate_grid
+
+P = hasctl.parameters.upgraded()
+
+
+def test_the_default_grid_is_classes_a_to_d_at_three_speeds_and_the_bump():
+    cells = RoadGrid().cells()
+    assert [c.label for c in cells] == [f"{c}-{v}" for c in "ABCD" for v in (30, 60, 100)] + ["bump"]
+    iso = [c for c in cells if c.iso]
+    assert len({c.road.info["seed"] for c in iso}) == 12                       # an independent draw per cell
+    assert {round(c.road.speed * 3.6, 6) for c in iso} == {30.0, 60.0, 100.0}
+    assert GRID_LIMITS == {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
+    for kw in ({"classes": ("Z",)}, {"speeds_kmh": (0.0,)}, {"duration": 0.5}, {"classes": ()}):
+        with pytest.raises(ValueError):
+            RoadGrid(**kw)
+
+
+@pytest.fixture(scope="module")
+def small():
+    grid = RoadGrid(classes=("A", "C"), speeds_kmh=(60.0,), duration=3.0, seed=5)
+    return evaluate_grid(hasctl.registry.design("lqr", P), grid)
+
+
+def test_each_cell_is_the_evaluation_of_its_road(small):
+    """The batched LTI cells against one evaluate per road; comfort is the mean over the ISO cells."""
+    d = small.design
+    for c in small.grid.cells():
+        ev = evaluate(d, c.road)
+        for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
+            assert small.ratio(c.label, k) == pytest.approx(ev.ratios[k], rel=1e-9), (c.label, k)
+    iso = [small.ratio(k, "body_acc_rms") for k in ("A-60", "C-60")]
+    assert small.comfort == pytest.approx(np.mean(iso), rel=1e-12)
+    assert small.cells["bump"].ratios["body_acc_peak"] == small.ratio("bump", "body_acc_peak")
+
+
+def test_a_broken_limit_is_named_by_its_cell(small):
+    """The same runs against tighter limits: every cell above a limit is listed, none below."""
+    tight = GridEvaluation(design=small.design, grid=small.grid, cells=small.cells,
+                           limits={"susp_travel_rms": 0.9, "tyre_load_rms_rel": 1.1})
+    for c in small.cells:
+        for m, lim in tight.limits.items():
+            listed = any(f.startswith(f"{c}: {m}") for f in tight.failures)
+            assert listed == (small.ratio(c, m) > lim), (c, m)
+    assert tight.passed == (not tight.failures)
+    row = {r["cell"]: r for r in tight.table()}
+    assert all(row[c]["meets"] == (not any(f.startswith(c + ":") for f in tight.failures)) for c in row)
+
+
+def test_selection_on_the_grid_prefers_the_feasible_candidate():
+    """Two LQR weightings: the aggressive one breaks the tyre limit on the smooth road, the gentle one
+    holds it; the grid selection takes the gentle one even though its linear body acceleration is worse."""
+    from hasctl.studies.selection import select_on_grid
+    from hasctl.synthesis import bryson_lqr
+
+    plant = hasctl.HydraulicSuspension(P)
+    grid = RoadGrid(classes=("A",), speeds_kmh=(60.0,), duration=3.0, seed=5, bump=False)
+    hard = {"limits": {"body_acc": 1.0, "susp_travel": 0.031623, "tyre_force_dyn": 3162.278}, "command_limit": 1.0,
+            "ratios": {"body_acc": 0.57, "susp_travel": 1.0, "tyre_force_dyn": 1.2}}
+    soft = {"limits": {"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 1000.0}, "command_limit": 10.0,
+            "ratios": {"body_acc": 0.8, "susp_travel": 0.9, "tyre_force_dyn": 1.0}}
+    build = lambda c: bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    best = select_on_grid([hard, soft], build, plant, grid=grid)
+    assert best["feasible"] and best["limits"] == soft["limits"] and best["screened"] == 2
+    assert best["nonlinear"]["tyre_force_dyn"] <= 0.98 * 1.2
+
+
+def test_cli_grid_json_and_bad_input(capsys):
+    assert main(["grid", "--design", "lqr", "--params", "upgraded", "--duration", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["cells"]) == 13 and out["cells"][-1]["cell"] == "bump"
+    assert out["comfort"] == pytest.approx(np.mean([c["body_acc_rms"] for c in out["cells"][:12]]), rel=1e-12)
+    assert out["passed"] == (not out["failures"])
+    assert main(["grid", "--design", "lqr", "--duration", "0.5"]) == 2
+    assert "duration" in capsys.readouterr().err
+    assert main(["grid", "--design", "nope"]) == 2
+
+
+def test_cli_bound_json(capsys):
+    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("ratios", "replay_ratios"):
+        assert set(out[key]) >= {"body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"}
+    assert out["replay_ratios"]["body_acc_rms"] == pytest.approx(out["ratios"]["body_acc_rms"], rel=0.01)
+    assert "body_acc_rms" in out["metrics"] and out["success"]
+    assert main(["bound", "--duration", "11"]) == 2
+    assert "at most 10 s" in capsys.readouterr().err
+
+
+def test_scheduled_gain_blends_on_the_measured_travel():
+    """Below travel_lo the smooth-road gain acts alone, above travel_hi the rough-road gain; between, the
+    blend is linear in the RMS estimate; a NaN measurement holds the operating-point command."""
+    from hasctl.synthesis.scheduled import ScheduledGain
+
+    K = ScheduledGain(D_smooth=[[-1.0, 0.0]], D_rough=[[-3.0, 0.0]], dt=1e-3, measurements=("spring_ext", "v"),
+                      m0=np.zeros(2), u0=np.zeros(1), travel_lo=0.002, travel_hi=0.004, tau=0.05)
+    K.reset()
+    for k in range(2000):
+        u = K.step(k * 1e-3, np.array([0.001, 0.0]))
+    assert K.blend == 0.0 and u[0] == pytest.approx(-0.001)
+    for k in range(2000):
+        u = K.step(k * 1e-3, np.array([0.003, 0.0]))            # RMS 3 mm: half way
+    assert K.blend == pytest.approx(0.5, abs=1e-6) and u[0] == pytest.approx(-2.0 * 0.003, rel=1e-5)
+    assert K.step(0.0, np.array([np.nan, 0.0])).tolist() == [0.0]
+    with pytest.raises(ValueError, match="spring_ext"):
+        ScheduledGain(D_smooth=[[1.0]], D_rough=[[1.0]], dt=1e-3, measurements=("v",), m0=[0.0], u0=[0.0],
+                      travel_lo=0.001, travel_hi=0.002)
+    with pytest.raises(ValueError, match="thresholds"):
+        ScheduledGain(D_smooth=[[1.0]], D_rough=[[1.0]], dt=1e-3, measurements=("spring_ext",), m0=[0.0], u0=[0.0],
+                      travel_lo=0.003, travel_hi=0.002)
+
+
+@pytest.mark.slow
+def test_the_scheduled_lqr_holds_every_cell_where_the_class_c_lqr_does_not():
+    """On the acceptance grid's own seeds (not the selection's): the class C LQR breaks the tyre-load limit on
+    the smooth roads, the road-scheduled LQR holds travel and tyre load in every cell, no travel stop."""
+    lqr = evaluate_grid(hasctl.registry.design("lqr", P))
+    sched = evaluate_grid(hasctl.registry.design("lqr-scheduled", P))
+    assert not lqr.passed and any(f.startswith("A-") and "tyre_load" in f for f in lqr.failures)
+    assert sched.passed, sched.failures
+    assert sched.comfort < 0.9
