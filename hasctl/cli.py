@@ -287,7 +287,7 @@ def _cmd_bound(args) -> int:
     params = named(args.params)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
-        settings = BoundSettings(max_iter=args.max_iter, slew=args.slew)
+        settings = BoundSettings(max_iter=args.max_iter, slew=args.slew, transcription=args.transcription)
     except ValueError as exc:
         raise UsageError(f"hasctl bound: {exc}") from None
     b = bound(params, road, settings=settings)
@@ -303,8 +303,8 @@ def _cmd_bound(args) -> int:
     print(f"  {'ratio to passive':28s} {'NLP':>10s} {'replay':>10s}")
     for k in RATIO_KEYS:
         print(f"  {k:28s} {b.ratios[k]:10.4f} {b.replay_ratios[k]:10.4f}")
-    if not b.success:
-        print("  warning: ipopt did not converge: the replayed command history is achievable, not proven optimal")
+    for w in b.warnings:
+        print(f"  warning: {w}")
     return 0
 
 
@@ -639,6 +639,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-iter", type=_positive_int, default=400, metavar="K", help="ipopt iterations (default 400)")
     p.add_argument("--slew", type=_positive_float, default=0.2, metavar="DU",
                    help="largest change of the valve command per 1 ms sample (default 0.2 of the stroke)")
+    p.add_argument("--transcription", choices=("shooting", "collocation"), default="shooting",
+                   help="multiple shooting on the simulator's step (default) or Radau collocation")
     add_json(p)
     p.set_defaults(func=_cmd_bound)
 

@@ -85,8 +85,8 @@ def test_hydraulic_bound_is_a_trajectory_the_plant_follows():
     """50 ms of class C road on the upgraded car: ipopt converges, the NLP meets its limits, and the
     command history replayed open loop through CVODES (rtol 1e-10) reproduces the NLP's ratios to 1 %."""
     road = iso8608("C", speed=60 / 3.6, duration=0.05, seed=1)
-    b = bound(hasctl.parameters.upgraded(), road)
-    assert b.success, b.status
+    b = bound(hasctl.parameters.upgraded(), road, settings=BoundSettings(transcription="collocation"))
+    assert b.success and not b.warnings, (b.status, b.warnings)
     assert b.replay.info["engine"] == "reference"
     for k in ("body_acc_rms", "body_acc_wk_rms", "susp_travel_rms", "tyre_load_rms_rel"):
         assert b.replay_ratios[k] == pytest.approx(b.ratios[k], rel=0.01), k
@@ -98,19 +98,23 @@ def test_hydraulic_bound_is_a_trajectory_the_plant_follows():
 
 @pytest.mark.slow
 def test_hydraulic_bound_beats_the_causal_designs_and_replays():
-    """A quarter second of class C road: the bound (full preview, the designs' own slew) converges, replays to
-    1 %, and is below what the LQR it starts from achieves on the same road within the same limits."""
+    """Half a second of class C road, multiple shooting on the simulator's step (the default): the bound
+    (full preview, the designs' own slew) converges, replays to 1 %, and is below what the LQR it starts
+    from achieves on the same road within the same limits.  On 50 ms the shooting NLP's step underrates the
+    lines' ringing and the replay differs by 3 %: the bound says so."""
     from hasctl.studies.evaluate import evaluate
 
     params = hasctl.parameters.upgraded()
-    road = iso8608("C", speed=60 / 3.6, duration=0.25, seed=1)
+    road = iso8608("C", speed=60 / 3.6, duration=0.5, seed=1)
     b = bound(params, road)
-    assert b.success, b.status
+    assert b.success and not b.warnings, (b.status, b.warnings)
     for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
         assert b.replay_ratios[k] == pytest.approx(b.ratios[k], rel=0.01), k
     assert _limits_hold(b.replay_ratios, b.limits, 1e-3)
     lqr = evaluate(hasctl.registry.design("lqr", params), road, passive=b.passive).ratios
     assert b.replay_ratios["body_acc_rms"] < lqr["body_acc_rms"]
+    short = bound(params, iso8608("C", speed=60 / 3.6, duration=0.05, seed=1))
+    assert any("replay" in w and "differs" in w for w in short.warnings)
 
 
 def test_bound_rejects_bad_input():

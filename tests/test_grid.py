@@ -86,12 +86,13 @@ def test_cli_grid_json_and_bad_input(capsys):
 
 
 def test_cli_bound_json(capsys):
-    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--json"]) == 0
+    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--transcription", "collocation", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     for key in ("ratios", "replay_ratios"):
         assert set(out[key]) >= {"body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"}
     assert out["replay_ratios"]["body_acc_rms"] == pytest.approx(out["ratios"]["body_acc_rms"], rel=0.01)
-    assert "body_acc_rms" in out["metrics"] and out["success"]
+    assert "body_acc_rms" in out["metrics"] and out["success"] and out["warnings"] == []
+    assert out["transcription"] == "collocation"
     assert main(["bound", "--duration", "11"]) == 2
     assert "at most 10 s" in capsys.readouterr().err
 
@@ -128,3 +129,18 @@ def test_the_scheduled_lqr_holds_every_cell_where_the_class_c_lqr_does_not():
     assert not lqr.passed and any(f.startswith("A-") and "tyre_load" in f for f in lqr.failures)
     assert sched.passed, sched.failures
     assert sched.comfort < 0.9
+
+
+def test_iso_grid_criterion_checks_every_cell_and_the_mean(small):
+    """ACCEPTANCE['iso-grid'] on a GridEvaluation: a cell above a limit fails it by name, the body
+    acceleration limit applies to the grid comfort; on one Evaluation it is the per-road check."""
+    crit = hasctl.ACCEPTANCE["iso-grid"]
+    v = crit.check(small)
+    for c in small.cells:
+        for m, lim in (("susp_travel_rms", 1.0), ("tyre_load_rms_rel", 1.2)):
+            assert any(f.endswith(f"on {c}") and f.startswith(m) for f in v.failures) == (small.ratio(c, m) > lim)
+    assert any(f.startswith("grid comfort") for f in v.failures) == (small.comfort > 0.80)
+    assert dict(v.values)["body_acc_rms"] == small.comfort
+    one = crit.check(small.cells["C-60"])
+    assert one.passed == all(small.ratio("C-60", m) <= b for m, b in
+                             (("body_acc_rms", 0.8), ("susp_travel_rms", 1.0), ("tyre_load_rms_rel", 1.2)))

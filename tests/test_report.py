@@ -76,6 +76,23 @@ def test_pages_show_tables_not_reprs(report_dir):
 
 
 @pytest.mark.slow
+def test_index_and_pages_show_the_acceptance_grid(report_dir):
+    """Each design's row in the grid table carries the grid's own verdict: its worst tyre-load cell and the
+    count of cells within the limits, the same as evaluate_grid on the report's grid."""
+    from hasctl.report.build import REPORT_GRID
+    from hasctl.studies.grid import evaluate_grid
+
+    index = (report_dir / "index.html").read_text()
+    assert "Every road: the acceptance grid" in index
+    g = evaluate_grid(registry.design("lqr", upgraded()), REPORT_GRID)
+    cell, tyre = g.worst("tyre_load_rms_rel")
+    row = next(r for r in index.split("<tr") if 'href="lqr.html">lqr<' in r and " of 13<" in r)
+    assert f"{tyre:.3f} ({cell})" in row and f"{sum(x['meets'] for x in g.table())} of 13" in row
+    page = (report_dir / "lqr.html").read_text()
+    assert "<h2>The acceptance grid</h2>" in page and ">A-30<" in page and ">bump<" in page
+
+
+@pytest.mark.slow
 def test_pages_are_self_contained_with_figures(report_dir):
     for page in ("index.html", "lqr.html"):
         html = (report_dir / page).read_text()

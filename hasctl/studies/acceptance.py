@@ -11,7 +11,14 @@ criterion's scenarios and checks them.
 ``bump``           peak body acceleration <= 0.6 x passive on Alleyne's 5 cm bump                bump5
 ``hinf-ls``        body acc RMS <= 0.85, dynamic travel <= 1.0, tyre load <= 1.2 x passive       iso-c-60
 ``preview``        body acc RMS <= 0.6 x passive (what road preview buys)                       iso-c-60
+``iso-grid``       travel RMS <= 1.0 and tyre load RMS <= 1.2 x passive in every cell of the    the grid
+                   acceptance grid, body acc RMS <= 0.80 x passive on the grid's mean
 =================  ==========================================================================  ==========
+
+``iso-grid`` is judged on a :class:`~hasctl.studies.grid.GridEvaluation` (ISO 8608 classes A-D at 30, 60
+and 100 km/h and the bump: :mod:`hasctl.studies.grid`): ``check(grid_evaluation)`` applies the travel
+and tyre-load limits in every cell and the body-acceleration limit to the grid comfort, and ``run(design)``
+evaluates the design on :data:`~hasctl.studies.grid.DEFAULT_GRID`.
 
 The comfort limits follow the Alleyne & Hedrick benchmark's aims (REFERENCES.md: a body acceleration
 clearly below passive without spending more travel or tyre load than the passive car); the bump limit is
@@ -33,6 +40,7 @@ from dataclasses import dataclass
 from typing import Mapping
 
 from .evaluate import SCENARIOS, Evaluation, evaluate
+from .grid import GRID_LIMITS, GridEvaluation, evaluate_grid
 
 __all__ = ["Limit", "Acceptance", "Verdict", "ACCEPTANCE", "criteria"]
 
@@ -71,6 +79,8 @@ class Acceptance:
     name: str
     description: str
     limits: tuple[Limit, ...]
+    #: judged on the acceptance grid (module docstring) rather than on the limits' scenarios
+    on_grid: bool = False
 
     @property
     def scenarios(self) -> tuple[str, ...]:
@@ -93,6 +103,8 @@ class Acceptance:
     def check(self, evaluation) -> Verdict:
         """Check one :class:`Evaluation` against every limit, or a mapping ``{scenario: Evaluation}``
         against each limit on its scenario (missing scenarios fail)."""
+        if isinstance(evaluation, GridEvaluation):
+            return self._check_grid(evaluation)
         if isinstance(evaluation, Evaluation):
             return self.check_ratios(evaluation.ratios, road=evaluation.scenario or evaluation.road.name)
         if not isinstance(evaluation, Mapping):
@@ -108,14 +120,36 @@ class Acceptance:
             vals += v.values
         return Verdict(passed=not fails, failures=tuple(fails), values=tuple(vals))
 
+    def _check_grid(self, g) -> Verdict:
+        """Body acceleration on the grid's mean, every other limit in every cell, and no travel stop."""
+        fails, vals = [], []
+        for lim in self.limits:
+            if lim.metric == "body_acc_rms":
+                r = g.comfort
+                vals.append((lim.metric, r))
+                if not r <= lim.bound:
+                    fails.append(f"grid comfort (mean body_acc_rms) {r:.3f} > {lim.bound:g} x passive")
+                continue
+            worst = max(g.cells, key=lambda c: g.ratio(c, lim.metric))
+            vals.append((lim.metric, g.ratio(worst, lim.metric)))
+            fails += [f"{lim.metric} {g.ratio(c, lim.metric):.3f} > {lim.bound:g} x passive on {c}"
+                      for c in g.cells if not g.ratio(c, lim.metric) <= lim.bound]
+        fails += [f for f in g.failures if "travel stop" in f]
+        return Verdict(passed=not fails, failures=tuple(fails), values=tuple(vals))
+
     def run(self, design, **kw) -> tuple[Verdict, dict[str, Evaluation]]:
-        """Evaluate ``design`` on this criterion's scenarios and check them; ``(verdict, evaluations)``."""
+        """Evaluate ``design`` on this criterion's scenarios (or on the acceptance grid) and check them;
+        ``(verdict, evaluations)`` (``evaluations``: the grid's cells for a grid criterion)."""
+        if self.on_grid:
+            g = evaluate_grid(design, **kw)
+            return self.check(g), dict(g.cells)
         evs = {sc: evaluate(design, sc, **kw) for sc in self.scenarios}
         return self.check(evs), evs
 
 
-def _acc(name, description, *limits) -> Acceptance:
-    return Acceptance(name=name, description=description, limits=tuple(Limit(*lim) for lim in limits))
+def _acc(name, description, *limits, on_grid: bool = False) -> Acceptance:
+    return Acceptance(name=name, description=description, limits=tuple(Limit(*lim) for lim in limits),
+                      on_grid=on_grid)
 
 
 #: the project's criteria (module docstring)
@@ -129,6 +163,11 @@ ACCEPTANCE: dict[str, Acceptance] = {a.name: a for a in (
          ("tyre_load_rms_rel", 1.2, "iso-c-60")),
     _acc("preview", "road preview: body acceleration at most 0.6 x passive on class C",
          ("body_acc_rms", 0.6, "iso-c-60")),
+    # the limits' scenario is where a single-road check (check(evaluation)) reads them; on the grid they
+    # hold in every cell and the body acceleration on the mean
+    _acc("iso-grid", "every road: travel and tyre load held in every cell of the acceptance grid, body acc at "
+                     "most 0.8 x passive on its mean",
+         ("body_acc_rms", 0.80, "iso-c-60"), *((m, b, "iso-c-60") for m, b in GRID_LIMITS.items()), on_grid=True),
 )}
 
 

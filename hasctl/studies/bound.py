@@ -14,17 +14,30 @@ controller's command, that minimises the RMS body acceleration of the **full non
   ``stop_margin``;
 * both chamber pressures above the oil's vapour pressure (the model has no cavitation).
 
-:func:`collocation_nlp` transcribes the problem by direct collocation on the plant's own equations (Radau
-IIA, ``degree`` points per interval and ``subintervals`` intervals per sample, stiffly accurate), on the
-simulator's scaled states, stage-wise ordered so the KKT system is banded; ipopt solves it with exact
-Hessians from CasADi and a monotone barrier, warm-started from a causal design's closed-loop run on the
-same road.  A bound is a trajectory the plant really follows: :func:`bound` replays the optimal command
-history open loop through the ordinary simulation at the reference accuracy (CVODES, rtol 1e-10) and
-reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the replay).  Today the NLP
-converges on a second or two of road with a tight slew limit (0.02 per sample), which the shipped designs
-exceed; at the default slew ipopt stops at its iteration limit (the replay still agrees with its last
-iterate, which is then an achievable command history, not an optimum): check ``Bound.success``, and see
-``tools/bound_experiment.py``.
+Two transcriptions, both on the simulator's scaled states and stage-wise ordered so the KKT system is
+banded, the travel and tyre-load budgets carried as running sums from stage to stage, and the metrics
+counted over the samples 0..N as a simulation counts them (an NLP that left the last sample out would
+park the excess travel there):
+
+* ``"shooting"`` (default, :func:`shooting_nlp`): multiple shooting on the simulator's own step (ROS2,
+  ``substeps`` per sample, as the fused engine integrates); a stage is the state, the command and the
+  sums, so the linear algebra is cheap and the cost is the step's exact Hessian.  Measured with
+  ``tools/bound_experiment.py`` (upgraded set, class C at 60 km/h, seed 1): 0.5 s of road in 25 ipopt
+  iterations and 48 s, 1 s in 60 and 240 s, the replay within 0.6 % and 0.4 %; on 50 ms the step
+  underrates the lines' ringing and the replay differs by 3 % (the bound warns).
+* ``"collocation"`` (:func:`collocation_nlp`): Radau IIA on the plant's own equations, ``degree``
+  points per interval and ``subintervals`` per sample (one interval per sample lets the optimiser ring
+  the 600 Hz line modes, which it then does not resolve).  The replay agrees to 1e-4, but the factorisation
+  of its larger stages is slow and ipopt fails beyond about half a second of road.
+
+ipopt solves with exact Hessians from CasADi and a monotone barrier, warm-started from a causal design's
+closed-loop run on the same road.  A bound is a trajectory the plant really follows: :func:`bound` replays
+the optimal command history open loop through the ordinary simulation at the reference accuracy
+(CVODES, rtol 1e-10) and reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the
+replay), with a warning when they differ by more than :data:`REPLAY_TOLERANCE` or ipopt did not
+converge.  Longer roads are slow today: on 2 s (4 substeps) ipopt had not converged after 72 iterations
+of about 15 s each.  ``tools/bound_study.py`` writes the study of 1 s roads the report reads; on so short
+a road the ratios carry the start from rest, so compare designs with the bound on the same roads only.
 
 :func:`lq_bound` is the theory the NLP machinery must reproduce: on a linear car with a quadratic cost,
 the exact finite-horizon non-causal LQ optimum by the backward Riccati and feed-forward recursion of
@@ -60,6 +73,8 @@ BOUND_DATA = __import__("pathlib").Path(__file__).resolve().parents[1] / "data" 
 
 #: the default limits: RMS travel and tyre load against the passive car on the same road
 ACCEPTANCE = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
+#: how far the replay's ratios may be from the NLP's before the bound warns (the physical-limit study's 1 %)
+REPLAY_TOLERANCE = 0.01
 #: the ratios a bound reports (against the passive car on the same road)
 RATIO_KEYS = ("body_acc_rms", "body_acc_wk_rms", "susp_travel_rms", "tyre_load_rms_rel")
 
@@ -79,7 +94,7 @@ class BoundSettings:
     ``linear_solver``: ipopt's (``mumps`` ships with CasADi); ``print_level``: ipopt's output (0 silent).
     """
 
-    transcription: str = "collocation"
+    transcription: str = "shooting"
     degree: int = 3
     subintervals: int = 2
     substeps: int = 8
@@ -258,6 +273,7 @@ class Bound:
     limits: dict
     road: Road
     info: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -272,7 +288,7 @@ class Bound:
                 "replay_metrics": {k: float(v) for k, v in self.replay.metrics.items() if isinstance(v, num)},
                 "limits": dict(self.limits), "status": self.status, "iterations": self.iterations,
                 "solve_s": self.solve_s, "road": self.road.name, "speed": self.road.speed,
-                "duration": self.road.duration, "samples": len(self.u), **self.info}
+                "duration": self.road.duration, "samples": len(self.u), "warnings": list(self.warnings), **self.info}
 
 
 def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, preview: str = "full",
@@ -377,13 +393,22 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     from ..simulation.metrics import wk_filter
     metrics["body_acc_wk_rms"] = float(np.sqrt(np.mean(wk_filter(ys[0], dt) ** 2)))
     nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
-    rep, rep_ratios = None, {}
+    rep, rep_ratios, warns = None, {}, []
     if replay:
         rep = simulate(plant, PlaybackController(u, dt=dt), road, engine="reference", name="bound")
         rep_ratios = {k: v for k, v in ratios(rep.metrics, pas.metrics).items() if k in RATIO_KEYS}
+        gap = {k: abs(rep_ratios[k] / nlp_ratios[k] - 1) for k in RATIO_KEYS}
+        worst = max(gap, key=gap.get)
+        if gap[worst] > REPLAY_TOLERANCE:
+            warns.append(f"the replay through the reference simulation differs from the NLP by {gap[worst]:.1%} on "
+                         f"{worst}: the transcription does not resolve this road (shorter than about 0.5 s with "
+                         f"shooting; try --transcription collocation)")
+    if stats.get("return_status") not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        warns.append(f"ipopt did not converge ({stats.get('return_status')}): the replayed command history is "
+                     f"achievable, not proven optimal")
     return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
                  status=str(stats.get("return_status")), iterations=int(stats.get("iter_count", 0)),
-                 solve_s=solve_s, limits=limits, road=road,
+                 solve_s=solve_s, limits=limits, road=road, warnings=warns,
                  info={"params": params.name, "transcription": settings.transcription, "degree": settings.degree,
                        "subintervals": settings.subintervals, "substeps": settings.substeps,
                        "slew": settings.slew, "warm_start": settings.warm_start})

@@ -36,15 +36,13 @@ import numpy as np
 from ..model.parameters import Parameters
 from ..model.roads import ISO8608_GD0, Road, bump, iso8608
 from ..synthesis.design import Design
-from .acceptance import ACCEPTANCE
 from .evaluate import Evaluation, evaluate, passive_run
 
 __all__ = ["RoadGrid", "Cell", "GridEvaluation", "evaluate_grid", "GRID_LIMITS", "DEFAULT_GRID"]
 
-#: the limits every cell must meet (ratios to passive): the ``iso-comfort`` criterion's travel and tyre load
-GRID_LIMITS = {lim.metric: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits if lim.metric != "body_acc_rms"}
-#: the ``bump`` criterion's limit on the bump cell's peak body acceleration (reported, judged with ``bump``)
-BUMP_PEAK = {lim.metric: lim.bound for lim in ACCEPTANCE["bump"].limits}["body_acc_peak"]
+#: the limits every cell must meet (ratios to passive): the ``iso-comfort`` criterion's travel and tyre load,
+#: which ``ACCEPTANCE["iso-grid"]`` holds in every cell
+GRID_LIMITS = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
 
 
 @dataclass(frozen=True)
