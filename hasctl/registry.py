@@ -214,7 +214,7 @@ def _lqr(params, dt):
 def _lqr_scheduled(params, dt):
     c = _weights(params, "lqr-scheduled")
     return syn.scheduled_lqr(params, dt=dt, smooth=c["smooth"], rough=c["rough"], travel_lo=c["travel_lo"],
-                             travel_hi=c["travel_hi"], tau=c["tau"], name="lqr-scheduled",
+                             travel_hi=c["travel_hi"], tau=c["tau"], attack=c.get("attack"), name="lqr-scheduled",
                              summary=CATALOGUE["lqr-scheduled"].summary)
 
 

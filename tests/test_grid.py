@@ -32,12 +32,16 @@ def small():
 
 
 def test_each_cell_is_the_evaluation_of_its_road(small):
-    """The batched LTI cells against one evaluate per road; comfort is the mean over the ISO cells."""
+    """The batched LTI cells against one evaluate per road (the LQG with its sensor noise too: each cell
+    draws the same noise); comfort is the mean over the ISO cells."""
     d = small.design
+    lqg = evaluate_grid(hasctl.registry.design("lqg", P), small.grid, seed=3)
+    assert lqg.design.sensor_noise
     for c in small.grid.cells():
-        ev = evaluate(d, c.road)
+        ev, evn = evaluate(d, c.road), evaluate(lqg.design, c.road, seed=3)
         for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
             assert small.ratio(c.label, k) == pytest.approx(ev.ratios[k], rel=1e-9), (c.label, k)
+            assert lqg.ratio(c.label, k) == pytest.approx(evn.ratios[k], rel=1e-9), (c.label, k)
     iso = [small.ratio(k, "body_acc_rms") for k in ("A-60", "C-60")]
     assert small.comfort == pytest.approx(np.mean(iso), rel=1e-12)
     assert small.cells["bump"].ratios["body_acc_peak"] == small.ratio("bump", "body_acc_peak")
@@ -112,6 +116,21 @@ def test_scheduled_gain_blends_on_the_measured_travel():
         u = K.step(k * 1e-3, np.array([0.003, 0.0]))            # RMS 3 mm: half way
     assert K.blend == pytest.approx(0.5, abs=1e-6) and u[0] == pytest.approx(-2.0 * 0.003, rel=1e-5)
     assert K.step(0.0, np.array([np.nan, 0.0])).tolist() == [0.0]
+    # an envelope follower: with attack 5 ms the estimate of a sudden 6 mm stroke passes travel_hi within
+    # 20 ms, without it not; both decay with tau
+    fast = ScheduledGain(D_smooth=[[-1.0, 0.0]], D_rough=[[-3.0, 0.0]], dt=1e-3, measurements=("spring_ext", "v"),
+                         m0=np.zeros(2), u0=np.zeros(1), travel_lo=0.002, travel_hi=0.004, tau=0.05, attack=0.005)
+    for c in (K, fast):
+        c.reset()
+        for k in range(20):
+            c.step(k * 1e-3, np.array([0.006, 0.0]))
+    assert fast.blend == 1.0 and K.blend < 1.0
+    for k in range(500):
+        fast.step(k * 1e-3, np.array([0.0, 0.0]))
+    assert fast.blend == 0.0
+    with pytest.raises(ValueError, match="attack"):
+        ScheduledGain(D_smooth=[[1.0]], D_rough=[[1.0]], dt=1e-3, measurements=("spring_ext",), m0=[0.0], u0=[0.0],
+                      travel_lo=0.001, travel_hi=0.002, tau=0.1, attack=0.5)
     with pytest.raises(ValueError, match="spring_ext"):
         ScheduledGain(D_smooth=[[1.0]], D_rough=[[1.0]], dt=1e-3, measurements=("v",), m0=[0.0], u0=[0.0],
                       travel_lo=0.001, travel_hi=0.002)

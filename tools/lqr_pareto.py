@@ -27,6 +27,7 @@ tyre-load limits (it is linear, so the spectral ratios are exact).  The catalogu
 
 import argparse
 import datetime
+import itertools
 import json
 import subprocess
 import sys
@@ -51,9 +52,10 @@ DT = 1e-3
 SELECTION_GRID = RoadGrid(seed=1)
 #: the sets given a road-scheduled LQR, and the blend thresholds searched (RMS travel [m], hi / lo, tau [s])
 SCHEDULED_SETS = ("upgraded", "large-accumulator")
-SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005)
+SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005, 0.006, 0.007)
 SCHEDULE_RATIO = (1.5, 2.0, 2.5)
 SCHEDULE_TAU = 1.0
+SCHEDULE_ATTACK = (None, 0.05)
 #: the sets whose LQR must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
 BUMP_SELECTED = ("large-accumulator",)
 
@@ -106,18 +108,18 @@ def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict |
     smooth = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, peak_limit=peak_limit)
     Ks, Kr = build(smooth), build(rough)
     tried = []
-    for lo in SCHEDULE_LO:
-        for ratio in SCHEDULE_RATIO:
-            K = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=DT, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
-                              travel_lo=lo, travel_hi=lo * ratio, tau=SCHEDULE_TAU)
-            g = evaluate_grid(Design.custom("lqr-scheduled", add_supervisor(K, plant), params=plant.params),
-                              SELECTION_GRID)
-            worst = max(max(g.ratio(c, "susp_travel_rms") / 1.0, g.ratio(c, "tyre_load_rms_rel") / 1.2) for c in g.cells)
-            ok = worst <= 0.98 and not any("stop" in f for f in g.failures) and (
-                peak_limit is None or g.ratio("bump", "body_acc_peak") <= peak_limit)
-            tried.append({"travel_lo": lo, "travel_hi": lo * ratio, "comfort": g.comfort, "worst": worst, "ok": ok})
-            print(f"  {set_name} schedule {lo * 1e3:.1f}..{lo * ratio * 1e3:.1f} mm: comfort {g.comfort:.3f}, "
-                  f"worst limit use {worst:.3f}", flush=True)
+    for attack, lo, ratio in itertools.product(SCHEDULE_ATTACK, SCHEDULE_LO, SCHEDULE_RATIO):
+        K = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=DT, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
+                          travel_lo=lo, travel_hi=lo * ratio, tau=SCHEDULE_TAU, attack=attack)
+        g = evaluate_grid(Design.custom("lqr-scheduled", add_supervisor(K, plant), params=plant.params),
+                          SELECTION_GRID)
+        worst = max(max(g.ratio(c, "susp_travel_rms") / 1.0, g.ratio(c, "tyre_load_rms_rel") / 1.2) for c in g.cells)
+        ok = worst <= 0.98 and not any("stop" in f for f in g.failures) and (
+            peak_limit is None or g.ratio("bump", "body_acc_peak") <= peak_limit)
+        tried.append({"travel_lo": lo, "travel_hi": lo * ratio, "attack": attack, "comfort": g.comfort,
+                      "worst": worst, "bump_peak": g.ratio("bump", "body_acc_peak"), "ok": ok})
+        print(f"  {set_name} schedule {lo * 1e3:.1f}..{lo * ratio * 1e3:.1f} mm, attack {attack}: comfort "
+              f"{g.comfort:.3f}, worst limit use {worst:.3f}, bump peak {tried[-1]['bump_peak']:.3f}", flush=True)
     feasible = [t for t in tried if t["ok"]]
     best = min(feasible, key=lambda t: t["comfort"]) if feasible else min(tried, key=lambda t: t["worst"])
     print(f"{set_name}: lqr-scheduled {best['travel_lo'] * 1e3:.1f}..{best['travel_hi'] * 1e3:.1f} mm, grid comfort "
@@ -125,7 +127,7 @@ def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict |
           flush=True)
     pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
     return {"smooth": pick(smooth), "rough": pick(rough), "travel_lo": best["travel_lo"], "travel_hi": best["travel_hi"],
-            "tau": SCHEDULE_TAU, "comfort": best["comfort"], "feasible": bool(feasible), "tried": tried,
+            "tau": SCHEDULE_TAU, "attack": best["attack"], "comfort": best["comfort"], "feasible": bool(feasible), "tried": tried,
             "fixed_on_grid": smooth, "grid": smooth["grid"]}
 
 

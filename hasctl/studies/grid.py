@@ -194,7 +194,8 @@ def evaluate_grid(design: Design, grid: RoadGrid | None = None, *, params: Param
     out: dict[str, Evaluation] = {}
     iso = [c for c in cells if c.iso]
     if isinstance(design.controller, LinearController) and design.controller.supervision is None and iso:
-        runs = simulate_many(design, [c.road for c in iso], params=car, seed=seed)
+        # every cell draws its sensor noise with the same seed, as evaluate does
+        runs = simulate_many(design, [c.road for c in iso], params=car, seed=[seed] * len(iso))
         for c, res in zip(iso, runs):
             out[c.label] = Evaluation(design=design, road=c.road, params=car, result=res,
                                       passive_result=pas[c.label])

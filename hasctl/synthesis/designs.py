@@ -98,7 +98,7 @@ def lqr(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 
 @_rebuildable
 def scheduled_lqr(params: Parameters, *, smooth: dict, rough: dict, travel_lo: float, travel_hi: float,
-                  tau: float = 1.0, name: str = "lqr-scheduled", dt: float = 1e-3, monitor: bool = True,
+                  tau: float = 1.0, attack: float | None = None, name: str = "lqr-scheduled", dt: float = 1e-3, monitor: bool = True,
                   summary: str = "") -> Design:
     """Two full-state LQRs blended on the RMS suspension travel (:class:`hasctl.synthesis.scheduled.ScheduledGain`):
     ``smooth`` and ``rough`` are each ``{"limits": {...}, "command_limit": u}`` (Bryson weights); the blend goes
@@ -110,11 +110,11 @@ def scheduled_lqr(params: Parameters, *, smooth: dict, rough: dict, travel_lo: f
     Ks, Kr = (bryson_lqr(plant, dt=dt, limits=_check_limits(w["limits"], name), command_limit=w["command_limit"])
               for w in (smooth, rough))
     ctrl = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=dt, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
-                         travel_lo=travel_lo, travel_hi=travel_hi, tau=tau, name=name)
+                         travel_lo=travel_lo, travel_hi=travel_hi, tau=tau, attack=attack, name=name)
     return _finish(name, ctrl, params, monitor=monitor, linear=Ks,
                    summary=summary or "two LQRs blended on the RMS suspension travel (a road-roughness schedule)",
                    details={"smooth": smooth, "rough": rough, "travel_lo": travel_lo, "travel_hi": travel_hi,
-                            "tau": tau})
+                            "tau": tau, "attack": attack})
 
 
 @_rebuildable

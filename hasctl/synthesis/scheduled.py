@@ -9,8 +9,9 @@ nearly linear; a gain gentle enough for smooth roads gives comfort away on rough
     a = clip((s - s_lo) / (s_hi - s_lo), 0, 1),   s = sqrt(r),  r+ = r + (dt / tau) ((m_t - m0_t)^2 - r),
 
 where ``m_t`` is the measured suspension travel (``spring_ext``), ``r`` its mean square over the last
-``tau`` seconds (a first-order filter) and ``s`` its RMS estimate: the road's roughness as the car feels
-it, whatever the class and speed that make it.  The estimate starts at ``s_lo`` (the gentle gain).
+``tau`` seconds (a first-order filter; with ``attack`` it rises with that shorter time constant and
+decays with ``tau``, an envelope follower) and ``s`` its RMS estimate: the road's roughness as the car
+feels it, whatever the class and speed that make it.  The estimate starts at ``s_lo`` (the gentle gain).
 The blend's thresholds are chosen on the acceptance grid (``tools/lqr_pareto.py``).
 
 Examples
@@ -52,6 +53,9 @@ class ScheduledGain:
     travel_lo: float
     travel_hi: float
     tau: float = 1.0
+    #: time constant of the estimate's rise [s] (None: ``tau``): shorter, the schedule meets a bump with the
+    #: rough-road gain and still relaxes over ``tau``
+    attack: float | None = None
     commands: tuple[str, ...] = ("valve_command",)
     lower: float = -1.0
     upper: float = 1.0
@@ -77,6 +81,9 @@ class ScheduledGain:
         self.u0 = np.asarray(self.u0, float).reshape(nu)
         self._i = self.measurements.index(SCHEDULE_SIGNAL)
         self._alpha = min(1.0, self.dt / self.tau)
+        if self.attack is not None and not (0 < self.attack <= self.tau):
+            raise ValueError(f"ScheduledGain: attack {self.attack!r} s must be in (0, tau]")
+        self._rise = min(1.0, self.dt / (self.tau if self.attack is None else self.attack))
         self.reset()
 
     @property
@@ -95,7 +102,8 @@ class ScheduledGain:
             return self.u0.copy()
         a = self.blend
         u = self.u0 + ((1.0 - a) * self.D_smooth + a * self.D_rough) @ dm
-        self._r += self._alpha * (dm[self._i] ** 2 - self._r)
+        e2 = dm[self._i] ** 2
+        self._r += (self._rise if e2 > self._r else self._alpha) * (e2 - self._r)
         self._sum += a
         self._n += 1
         self.info["blend_mean"] = self._sum / self._n
