@@ -163,3 +163,12 @@ def test_iso_grid_criterion_checks_every_cell_and_the_mean(small):
     one = crit.check(small.cells["C-60"])
     assert one.passed == all(small.ratio("C-60", m) <= b for m, b in
                              (("body_acc_rms", 0.8), ("susp_travel_rms", 1.0), ("tyre_load_rms_rel", 1.2)))
+
+
+def test_iso_grid_run_evaluates_the_design_on_the_grid():
+    grid = RoadGrid(classes=("C",), speeds_kmh=(60.0,), duration=2.0, seed=5, bump=False)
+    verdict, cells = hasctl.ACCEPTANCE["iso-grid"].run(hasctl.registry.design("lqr", P), grid=grid)
+    assert list(cells) == ["C-60"]
+    r = cells["C-60"].ratios
+    assert verdict.passed == (r["body_acc_rms"] <= 0.8 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2)
+    assert dict(verdict.values)["body_acc_rms"] == pytest.approx(r["body_acc_rms"], rel=1e-12)
