@@ -72,7 +72,8 @@ def test_playback_controller_and_settings():
     c = PlaybackController([0.1, -0.2, 0.3], dt=1e-3)
     c.reset()
     assert [c.step(k * 1e-3, [])[0] for k in range(4)] == [0.1, -0.2, 0.3, 0.3]
-    for kw in ({"degree": 0}, {"subintervals": 0}, {"tol": -1.0}, {"hessian": "newton"}, {"stop_margin": -1.0}):
+    for kw in ({"degree": 0}, {"subintervals": 0}, {"tol": -1.0}, {"hessian": "newton"}, {"stop_margin": -1.0},
+               {"threads": 0}, {"transcription": "euler"}, {"substeps": 0}):
         with pytest.raises(ValueError):
             BoundSettings(**kw)
 

@@ -23,7 +23,8 @@ park the excess travel there):
   ``substeps`` per sample, as the fused engine integrates); a stage is the state, the command and the
   sums, so the linear algebra is cheap and the cost is the step's exact Hessian.  Measured with
   ``tools/bound_experiment.py`` (upgraded set, class C at 60 km/h, seed 1): 0.5 s of road in 25 ipopt
-  iterations and 48 s, 1 s in 60 and 240 s, the replay within 0.6 % and 0.4 %; on 50 ms the step
+  iterations and 48 s on one thread (25 s on two), 1 s in 60 and 240 s (one thread), the replay within
+  0.6 % and 0.4 %; on 50 ms the step
   underrates the lines' ringing and the replay differs by 3 % (the bound warns).
 * ``"collocation"`` (:func:`collocation_nlp`): Radau IIA on the plant's own equations, ``degree``
   points per interval and ``subintervals`` per sample (one interval per sample lets the optimiser ring
@@ -91,13 +92,17 @@ class BoundSettings:
     from one sample to the next (None: any); ``hessian``: ``"exact"`` (default) or
     ``"limited-memory"`` (ipopt's L-BFGS); ``mu_strategy``: ipopt's barrier update (``"monotone"``, the
     default, or ``"adaptive"``, faster where it converges);
-    ``linear_solver``: ipopt's (``mumps`` ships with CasADi); ``print_level``: ipopt's output (0 silent).
+    ``linear_solver``: ipopt's (``mumps`` ships with CasADi); ``print_level``: ipopt's output (0 silent);
+    ``transcription``: ``"shooting"`` or ``"collocation"`` (module docstring); ``substeps``: the shooting
+    step's ROS2 steps per sample; ``threads``: threads of the shooting step's map (2: 1.9x on two cores);
+    ``ipopt``: further ipopt options.
     """
 
     transcription: str = "shooting"
     degree: int = 3
     subintervals: int = 2
     substeps: int = 8
+    threads: int = 2
     tol: float = 1e-7
     max_iter: int = 400
     warm_start: str | None = "lqr"
@@ -115,6 +120,8 @@ class BoundSettings:
             raise ValueError(f"BoundSettings.degree {self.degree!r} must be an integer in 1..5")
         if self.transcription not in ("collocation", "shooting"):
             raise ValueError(f"BoundSettings.transcription {self.transcription!r} is not one of collocation, shooting")
+        if not (isinstance(self.threads, int) and 1 <= self.threads <= 64):
+            raise ValueError(f"BoundSettings.threads {self.threads!r} must be an integer in 1..64")
         if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 64):
             raise ValueError(f"BoundSettings.substeps {self.substeps!r} must be an integer in 1..64")
         if not (isinstance(self.subintervals, int) and 1 <= self.subintervals <= 16):
@@ -224,12 +231,13 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: in
             "U": U, "XN": XN, "S": S[n + nu + nz:, :], "SN": W[stage * N + n:], "nz": nz}
 
 
-def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0) -> dict:
+def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, threads: int = 1) -> dict:
     """:func:`collocation_nlp`'s pieces for multiple shooting on the simulator's own step: each sample's
     state is a decision variable and the next one must equal the plant step from it
     (:func:`hasctl.simulation.integrators.rosenbrock_step`, ``substeps`` ROS2 steps per sample, one
     Jacobian per sample, as the fused engine integrates), so a stage holds only the state, the command
-    and the sums: the KKT system is banded with the width of one stage."""
+    and the sums: the KKT system is banded with the width of one stage.  The steps and their derivatives,
+    where the time goes, are mapped over the samples on ``threads`` threads."""
     from ..simulation.integrators import rosenbrock_step
 
     n, nu = len(plant.state_names), len(plant.input_names) - 1
@@ -245,7 +253,7 @@ def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0) -> d
     S = ca.reshape(W[:stage * N], stage, N)
     X, U = S[:n, :], S[n:n + nu, :]
     XN = W[stage * N:stage * N + n]
-    ends = phi.map(N)(X, ca.vertcat(U, V[:, :N]))
+    ends = (phi.map(N, "thread", threads) if threads > 1 else phi.map(N))(X, ca.vertcat(U, V[:, :N]))
     g_eq = ca.vec(ends - ca.horzcat(X[:, 1:], XN))
     Y = outputs.map(N)(X, U, V[:, :N])
     Y_all = ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N]))
@@ -325,7 +333,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     if settings.transcription == "collocation":
         tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals, sums=2)
     else:
-        tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2)
+        tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2, threads=settings.threads)
     n, nu, stage = tr["n"], tr["nu"], tr["stage"]
     scale = np.asarray(plant.state_scale, float)
     Y = tr["Y_all"]
