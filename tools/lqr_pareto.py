@@ -98,22 +98,19 @@ def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict |
     """The road-scheduled LQR of a set: the gentle gain is the best fixed LQR on the acceptance grid
     (:func:`select_on_grid`), the rough-road gain the class C choice; the travel thresholds of the blend
     searched on the grid (lowest comfort with every cell within 0.98 x the limits)."""
-    from hasctl.studies.grid import evaluate_grid
-    from hasctl.synthesis.scheduled import ScheduledGain
-    from hasctl.synthesis.failsafe import add_supervisor
-    from hasctl.synthesis.design import Design
+    from hasctl.studies.grid import GRID_LIMITS, evaluate_grid
+    from hasctl.synthesis import scheduled_lqr
 
     if set_name not in SCHEDULED_SETS:
         return None
     smooth = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, peak_limit=peak_limit)
-    Ks, Kr = build(smooth), build(rough)
+    pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
     tried = []
     for attack, lo, ratio in itertools.product(SCHEDULE_ATTACK, SCHEDULE_LO, SCHEDULE_RATIO):
-        K = ScheduledGain(D_smooth=Ks.D, D_rough=Kr.D, dt=DT, measurements=Ks.measurements, m0=Ks.m0, u0=Ks.u0,
-                          travel_lo=lo, travel_hi=lo * ratio, tau=SCHEDULE_TAU, attack=attack)
-        g = evaluate_grid(Design.custom("lqr-scheduled", add_supervisor(K, plant), params=plant.params),
-                          SELECTION_GRID)
-        worst = max(max(g.ratio(c, "susp_travel_rms") / 1.0, g.ratio(c, "tyre_load_rms_rel") / 1.2) for c in g.cells)
+        d = scheduled_lqr(plant.params, smooth=pick(smooth), rough=pick(rough), travel_lo=lo, travel_hi=lo * ratio,
+                          tau=SCHEDULE_TAU, attack=attack, dt=DT)
+        g = evaluate_grid(d, SELECTION_GRID)
+        worst = max(g.ratio(c, m) / b for c in g.cells for m, b in GRID_LIMITS.items())
         ok = worst <= 0.98 and not any("stop" in f for f in g.failures) and (
             peak_limit is None or g.ratio("bump", "body_acc_peak") <= peak_limit)
         tried.append({"travel_lo": lo, "travel_hi": lo * ratio, "attack": attack, "comfort": g.comfort,
@@ -125,7 +122,6 @@ def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict |
     print(f"{set_name}: lqr-scheduled {best['travel_lo'] * 1e3:.1f}..{best['travel_hi'] * 1e3:.1f} mm, grid comfort "
           f"{best['comfort']:.3f} (fixed on the grid {smooth['nonlinear']['body_acc']:.3f}); feasible {bool(feasible)}",
           flush=True)
-    pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
     return {"smooth": pick(smooth), "rough": pick(rough), "travel_lo": best["travel_lo"], "travel_hi": best["travel_hi"],
             "tau": SCHEDULE_TAU, "attack": best["attack"], "comfort": best["comfort"], "feasible": bool(feasible), "tried": tried,
             "fixed_on_grid": smooth, "grid": smooth["grid"]}

@@ -62,11 +62,6 @@ class HydraulicSuspension(Plant):
     has_chambers = True
     has_valve = True
 
-    @property
-    def body_mass(self) -> float:
-        """Sprung mass plus the piston and rod [kg] (``Parameters.body_mass``)."""
-        return self.params.body_mass
-
     state_names = MECH_STATES + _HYD_STATES
     input_names = ("valve_command", "road_velocity")
     _outputs = (

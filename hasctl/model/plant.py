@@ -103,8 +103,21 @@ class Plant:
     # --- public API ---------------------------------------------------------------------------------
     @property
     def body_mass(self) -> float:
-        """The mass the spring carries [kg] (the sprung mass; the hydraulic car adds its piston)."""
-        return self.params.sprung_mass
+        """The mass the spring carries [kg]: the sprung mass plus the piston and rod
+        (``Parameters.body_mass``), the same body on every plant."""
+        return self.params.body_mass
+
+    @property
+    def static_tyre_load(self) -> float:
+        """The tyre's load at the reference equilibrium [N] (what ``tyre_load_rms_rel`` is relative to)."""
+        return float(self.reference.x[self.state_index("tyre_ext")]) * -self.params.tyre_stiffness
+
+    @property
+    def travel_to_stop(self) -> float:
+        """Distance from the reference equilibrium to the nearer travel stop [m]."""
+        p = self.params
+        offset = self.reference.x[self.state_index("spring_ext")] - p.cylinder_reference_extension
+        return float(0.5 * p.stroke - abs(offset))
 
     def faulted(self, fault) -> "Plant":
         """The same plant with a plant fault (:class:`hasctl.faults.Fault`) active, for all time; it

@@ -36,6 +36,7 @@ from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.designs import passive
 from ..synthesis.design import ConstraintUse, Design, LoopShapes, ParetoSweep, RobustnessCheck, picklable
+from ..synthesis.scheduled import ScheduledGain
 from ..synthesis.supervisor import SUPPLY_THRESHOLD
 from . import plots, tables
 from ..files import write_atomic
@@ -87,9 +88,10 @@ def _row(design: Design, evs: dict, grid=None, bound=None) -> dict:
            "grid": None, "efficiency": None}
     if grid is not None:
         (ct, t), (cf, f) = grid.worst("susp_travel_rms"), grid.worst("tyre_load_rms_rel")
+        table = grid.table()
+        ok = sum(x["meets"] for x in table)
         row["grid"] = {"comfort": grid.comfort, "travel": t, "travel_cell": ct, "tyre": f, "tyre_cell": cf,
-                       "ok": sum(x["meets"] for x in grid.table()), "cells": len(grid.cells), "passed": grid.passed,
-                       "table": grid.table()}
+                       "ok": ok, "cells": len(table), "passed": ok == len(table), "table": table}
     if bound is not None:
         row["efficiency"] = bound
     return row
@@ -177,8 +179,7 @@ def _bode_caption(design: Design) -> str:
     if getattr(design.controller, "wants_road", False):
         text += (": the design's linear law without its preview feed-forward (the controller also reads the road "
                  "ahead; that part of its action is not in these curves, only in the time responses below)")
-    inner = getattr(design.controller, "inner", design.controller)
-    if hasattr(inner, "D_smooth"):
+    if isinstance(getattr(design.controller, "inner", design.controller), ScheduledGain):
         text += (": the smooth-road gain of the schedule (on rough roads the gain moves to the class C LQR's "
                  "with the measured RMS travel; the time responses below show the scheduled law)")
     return text

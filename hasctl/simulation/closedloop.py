@@ -846,10 +846,9 @@ class _Recorder:
         self.k_fault, self.plant2 = switch
         self.k_safe = None                  # the sample the fail-safe valve switched at (the engines set it)
         p = plant.params
-        self.static_tyre = float(plant.reference.x[plant.state_index("tyre_ext")]) * -p.tyre_stiffness
+        self.static_tyre = plant.static_tyre_load
         if travel_limit is None:    # distance from the equilibrium to the nearer travel stop
-            offset = plant.reference.x[plant.state_index("spring_ext")] - p.cylinder_reference_extension
-            travel_limit = 0.5 * p.stroke - abs(offset)
+            travel_limit = plant.travel_to_stop
         self.limit = travel_limit
         valve = commands[:1] == ("valve_command",)
         self.acc = MetricsAccumulator(dt=road.dt, static_tyre_load=self.static_tyre, travel_limit=travel_limit,

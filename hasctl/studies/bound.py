@@ -59,6 +59,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -70,10 +71,12 @@ __all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackContro
            "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA"]
 
 #: the physical-limit study the report reads (``tools/bound_study.py`` writes it)
-BOUND_DATA = __import__("pathlib").Path(__file__).resolve().parents[1] / "data" / "bounds.json"
+BOUND_DATA = Path(__file__).resolve().parents[1] / "data" / "bounds.json"
 
 #: the default limits: RMS travel and tyre load against the passive car on the same road
 ACCEPTANCE = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
+#: ipopt's statuses of a solved NLP
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: how far the replay's ratios may be from the NLP's before the bound warns (the physical-limit study's 1 %)
 REPLAY_TOLERANCE = 0.01
 #: the ratios a bound reports (against the passive car on the same road)
@@ -180,8 +183,28 @@ def _radau(degree: int):
     return C, tau
 
 
-def _signal_rows(plant, names):
-    return [plant.output_names.index(n) for n in names]
+def _layout(plant, N: int, nz: int, sums: int) -> dict:
+    """The decision vector both transcriptions share, stage-wise: for each sample the state, the command,
+    ``nz`` transcription variables and ``sums`` running sums; then the final state and sums.  With the
+    sampled outputs (body_acc, susp_travel, tyre_force_dyn) at the samples 0..N (``"Y_all"``; the last
+    with the last command held, as a simulation's metrics count it: an NLP that left it out would park
+    the excess travel there) and at 0..N-1 (``"Y"``), functions of ``w`` and the road velocities ``v``
+    (N + 1 values)."""
+    n, nu = len(plant.state_names), len(plant.input_names) - 1
+    x, u, vr = ca.SX.sym("x", n), ca.SX.sym("u", nu), ca.SX.sym("v")
+    yx = plant.output(ca.DM(plant.state_scale) * x, ca.vertcat(u, vr))
+    rows = [plant.output_names.index(k) for k in ("body_acc", "susp_travel", "tyre_force_dyn")]
+    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
+    stage = n + nu + nz + sums
+    W = ca.MX.sym("w", stage * N + n + sums)
+    V = ca.MX.sym("v", 1, N + 1)
+    S = ca.reshape(W[:stage * N], stage, N)
+    X, U = S[:n, :], S[n:n + nu, :]
+    XN = W[stage * N:stage * N + n]
+    Y = outputs.map(N)(X, U, V[:, :N])
+    return {"w": W, "v": V, "Y": Y, "Y_all": ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N])), "stage": stage,
+            "n": n, "nu": nu, "X": X, "U": U, "XN": XN, "Z": S[n + nu:n + nu + nz, :], "S": S[n + nu + nz:, :],
+            "SN": W[stage * N + n:], "nz": nz}
 
 
 def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: int = 0) -> dict:
@@ -196,6 +219,8 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: in
     in)."""
     n, nu = len(plant.state_names), len(plant.input_names) - 1
     scale = ca.DM(plant.state_scale)
+    tr = _layout(plant, N, n * degree * sub, sums)
+    X, U, V, XN = tr["X"], tr["U"], tr["v"], tr["XN"]
     C, _ = _radau(degree)
     h = dt / sub
     x, zc, u, vr = ca.SX.sym("x", n), ca.SX.sym("z", n, degree * sub), ca.SX.sym("u", nu), ca.SX.sym("v")
@@ -208,27 +233,11 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: in
             res.append(h * f(pts[r]) - dz)
         start = pts[-1]
     interval = ca.Function("interval", [x, zc, u, vr], [ca.vertcat(*res), start])
-    rows = _signal_rows(plant, ("body_acc", "susp_travel", "tyre_force_dyn"))
-    yx = plant.output(scale * x, ca.vertcat(u, vr))
-    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
-    nz = n * degree * sub
-    stage = n + nu + nz + sums
-    W = ca.MX.sym("w", stage * N + n + sums)
-    V = ca.MX.sym("v", 1, N + 1)
-    S = ca.reshape(W[:stage * N], stage, N)
-    X, U, Z = S[:n, :], S[n:n + nu, :], S[n + nu:n + nu + nz, :]
-    XN = W[stage * N:stage * N + n]
     # each sample's collocation states are vec(n x degree sub) in its stage: reshaped, sample k's block is
     # the columns k*degree*sub .. , the layout the mapped interval function reads
-    resid, ends = interval.map(N)(X, ca.reshape(Z, n, degree * sub * N), U, V[:, :N])
-    nxt = ca.horzcat(X[:, 1:], XN)
-    g_eq = ca.vertcat(ca.vec(resid), ca.vec(ends - nxt))
-    Y = outputs.map(N)(X, U, V[:, :N])
-    # the outputs at the last sample too (the last command held): a simulation's metrics count it, and
-    # an NLP that left it out would park the excess travel there
-    Y_all = ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N]))
-    return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "Y_all": Y_all, "stage": stage, "n": n, "nu": nu, "X": X,
-            "U": U, "XN": XN, "S": S[n + nu + nz:, :], "SN": W[stage * N + n:], "nz": nz}
+    resid, ends = interval.map(N)(X, ca.reshape(tr["Z"], n, degree * sub * N), U, V[:, :N])
+    tr["g_eq"] = ca.vertcat(ca.vec(resid), ca.vec(ends - ca.horzcat(X[:, 1:], XN)))
+    return tr
 
 
 def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, threads: int = 1) -> dict:
@@ -240,25 +249,12 @@ def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, thre
     where the time goes, are mapped over the samples on ``threads`` threads."""
     from ..simulation.integrators import rosenbrock_step
 
-    n, nu = len(plant.state_names), len(plant.input_names) - 1
-    scale = ca.DM(plant.state_scale)
     phi = rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps)
-    x, u, vr = ca.SX.sym("x", n), ca.SX.sym("u", nu), ca.SX.sym("v")
-    rows = _signal_rows(plant, ("body_acc", "susp_travel", "tyre_force_dyn"))
-    yx = plant.output(scale * x, ca.vertcat(u, vr))
-    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
-    stage = n + nu + sums
-    W = ca.MX.sym("w", stage * N + n + sums)
-    V = ca.MX.sym("v", 1, N + 1)
-    S = ca.reshape(W[:stage * N], stage, N)
-    X, U = S[:n, :], S[n:n + nu, :]
-    XN = W[stage * N:stage * N + n]
+    tr = _layout(plant, N, 0, sums)
+    X, U, V = tr["X"], tr["U"], tr["v"]
     ends = (phi.map(N, "thread", threads) if threads > 1 else phi.map(N))(X, ca.vertcat(U, V[:, :N]))
-    g_eq = ca.vec(ends - ca.horzcat(X[:, 1:], XN))
-    Y = outputs.map(N)(X, U, V[:, :N])
-    Y_all = ca.horzcat(Y, outputs(XN, U[:, -1], V[:, N]))
-    return {"w": W, "v": V, "g_eq": g_eq, "Y": Y, "Y_all": Y_all, "stage": stage, "n": n, "nu": nu, "X": X,
-            "U": U, "XN": XN, "S": S[n + nu:, :], "SN": W[stage * N + n:], "nz": 0}
+    tr["g_eq"] = ca.vec(ends - ca.horzcat(X[:, 1:], tr["XN"]))
+    return tr
 
 
 @dataclass
@@ -285,7 +281,7 @@ class Bound:
 
     @property
     def success(self) -> bool:
-        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        return self.status in SOLVED
 
     def to_json(self) -> dict:
         """The contract's JSON: ``ratios``, ``replay_ratios`` and ``metrics`` beside the solver's account."""
@@ -307,6 +303,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     from ..errors import ArgumentError
     from ..model.hydraulic import HydraulicSuspension
     from ..simulation.closedloop import simulate
+    from ..simulation.metrics import time_metrics
     from .evaluate import passive_run, ratios
 
     if not isinstance(params, Parameters):
@@ -338,7 +335,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     scale = np.asarray(plant.state_scale, float)
     Y = tr["Y_all"]
     acc, travel, tyre = Y[0, :], Y[1, :], Y[2, :]
-    static = float(plant.reference.x[plant.state_index("tyre_ext")]) * -params.tyre_stiffness
+    static = plant.static_tyre_load
     a0 = pas.metrics["body_acc_rms"]
     t_lim = (limits["susp_travel_rms"] * pas.metrics["susp_travel_rms"]) ** 2 * (N + 1)
     f_lim = (limits["tyre_load_rms_rel"] * pas.metrics["tyre_load_rms_rel"] * static) ** 2 * (N + 1)
@@ -360,8 +357,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     # simple bounds: the command; travel away from the stops and chamber pressures above vapour, at every
     # state variable (nodes and collocation points); the initial state fixed at the equilibrium
     x_ref = plant.reference.x
-    offset = x_ref[plant.state_index("spring_ext")] - params.cylinder_reference_extension
-    reach = 0.5 * params.stroke - abs(offset) - settings.stop_margin
+    reach = plant.travel_to_stop - settings.stop_margin
     lo_x, hi_x = np.full(n, -np.inf), np.full(n, np.inf)
     i_s = plant.state_index("spring_ext")
     lo_x[i_s], hi_x[i_s] = (x_ref[i_s] - reach) / scale[i_s], (x_ref[i_s] + reach) / scale[i_s]
@@ -394,12 +390,9 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     X = np.vstack([S[:, :n], w[stage * N:stage * N + n][None, :]]) * scale
     # the NLP's own metrics, from its states at the samples 0..N (as a simulation's metrics count them)
     ys = np.asarray(ca.Function("y", [tr["w"], tr["v"]], [Y])(w, road.velocity[:N + 1][None, :]))
-    metrics = {"body_acc_rms": float(np.sqrt(np.mean(ys[0] ** 2))),
-               "susp_travel_rms": float(np.sqrt(np.mean(ys[1] ** 2))),
-               "tyre_load_rms_rel": float(np.sqrt(np.mean(ys[2] ** 2)) / static),
-               "objective": float(sol["f"])}
-    from ..simulation.metrics import wk_filter
-    metrics["body_acc_wk_rms"] = float(np.sqrt(np.mean(wk_filter(ys[0], dt) ** 2)))
+    every = time_metrics(t=road.t, signals=dict(zip(("body_acc", "susp_travel", "tyre_force_dyn"), ys)),
+                         static_tyre_load=static, travel_limit=plant.travel_to_stop)
+    metrics = {**{k: every[k] for k in RATIO_KEYS}, "objective": float(sol["f"])}
     nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
     rep, rep_ratios, warns = None, {}, []
     if replay:
@@ -411,7 +404,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
             warns.append(f"the replay through the reference simulation differs from the NLP by {gap[worst]:.1%} on "
                          f"{worst}: the transcription does not resolve this road (shorter than about 0.5 s with "
                          f"shooting; try --transcription collocation)")
-    if stats.get("return_status") not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+    if stats.get("return_status") not in SOLVED:
         warns.append(f"ipopt did not converge ({stats.get('return_status')}): the replayed command history is "
                      f"achievable, not proven optimal")
     return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,

@@ -28,6 +28,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -76,10 +77,16 @@ class RoadGrid:
         if not (math.isfinite(self.duration) and 1.0 <= self.duration <= 600.0):
             raise ValueError(f"RoadGrid.duration {self.duration!r} s must be in [1, 600]")
 
+    def _iso(self) -> list[tuple[str, str, float]]:
+        return [(f"{c}-{v:g}", c, v) for c in self.classes for v in self.speeds_kmh]
+
+    def iso_labels(self) -> list[str]:
+        """The ISO cells' labels, ``"C-60"``, in the order of :meth:`cells` (no road is drawn)."""
+        return [label for label, _, _ in self._iso()]
+
     def cells(self) -> list[Cell]:
-        out = []
-        for i, (c, v) in enumerate((c, v) for c in self.classes for v in self.speeds_kmh):
-            out.append(Cell(f"{c}-{v:g}", iso8608(c, speed=v / 3.6, duration=self.duration, seed=self.seed + i)))
+        out = [Cell(label, iso8608(c, speed=v / 3.6, duration=self.duration, seed=self.seed + i))
+               for i, (label, c, v) in enumerate(self._iso())]
         if self.bump:
             out.append(Cell("bump", bump(0.05, speed=60 / 3.6, duration=2.0), iso=False))
         return out
@@ -104,7 +111,7 @@ class GridEvaluation:
 
     @property
     def iso_labels(self) -> list[str]:
-        return [c.label for c in self.grid.cells() if c.iso]
+        return self.grid.iso_labels()
 
     @property
     def comfort(self) -> float:
@@ -141,35 +148,29 @@ class GridEvaluation:
     def table(self) -> list[dict]:
         """One row per cell: label, the body acc, weighted body acc, travel and tyre-load ratios, the peak
         body-acceleration ratio, and whether the cell meets the limits."""
-        rows = []
+        rows, failures = [], self.failures
         for label in self.cells:
             r = self.cells[label].ratios
             rows.append({"cell": label, **{k: float(r.get(k, math.nan)) for k in
                                            ("body_acc_rms", "body_acc_wk_rms", "susp_travel_rms",
                                             "tyre_load_rms_rel", "body_acc_peak")},
-                         "meets": not any(f.startswith(label + ":") for f in self.failures)})
+                         "meets": not any(f.startswith(label + ":") for f in failures)})
         return rows
 
     def summary(self) -> dict:
         """Plain values (JSON-ready)."""
+        failures = self.failures
         return {"design": self.design.name, "params": self.design.params.name, "comfort": self.comfort,
-                "comfort_wk": self.comfort_wk, "passed": self.passed, "failures": self.failures,
+                "comfort_wk": self.comfort_wk, "passed": not failures, "failures": failures,
                 "limits": dict(self.limits), "cells": self.table(),
                 "grid": {"classes": list(self.grid.classes), "speeds_kmh": list(self.grid.speeds_kmh),
                          "duration": self.grid.duration, "seed": self.grid.seed, "bump": self.grid.bump}}
 
 
-_PASSIVE: dict = {}
-
-
+@functools.lru_cache(maxsize=16)
 def _passive_runs(params: Parameters, grid: RoadGrid) -> dict:
     """The passive car on every cell, made once per car and grid in a process."""
-    key = (params, grid)
-    if key not in _PASSIVE:
-        if len(_PASSIVE) > 16:
-            _PASSIVE.clear()
-        _PASSIVE[key] = {c.label: passive_run(params, c.road) for c in grid.cells()}
-    return _PASSIVE[key]
+    return {c.label: passive_run(params, c.road) for c in grid.cells()}
 
 
 def evaluate_grid(design: Design, grid: RoadGrid | None = None, *, params: Parameters | None = None,

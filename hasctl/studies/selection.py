@@ -57,8 +57,10 @@ def nonlinear_ratios(plant, controller, passive, road) -> dict:
             "spool_saturation_fraction": ev.metrics["spool_saturation_fraction"]}
 
 
-def _violation(r: dict, peak_limit: float | None = None) -> float:
-    v = [r["susp_travel"] / LIMITS["susp_travel"], r["tyre_force_dyn"] / LIMITS["tyre_force_dyn"], 1.0]
+def _violation(r: dict, peak_limit: float | None = None, margin: float = 1.0) -> float:
+    """How far ``r`` is beyond the limits (``margin`` x them; 1 more for a travel stop), 0 within."""
+    v = [r["susp_travel"] / (margin * LIMITS["susp_travel"]), r["tyre_force_dyn"] / (margin * LIMITS["tyre_force_dyn"]),
+         2.0 if r.get("travel_stop") else 1.0]
     if peak_limit is not None:
         v.append(r["body_acc_peak"] / peak_limit)
     return max(v) - 1.0
@@ -100,12 +102,9 @@ def select(candidates: list[dict], build: Callable, plant, passive, *, screen: i
 
 def _grid_ratios(g) -> dict:
     """A candidate's grid verdict in the form :func:`select` records: the comfort and the worst cells."""
-    iso = g.iso_labels
-    worst_t = max(iso + ["bump"] if "bump" in g.cells else iso, key=lambda k: g.ratio(k, "susp_travel_rms"))
-    worst_f = max(g.cells, key=lambda k: g.ratio(k, "tyre_load_rms_rel"))
+    (worst_t, t), (worst_f, f) = g.worst("susp_travel_rms"), g.worst("tyre_load_rms_rel")
     out = {"body_acc": g.comfort, "body_acc_wk": g.comfort_wk,
-           "susp_travel": g.ratio(worst_t, "susp_travel_rms"), "susp_travel_cell": worst_t,
-           "tyre_force_dyn": g.ratio(worst_f, "tyre_load_rms_rel"), "tyre_force_dyn_cell": worst_f,
+           "susp_travel": t, "susp_travel_cell": worst_t, "tyre_force_dyn": f, "tyre_force_dyn_cell": worst_f,
            "travel_stop": any("travel stop" in f for f in g.failures),
            "cells": {r["cell"]: {k: r[k] for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")}
                      for r in g.table()}}
@@ -132,18 +131,11 @@ def select_on_grid(candidates: list[dict], build: Callable, plant, *, grid, scre
     if not tried:
         raise ValueError("no candidate design within the relaxed linear limits")
 
-    def violation(r):
-        v = [r["susp_travel"] / (margin * LIMITS["susp_travel"]), r["tyre_force_dyn"] / (margin * LIMITS["tyre_force_dyn"]),
-             1.0 + (1.0 if r["travel_stop"] else 0.0)]
-        if peak_limit is not None:
-            v.append(r["body_acc_peak"] / peak_limit)
-        return max(v) - 1.0
-
-    feasible = [c for c in tried if violation(c["nonlinear"]) <= 0.0]
+    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit, margin) <= 0.0]
     if feasible:
         best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
     else:
-        best = min(tried, key=lambda c: (violation(c["nonlinear"]), c["nonlinear"]["body_acc"]))
+        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit, margin), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried), selection="grid", margin=margin,
                 grid={"classes": list(grid.classes), "speeds_kmh": list(grid.speeds_kmh), "duration": grid.duration,
                       "seed": grid.seed, "bump": grid.bump})
