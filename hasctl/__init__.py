@@ -15,7 +15,7 @@ Examples
 (12, 2)
 >>> lqr = hasctl.registry.design("lqr", params)
 >>> ev = hasctl.evaluate(lqr, hasctl.roads.bump(0.05, speed=60 / 3.6, duration=1.0))
->>> ev.ratios["body_acc_peak"] < 1.0
+>>> ev.ratios["body_acc_rms"] < 1.0 and ev.ratios["tyre_load_rms_rel"] < 1.2
 True
 """
 

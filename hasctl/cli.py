@@ -287,7 +287,8 @@ def _cmd_bound(args) -> int:
     params = named(args.params)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
-        settings = BoundSettings(max_iter=args.max_iter, slew=args.slew, transcription=args.transcription)
+        settings = BoundSettings(max_iter=args.max_iter, slew=args.slew, transcription=args.transcription,
+                                 window=args.window, commit=args.commit)
     except ValueError as exc:
         raise UsageError(f"hasctl bound: {exc}") from None
     b = bound(params, road, settings=settings)
@@ -299,7 +300,9 @@ def _cmd_bound(args) -> int:
     print(f"physical limit of the {params.name} hardware on {road.name} at {args.speed_kmh:g} km/h, "
           f"{args.duration:g} s, seed {args.seed} (the whole road known; travel <= "
           f"{b.limits['susp_travel_rms']:g} and tyre load <= {b.limits['tyre_load_rms_rel']:g} x passive)")
-    print(f"  ipopt: {b.status} after {b.iterations} iterations, {b.solve_s:.1f} s")
+    win = (f" in {b.info['windows']} windows of {b.info['window']:g} s committing {b.info['commit']:g} s"
+           if "windows" in b.info else "")
+    print(f"  ipopt: {b.status} after {b.iterations} iterations{win}, {b.solve_s:.1f} s")
     print(f"  {'ratio to passive':28s} {'NLP':>10s} {'replay':>10s}")
     for k in RATIO_KEYS:
         print(f"  {k:28s} {b.ratios[k]:10.4f} {b.replay_ratios[k]:10.4f}")
@@ -627,8 +630,8 @@ def _build_parser() -> argparse.ArgumentParser:
             "The physical limit of the hardware: the least RMS body acceleration any valve command history "
             "achieves on the full nonlinear plant over the road, known in advance, within RMS travel <= 1.0 and "
             "tyre load <= 1.2 x the passive car's, the valve stroke and slew, no travel stop and no cavitation "
-            "(a collocation NLP solved by ipopt), and its command history replayed through the reference "
-            "simulation.  --json: ratios (the NLP's) and replay_ratios against passive, beside metrics.  A "
+            "(a multiple-shooting NLP solved by ipopt, whole or in windows), and its command history replayed "
+            "through the reference simulation.  --json: ratios (the NLP's) and replay_ratios against passive, beside metrics.  A "
             "second of road takes minutes.")
     add_params(p)
     p.add_argument("--road", default="iso8608:C", help=f"road spec: {ROAD_HELP} (default iso8608:C)")
@@ -641,6 +644,11 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="largest change of the valve command per 1 ms sample (default 0.2 of the stroke)")
     p.add_argument("--transcription", choices=("shooting", "collocation"), default="shooting",
                    help="multiple shooting on the simulator's step (default) or Radau collocation")
+    p.add_argument("--window", type=_positive_float, default=None, metavar="W",
+                   help="solve in overlapping windows of W s (each knowing its W s of road; the budgets held on "
+                        "the RMS so far at each window's end), for roads too long for one NLP (default: one NLP)")
+    p.add_argument("--commit", type=_positive_float, default=None, metavar="C",
+                   help="seconds each window keeps before the next starts (default W/2)")
     add_json(p)
     p.set_defaults(func=_cmd_bound)
 

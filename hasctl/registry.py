@@ -38,7 +38,7 @@ from .synthesis import designs as syn
 from .synthesis.design import Design, ParetoSweep
 
 __all__ = ["design", "names", "get", "register", "Entry", "CATALOGUE", "choices", "has_weights", "resolve", "load",
-           "load_script", "is_script", "WeightsMissing"]
+           "load_script", "is_script", "WeightsMissing", "with_weights"]
 
 DATA = Path(__file__).with_name("data") / "designs.json"
 
@@ -86,9 +86,11 @@ def has_weights(name: str, params: Parameters) -> bool:
     return True
 
 
-#: the chosen weights: key -> (the tool that chose them, what to call with weights of one's own); "lqr" and
-#: "skyhook" are keys of hasctl/data/designs.json's sets, "hinf" is hasctl/data/hinf_ls.json
-_SOURCES = {"lqr": ("tools/lqr_pareto.py", "hasctl.synthesis.lqr(params, limits={...}) and weights of your own"),
+#: the chosen weights: key -> (the tool that chose them, what to call with weights of one's own); "hinf" is
+#: hasctl/data/hinf_ls.json, the others are keys of hasctl/data/designs.json's sets (each LQ-family design has
+#: Bryson weights of its own, chosen on the acceptance grid with its own closed loop)
+_SOURCES = {**{k: ("tools/lqr_pareto.py", f"hasctl.synthesis.{fn}(params, limits={{...}}) and weights of your own")
+               for k, fn in (("lqr", "lqr"), ("lqg", "lqg"), ("mpc", "mpc"), ("mpc-preview", "mpc"), ("nmpc", "nmpc"))},
             "skyhook": ("tools/lqr_pareto.py", "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)"),
             "lqr-scheduled": ("tools/lqr_pareto.py",
                               ("hasctl.synthesis.scheduled_lqr(params, smooth={...}, rough={...}, travel_lo=..., "
@@ -198,18 +200,54 @@ def _skyhook(params, dt):
                        summary=CATALOGUE["skyhook"].summary)
 
 
-@register("lqr", summary="full-state discrete LQR on the residualised hydraulic model, Bryson weights chosen "
-                         "by a Pareto sweep checked on the nonlinear plant", weights="lqr")
-def _lqr(params, dt):
-    w = _lqr_weights(params, "lqr")
+#: the LQ-family designs: name -> build(params, dt, weights, data) with weights {"limits", "command_limit"}
+_LQ_FAMILY: dict[str, Callable] = {}
+
+
+def _lq_entry(name: str, *, summary: str):
+    """Register an LQ-family design: its catalogue factory reads its own chosen weights."""
+    def deco(build):
+        _LQ_FAMILY[name] = build
+        register(name, summary=summary, weights=name)(
+            lambda params, dt: build(params, dt, _lqr_weights(params, name), _pareto(params, name)))
+        return build
+    return deco
+
+
+def _pareto(params, name) -> tuple:
+    """The linear Pareto sweep the design's weights were screened from, with its choice marked."""
     c = choices()["sets"][params.name]
-    pareto = ParetoSweep(points=tuple(c["lqr_sweep"]), chosen=c["lqr"],
-                         title=f"{len(c['lqr_sweep'])} Bryson designs, ISO 8608 C, 60 km/h")
-    return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=(pareto,))
+    return (ParetoSweep(points=tuple(c["lqr_sweep"]), chosen=c[name],
+                        title=f"{len(c['lqr_sweep'])} Bryson designs, ISO 8608 C, 60 km/h"),)
 
 
-@register("lqr-scheduled", summary="two LQRs blended on the measured RMS suspension travel: the best fixed LQR "
-                                   "on the acceptance grid on smooth roads, the class C LQR on rough ones",
+def with_weights(name: str, params: Parameters, *, limits: dict, command_limit: float = 1.0,
+                 dt: float = 1e-3) -> Design:
+    """The LQ-family catalogue design ``name`` built with Bryson weights of one's own (what
+    ``tools/lqr_pareto.py`` screens on the acceptance grid for each of them).
+
+    >>> from hasctl.parameters import upgraded
+    >>> d = with_weights("lqg", upgraded(), limits={"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 1e3})
+    >>> d.name, d.details["limits"]["susp_travel"]
+    ('lqg', 0.01)
+    """
+    if name not in _LQ_FAMILY:
+        raise ValueError(f"with_weights: {name!r} is not an LQ-family design; those are {', '.join(_LQ_FAMILY)}")
+    if not isinstance(params, Parameters):
+        raise ValueError(f"params must be hasctl.Parameters, not {type(params).__name__}")
+    return _LQ_FAMILY[name](params, dt, {"limits": limits, "command_limit": command_limit}, ())
+
+
+_SELECTED = "Bryson weights chosen on the acceptance grid with this design's own closed loop"
+
+
+@_lq_entry("lqr", summary=f"full-state discrete LQR on the residualised hydraulic model; {_SELECTED}")
+def _lqr(params, dt, w, data):
+    return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=data)
+
+
+@register("lqr-scheduled", summary="two LQRs blended on the measured RMS suspension travel: the catalogue's LQR "
+                                   "(chosen on the acceptance grid) on smooth roads, the class C LQR on rough ones",
           weights="lqr-scheduled")
 def _lqr_scheduled(params, dt):
     c = _weights(params, "lqr-scheduled")
@@ -218,10 +256,10 @@ def _lqr_scheduled(params, dt):
                              summary=CATALOGUE["lqr-scheduled"].summary)
 
 
-@register("lqg", summary="the LQR with a Kalman filter on accelerometer, travel, two pressures and spool position",
-          weights="lqr")
-def _lqg(params, dt):
-    return syn.lqg(params, dt=dt, **_lqr_weights(params, "lqg"), name="lqg", summary=CATALOGUE["lqg"].summary)
+@_lq_entry("lqg", summary="an LQR with a Kalman filter on accelerometer, travel, two pressures and spool position; "
+                          + _SELECTED)
+def _lqg(params, dt, w, data):
+    return syn.lqg(params, dt=dt, **w, name="lqg", summary=CATALOGUE["lqg"].summary)
 
 
 def _ideal_weights(params, dt) -> dict:
@@ -259,25 +297,24 @@ def _hinf_ls(params, dt):
                        summary=CATALOGUE["hinf-ls"].summary)
 
 
-@register("nmpc", summary="nonlinear MPC (2 ms, horizon 20) on a reduced model that keeps the orifice law; the LQR's "
-                          "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move",
-          weights="lqr")
-def _nmpc(params, dt):
-    return syn.nmpc(params, dt=dt, **_lqr_weights(params, "nmpc"), name="nmpc", summary=CATALOGUE["nmpc"].summary)
+@_lq_entry("nmpc", summary="nonlinear MPC (2 ms, horizon 20) on a reduced model that keeps the orifice law; an LQ "
+                           "cost and a DARE terminal cost; one real-time iteration (Gauss-Newton SQP step) per move; "
+                           + _SELECTED)
+def _nmpc(params, dt, w, data):
+    return syn.nmpc(params, dt=dt, **w, name="nmpc", summary=CATALOGUE["nmpc"].summary)
 
 
-@register("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with the LQR's cost, a DARE terminal cost, the "
-                         "valve stroke hard and travel, tyre contact and pressures soft; no road preview", weights="lqr")
-def _mpc(params, dt):
-    return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc"), name="mpc", summary=CATALOGUE["mpc"].summary)
+@_lq_entry("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with an LQ cost, a DARE terminal cost, the valve "
+                          "stroke hard and travel, tyre contact and pressures soft; no road preview; " + _SELECTED)
+def _mpc(params, dt, w, data):
+    return syn.mpc(params, dt=dt, **w, name="mpc", summary=CATALOGUE["mpc"].summary)
 
 
-@register("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), moving "
-                                 "every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in the "
-                                 "terminal cost (LQ preview)", weights="lqr")
-def _mpc_preview(params, dt):
-    return syn.mpc(params, dt=dt, **_lqr_weights(params, "mpc-preview"), preview=0.5, name="mpc-preview",
-                   summary=CATALOGUE["mpc-preview"].summary)
+@_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
+                                  "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
+                                  "the terminal cost (LQ preview); " + _SELECTED)
+def _mpc_preview(params, dt, w, data):
+    return syn.mpc(params, dt=dt, **w, preview=0.5, name="mpc-preview", summary=CATALOGUE["mpc-preview"].summary)
 
 
 # --- designs from a user's script -----------------------------------------------------------------

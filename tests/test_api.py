@@ -101,7 +101,9 @@ def test_custom_controller_runs_through_evaluate(gh, road):
 
 
 def test_acceptance_checks_an_evaluation(params, gh, road):
-    v = hasctl.ACCEPTANCE["iso-comfort"].check(hasctl.evaluate(hasctl.registry.design("lqr", params), road))
+    c = hasctl.registry.choices()["sets"][params.name]["lqr-class-c"]          # the LQR tuned on class C alone
+    tuned = hasctl.registry.with_weights("lqr", params, limits=c["limits"], command_limit=c["command_limit"])
+    v = hasctl.ACCEPTANCE["iso-comfort"].check(hasctl.evaluate(tuned, road))
     assert isinstance(v, hasctl.Verdict) and v.passed and not v.failures
     bad = hasctl.ACCEPTANCE["iso-comfort"].check(hasctl.evaluate(gh, road))
     assert not bad.passed and any("body_acc_rms" in f for f in bad.failures)
@@ -133,7 +135,8 @@ def test_has_weights_answers_without_building(params):
     assert not hasctl.registry.has_weights("lqr-scheduled", hasctl.parameters.thesis())    # scheduled on upgraded sets only
     assert not hasctl.registry.has_weights("lqr", dataclasses.replace(params, sprung_mass=300.0))
     assert hasctl.registry.has_weights("passive", dataclasses.replace(params, name="x"))   # needs no weights
-    assert {e.weights for e in hasctl.registry.CATALOGUE.values()} == {None, "lqr", "lqr-scheduled", "skyhook", "hinf"}
+    assert {e.weights for e in hasctl.registry.CATALOGUE.values()} == {None, "lqr", "lqg", "mpc", "mpc-preview", "nmpc",
+                                                                     "lqr-scheduled", "skyhook", "hinf"}
 
 
 def test_export_refuses_a_non_lti_design_in_one_line(gh, mine, tmp_path):

@@ -87,39 +87,67 @@ def test_ideal_force_bound_beats_the_hydraulic_linear_design():
 
 
 def test_choices_are_consistent_with_their_sweeps():
+    """Every stored choice is a point of its sweep, screened from several candidates; the LQ family's are
+    chosen on the acceptance grid, each with its own closed loop, on the selection's road seeds."""
+    from hasctl.studies.grid import SELECTION_GRID
+
     data = registry.choices()
     assert data["generated_by"] == "tools/lqr_pareto.py"
     assert (Path(__file__).parents[1] / data["generated_by"]).exists()
+    drop = ("nonlinear", "feasible", "screened", "selection", "margin", "grid")
     for set_name, d in data["sets"].items():
-        for key, sweep_key in (("lqr", "lqr_sweep"), ("skyhook", "skyhook_sweep")):
+        keys = [(k, "lqr_sweep") for k in LQ_FAMILY] + [("skyhook", "skyhook_sweep")]
+        keys += [("lqr-class-c", "lqr_sweep")] if "lqr-class-c" in d else []
+        for key, sweep_key in keys:
             c = d[key]
-            strip = {k: v for k, v in c.items() if k not in ("nonlinear", "feasible", "screened")}
-            assert strip in d[sweep_key]
+            assert {k: v for k, v in c.items() if k not in drop} in d[sweep_key], (set_name, key)
             assert c["screened"] > 1
+            if key != "lqr-class-c":
+                assert c["selection"] == "grid" and c["grid"]["seed"] == SELECTION_GRID.seed, (set_name, key)
 
 
-def test_upgraded_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
-    """The ISO comfort acceptance, ISO 8608 class C at 60 km/h (60 s, seed 2, not the selection's seed 1)."""
+LQ_FAMILY = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc")
+
+
+def _class_c_lqr(params):
+    """The LQR chosen on ISO 8608 class C alone (the schedule's rough-road gain)."""
+    c = registry.choices()["sets"][params.name]["lqr-class-c"]
+    return registry.with_weights("lqr", params, limits=c["limits"], command_limit=c["command_limit"])
+
+
+def test_with_weights_builds_the_catalogue_design_from_other_weights():
+    w = registry.choices()["sets"]["upgraded"]["lqr"]
+    d = registry.with_weights("lqr", upgraded(), limits=w["limits"], command_limit=w["command_limit"])
+    cat = registry.design("lqr", upgraded())
+    assert np.array_equal(d.controller.D, cat.controller.D) and d.summary == cat.summary
+    with pytest.raises(ValueError, match="not an LQ-family design; those are lqr, lqg"):
+        registry.with_weights("skyhook", upgraded(), limits=w["limits"])
+
+
+def test_class_c_lqr_meets_the_iso_acceptance_on_the_nonlinear_plant():
+    """The ISO comfort acceptance, ISO 8608 class C at 60 km/h (60 s, seed 2, not the selection's seed 1),
+    for the LQR chosen on class C alone."""
     from hasctl.studies.evaluate import evaluate
 
-    r = evaluate(registry.design("lqr", upgraded()), "iso-c-60").ratios
+    r = evaluate(_class_c_lqr(upgraded()), "iso-c-60").ratios
     assert r["body_acc_rms"] <= 0.80 and r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2
 
 
-def test_large_accumulator_lqr_meets_the_iso_and_bump_acceptance():
-    """The ISO and bump acceptance in full on the second parameter set (16 L accumulator): the ISO limits (60 s, seed 2)
-    and Alleyne's 5 cm bump at <= 0.6 x passive without a travel stop; and the mechanism: over the bump
-    the 1 L accumulator lets the supply droop by more than 1 MPa, the 16 L one by less than 0.4 MPa."""
+def test_large_accumulator_class_c_lqr_meets_the_iso_and_bump_acceptance():
+    """The ISO and bump acceptance in full on the second parameter set (16 L accumulator), with its class C
+    LQR (chosen with the bump limit): the ISO limits (60 s, seed 2) and Alleyne's 5 cm bump at <= 0.6 x
+    passive without a travel stop; and the mechanism: over the bump the 1 L accumulator lets the supply
+    droop by more than 1 MPa under the same kind of LQR, the 16 L one by less than 0.4 MPa."""
     from hasctl.model.parameters import large_accumulator
     from hasctl.studies.evaluate import evaluate
 
-    big = registry.design("lqr", large_accumulator())
+    big = _class_c_lqr(large_accumulator())
     iso = evaluate(big, "iso-c-60").ratios
     assert iso["body_acc_rms"] <= 0.80 and iso["susp_travel_rms"] <= 1.0 and iso["tyre_load_rms_rel"] <= 1.2
     bump = evaluate(big, "bump5")
     assert bump.ratios["body_acc_peak"] <= 0.6
     assert not any("stop" in w for w in bump.warnings)
-    small = evaluate(registry.design("lqr", upgraded()), "bump5")
+    small = evaluate(_class_c_lqr(upgraded()), "bump5")
     assert small.ratios["body_acc_peak"] > 0.7
     droop = {k: r.result.output("p_supply")[0] - np.min(r.result.output("p_supply"))
              for k, r in (("1 L", small), ("16 L", bump))}

@@ -11,6 +11,7 @@ from hasctl.model.faults import Fault, parse_fault
 from hasctl.model.parameters import named
 from hasctl.model.roads import iso8608
 from hasctl.simulation.closedloop import simulate
+from hasctl.studies.evaluate import passive_run
 from hasctl.synthesis import designs
 
 ROAD = iso8608("C", speed=60 / 3.6, duration=5.0, seed=3)
@@ -144,7 +145,8 @@ def test_valve_closed_rides_a_stuck_spool_as_it_is():
 
 def test_sensor_dropout_freezes_the_named_measurement():
     """Without the supervisor the LQR drifts on a frozen body velocity; with it, the frozen value trips
-    it 20 ms on (FROZEN_TIME) and the car rides on its spring and damper."""
+    it 20 ms on (FROZEN_TIME) and the car rides on its spring and damper, with no more travel than the
+    passive car on the same road."""
     d = registry.design("lqr", named("upgraded"))
     bare = designs.lqr(d.params, limits=d.details["limits"], command_limit=d.details["command_limit"],
                        monitor=False)
@@ -158,7 +160,8 @@ def test_sensor_dropout_freezes_the_named_measurement():
     s = simulate(d.build_plant(), d.controller, ROAD, fault="sensor-dropout@1:v_body")
     assert s.info["trip_cause"] == "frozen measurement" and s.info["trip_signal"] == "v_body"
     assert s.info["tripped_at"] == pytest.approx(1.0 + 0.02)
-    assert s.metrics["susp_travel_rms"] < 1.1 * healthy.metrics["susp_travel_rms"]
+    passive = passive_run(d.params, ROAD)
+    assert s.metrics["susp_travel_rms"] < passive.metrics["susp_travel_rms"] < r.metrics["susp_travel_rms"]
     with pytest.raises(ValueError, match="not measured"):
         simulate(plant, ctrl, ROAD, fault="sensor-dropout@1:body_acc")
 

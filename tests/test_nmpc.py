@@ -19,7 +19,7 @@ from hasctl.synthesis.nonlinear_mpc import REDUCED_STATES, NMPCSettings, Nonline
 @pytest.fixture(scope="module")
 def setup():
     plant = HydraulicSuspension(upgraded())
-    c = registry.choices()["sets"]["upgraded"]["lqr"]
+    c = registry.choices()["sets"]["upgraded"]["nmpc"]          # the weights the catalogue's NMPC runs
     return plant, c
 
 

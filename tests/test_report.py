@@ -58,7 +58,8 @@ def test_hinf_ls_page_has_loop_shapes_and_robustness(report_dir):
     assert "sprung mass +30 %" in html and "bulk modulus / 2" in html
     # today's design: |Gs Ks| stays below 1, and the caption says what that means
     assert "never reaches 1" in html and "small correction to the inner LQR" in html
-    assert "controller order</td><td>9</td><td class=\"l u\">states" in html
+    order = registry.design("hinf-ls", upgraded()).details["order"]
+    assert f"controller order</td><td>{order}</td><td class=\"l u\">states" in html
 
 
 @pytest.mark.slow
@@ -208,7 +209,9 @@ def test_design_data_is_labelled_with_units_and_no_reprs():
     for r in data["rows"]:
         assert not any(c in r["value"] for c in "{}[]()") and "nan" not in r["value"].lower(), r
         assert r["value"] in ("yes", "no", "none") or r["value"] == tables.DASH or r["value"][0] in "-0123456789", r
-    assert by["controller order"] == {"label": "controller order", "value": "9", "unit": "states"}
+    assert by["controller order"] == {"label": "controller order", "value": str(d.details["order"]), "unit": "states"}
+    fc = by["crossover of the achieved loop Gs Ks above f_low (none: it stays below 1)"]
+    assert (fc["value"] == "none") == (d.details["crossover_hz"] is None) and fc["unit"] in ("Hz", ""), fc
     assert by["input margins: phase margin, hinf-ls"]["unit"] == "deg"
     assert by["setting f_low"]["unit"] == "Hz" and by["Bryson scale (largest acceptable value): susp_travel"]["unit"] == "m"
     assert "Gs" in data["not_shown"] and "loop" not in by

@@ -1,5 +1,5 @@
 """The physical limit of a parameter set's hardware over several roads: python tools/bound_study.py
-[--params SET] [--duration T] [--seeds 1,2,3] [--transcription shooting|collocation]
+[--params SET] [--duration T] [--seeds 1,2,3] [--transcription shooting|collocation] [--window W [--commit C]]
 
 For each seed, :func:`hasctl.studies.bound.bound` on ISO 8608 class C at 60 km/h (the whole road known,
 the acceptance limits, the designs' slew) and its replay through the reference simulation; writes
@@ -29,11 +29,13 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=1.0, help="road length [s] (default 1)")
     ap.add_argument("--seeds", default="1,2,3", help="road seeds (default 1,2,3)")
     ap.add_argument("--transcription", default="shooting", choices=("shooting", "collocation"))
+    ap.add_argument("--window", type=float, default=None, help="solve in windows of W s (default: one NLP)")
+    ap.add_argument("--commit", type=float, default=None, help="seconds each window keeps (default W/2)")
     ap.add_argument("--out", default=str(BOUND_DATA), help="the JSON to update (default hasctl/data/bounds.json)")
     a = ap.parse_args(argv)
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
     params = named(a.params)
-    settings = BoundSettings(transcription=a.transcription)
+    settings = BoundSettings(transcription=a.transcription, window=a.window, commit=a.commit)
     rows = []
     for seed in seeds:
         road = iso8608("C", speed=60 / 3.6, duration=a.duration, seed=seed)
@@ -46,6 +48,7 @@ def main(argv=None) -> int:
         j = b.to_json()
         rows.append({"road": {"road_class": "C", "speed_kmh": 60.0, "duration": a.duration, "seed": seed},
                      **{k: j[k] for k in ("ratios", "replay_ratios", "status", "iterations", "solve_s", "limits")},
+                     **({"windows": j["windows"], "window_statuses": j["window_statuses"]} if "windows" in j else {}),
                      "success": b.success})
     from pathlib import Path
 
@@ -55,7 +58,8 @@ def main(argv=None) -> int:
     data.update({"generated_by": "tools/bound_study.py", "date": datetime.date.today().isoformat(), "commit": commit})
     data.setdefault("sets", {})[a.params] = {
         "settings": {k: getattr(settings, k) for k in ("transcription", "substeps", "degree", "subintervals", "slew",
-                                                      "tol", "max_iter", "warm_start", "stop_margin")},
+                                                      "tol", "max_iter", "warm_start", "stop_margin", "window",
+                                                      "commit")},
         "bounds": rows}
     out.write_text(json.dumps(data, indent=1))
     print(f"wrote {out}")

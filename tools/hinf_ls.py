@@ -1,24 +1,41 @@
 """Choose the catalogue's hinf-ls weights: python tools/hinf_ls.py [--params SET] [--out FILE] [--candidates N]
 
-About 3 minutes for the 72 candidates (two cores, idle); writes ``hasctl/data/hinf_ls.json`` (``--out``
+About 15 minutes for the 72 candidates on one idle core; writes ``hasctl/data/hinf_ls.json`` (``--out``
 elsewhere; ``--candidates N`` screens only the first N, for a quick look: nothing is written unless a
 candidate is feasible).  ``--params`` is the named set to choose them for (default ``upgraded``); the file
 holds one choice, and the catalogue gives it to the set(s) listed under ``"sets"``.
 
 Grid over the inner LQR's Bryson limits (travel, tyre load) and the outer loop's weights on the
 accelerometer (gain k_acc, band-pass f_low..f_high) and the travel (k_travel); each candidate is a
-:func:`hasctl.synthesis.hinf_ls` design, screened on the nonlinear plant on a 30 s ISO 8608 class C
-road at 60 km/h, seed 11 (not the acceptance road, seed 2):
+:func:`hasctl.synthesis.hinf_ls` design, checked in order of cost:
 
-* feasible: eps >= 0.25; the ``ACCEPTANCE["hinf-ls"]`` ratios (body acc, dynamic travel, tyre load) with
-  a screening margin (:data:`MARGIN`: the screening road is not the acceptance road); and robust: on the
-  perturbed cars of :data:`hasctl.studies.robustness.ROBUSTNESS_CASES` (sprung mass +-30 %, bulk modulus
-  / 2) every one of those ratios, each to the equally perturbed passive car, within 9.5 % of its nominal
-  (the LQR's worst is 10.7 %: the dynamic travel of the 30 % lighter car);
-* chosen: the feasible candidate with the lowest peak body acceleration on Alleyne's 5 cm bump (the
-  dynamic outer loop's contribution; the ``bump`` criterion), ties to the lowest ISO body acc.
+1. robust margin: eps >= 0.25;
+2. whether the outer loop acts, recorded: the achieved loop ``Gs Ks`` crosses 1 (``crossover_hz``) within
+   the accelerometer weight's band widened by an octave each side, and within an octave of where the shaped
+   plant ``Gs`` crosses 1 (:func:`hasctl.synthesis.hinfls.outer_loop_acts`: the shaping puts the crossover,
+   ncfsyn keeps it); a loop whose gain stays below 1 is only a small correction to the inner LQR.  An acting
+   loop is preferred, not required: on this car none holds the limits (below);
+3. robust on the car: on each perturbed car of :data:`hasctl.studies.robustness.ROBUSTNESS_CASES` (sprung
+   mass +-30 %, bulk modulus / 2), with the nominal controller, on a 30 s ISO 8608 class C road at 60 km/h
+   (seed 11): finite, no travel stop, better comfort than the equally perturbed passive car, and dynamic
+   travel and tyre load within 0.98 x the limits against it.  The spread (how far a ratio moves from its
+   nominal) is recorded beside the catalogue ``lqr``'s on the same cars: an outer loop that acts tightens
+   the body acceleration and lets the travel ratio move more with the sprung mass (measured: 14-22 %
+   against the LQR's 13 %; every acting candidate of the grid), so a bound on the spread would leave only
+   loops that do nothing;
+4. every road: on the acceptance grid the LQ designs are chosen on (
+   :data:`hasctl.studies.grid.SELECTION_GRID`: ISO 8608 A-D at 30, 60, 100 km/h and the bump, road seeds 1..12), travel and tyre
+   load within 0.98 x the limits in every cell (:func:`hasctl.studies.selection.select_on_grid`'s rule).
 
-Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
+The feasible candidate with an acting outer loop and the lowest grid comfort (mean body-acceleration ratio
+over the ISO cells) is chosen, or, when no acting loop is feasible, the feasible one with the lowest grid
+comfort.  Why no acting loop is: the inner closed loop from the outer command to the body acceleration is
+flat (about 10 in scaled units) from 2 Hz to 20 Hz but for a zero at the wheel-hop frequency (9 Hz on this
+car: the invariant point, where no force between body and wheel changes the body's acceleration), so a
+loop with gain above 1 in the body band crosses over at 4-9 Hz, near that zero, and the sensitivity it
+must then give back (Bode's integral) lands between crossover and wheel hop: the body acceleration rises
+instead of falling and the tyre load with it (class C, 30 s: 1.0-1.4 x passive body acceleration, 1.3-2.1 x
+tyre load for the acting candidates with a 3 Hz roll-off).  Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
 """
 
 import argparse
@@ -32,27 +49,38 @@ from pathlib import Path
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
+import numpy as np  # noqa: E402
+
 import hasctl  # noqa: E402
-from hasctl import ACCEPTANCE, evaluate  # noqa: E402
+from hasctl import evaluate  # noqa: E402
 from hasctl.model.parameters import SETS, named  # noqa: E402
-from hasctl.studies.evaluate import passive_run, scenario_road  # noqa: E402
+from hasctl.studies.evaluate import passive_run  # noqa: E402
+from hasctl.studies.grid import GRID_LIMITS, SELECTION_GRID, evaluate_grid  # noqa: E402
 from hasctl.studies.robustness import ROBUSTNESS_CASES, perturbed  # noqa: E402
-from hasctl.synthesis.hinfls import HinfLSSettings  # noqa: E402
+from hasctl.studies.selection import _grid_ratios, _violation  # noqa: E402
+from hasctl.synthesis.hinfls import HinfLSSettings, outer_loop_acts  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "hinf_ls.json"
-GRID = {"susp_travel": (0.0178, 0.0316), "tyre_force_dyn": (1778.0, 3162.0),
-        "k_acc": (0.05, 0.1, 0.2), "band": ((0.5, 8.0), (2.0, 5.0)), "k_travel": (0.0, 3e-3, 1e-2)}
+GRID = {"susp_travel": (0.01, 0.0178, 0.0316), "tyre_force_dyn": (3162.0,),
+        "k_acc": (0.05, 0.1, 0.2, 0.5, 1.0), "band": ((2.0, 5.0), (1.0, 3.0)), "k_travel": (0.0, 1e-2)}
 F_TRAVEL = 0.3
 EPS_MIN = 0.25
-SPREAD_MAX = 0.095
-#: screening margin below each ACCEPTANCE["hinf-ls"] bound (absolute, in ratio to passive)
-MARGIN = {"body_acc_rms": 0.0, "susp_travel_dyn": 0.03, "tyre_load_rms_rel": 0.03}
+MARGIN = 0.98
 KEYS = ("body_acc_rms", "susp_travel_rms", "susp_travel_dyn", "tyre_load_rms_rel")
+ROBUST_KEYS = ("body_acc_rms", "susp_travel_dyn", "tyre_load_rms_rel")
 
 
-def screen_limits() -> dict:
-    """metric -> largest screened ratio: the hinf-ls criterion's bounds less :data:`MARGIN`."""
-    return {lim.metric: lim.bound - MARGIN[lim.metric] for lim in ACCEPTANCE["hinf-ls"].limits}
+def _robust(design, road, cars, passives) -> tuple[float, dict, bool]:
+    """On the perturbed cars: the largest relative move of a robustness ratio from its nominal, the nominal
+    ratios, and whether every car stays finite, off the stops, better than passive and within the
+    limits (module docstring)."""
+    evs = {case: evaluate(design, road, params=car, passive=passives[case]) for case, car in cars.items()}
+    nom = evs["nominal"].ratios
+    spread = max(abs(ev.ratios[k] / nom[k] - 1) for ev in evs.values() for k in ROBUST_KEYS)
+    ok = all(np.all(np.isfinite(ev.result.x)) and not any("stop" in w for w in ev.warnings)
+             and ev.ratios["body_acc_rms"] < 1.0 and ev.ratios["susp_travel_dyn"] <= MARGIN * GRID_LIMITS["susp_travel_rms"]
+             and ev.ratios["tyre_load_rms_rel"] <= MARGIN * GRID_LIMITS["tyre_load_rms_rel"] for ev in evs.values())
+    return spread, nom, ok
 
 
 def main(argv=None):
@@ -64,43 +92,61 @@ def main(argv=None):
     t0 = time.time()
     params = named(a.params)
     road = hasctl.roads.iso8608("C", speed=60 / 3.6, duration=30.0, seed=11)
-    bump = scenario_road("bump5")
     cars = {case: perturbed(params, mult) for case, mult in ROBUSTNESS_CASES.items()}
     passives = {case: passive_run(car, road) for case, car in cars.items()}
-    pas_bump = passive_run(params, bump)
-    limits = screen_limits()
+    lqr_spread = _robust(hasctl.registry.design("lqr", params), road, cars, passives)[0]
+    print(f"the catalogue lqr's spread on the perturbed cars: {100 * lqr_spread:.1f} %", flush=True)
     rows = []
     grid = list(itertools.product(*GRID.values()))[:a.candidates]
     for tl, fl, ka, (f1, f2), kt in grid:
         s = HinfLSSettings(inner_limits={"body_acc": 1.0, "susp_travel": tl, "tyre_force_dyn": fl}, k_acc=ka,
                            f_low=f1, f_high=f2, k_travel=kt, f_travel=F_TRAVEL)
+        row = {"settings": {"inner_limits": s.inner_limits, "k_acc": ka, "f_low": f1, "f_high": f2,
+                            "k_travel": kt, "f_travel": F_TRAVEL}, "feasible": False}
+        label = f"travel {tl} tyre {fl:6.0f} k_acc {ka:4.2f} band {f1}-{f2} Hz k_travel {kt:g}"
         try:
             d = hasctl.synthesis.hinf_ls(params, settings=s, robustness=False)
-            rob = {case: evaluate(d, road, params=car, passive=passives[case]).ratios for case, car in cars.items()}
-            peak = evaluate(d, bump, passive=pas_bump).ratios["body_acc_peak"]
+            det = d.details
+            row.update(eps=det["eps"], crossover_hz=det["crossover_hz"], shaped_crossover_hz=det["shaped_crossover_hz"],
+                       acts=outer_loop_acts(det, s))
+            why = "eps" if det["eps"] < EPS_MIN else None
+            if why is None:
+                row["robust_spread"], nom, robust = _robust(d, road, cars, passives)
+                row["class_c"] = {k: nom[k] for k in KEYS}
+                why = None if robust else "a perturbed car breaks the limits"
+            if why is None:
+                g = _grid_ratios(evaluate_grid(d, SELECTION_GRID))
+                row["grid"] = {k: v for k, v in g.items() if k != "cells"}
+                why = "grid limits" if _violation(g, None, MARGIN) > 0 else None
         except Exception as exc:     # a candidate that fails is recorded, not fatal
-            print(f"{tl} {fl} {ka} {f1} {f2} {kt}: failed: {type(exc).__name__}: {exc}")
+            print(f"{label}: failed: {type(exc).__name__}: {exc}", flush=True)
             continue
-        nom = {k: rob["nominal"][k] for k in KEYS}
-        spread = max(abs(v[k] / nom[k] - 1) for v in rob.values() for k in limits)
-        eps = d.details["eps"]
-        ok = eps >= EPS_MIN and all(nom[k] <= b for k, b in limits.items()) and spread <= SPREAD_MAX
-        rows.append({"settings": {"inner_limits": s.inner_limits, "k_acc": ka, "f_low": f1, "f_high": f2,
-                                  "k_travel": kt, "f_travel": F_TRAVEL},
-                     "eps": eps, "nominal": nom, "robust_spread": spread, "bump_peak": peak, "feasible": ok})
-        print(f"travel {tl} tyre {fl:6.0f} k_acc {ka:4.2f} band {f1}-{f2} Hz k_travel {kt:g}: eps {eps:.3f} acc "
-              f"{nom['body_acc_rms']:.3f} dyn travel {nom['susp_travel_dyn']:.3f} tyre {nom['tyre_load_rms_rel']:.3f} "
-              f"spread {100 * spread:4.1f} % bump {peak:.3f} {'FEASIBLE' if ok else ''}", flush=True)
+        row["feasible"], row["rejected"] = why is None, why
+        rows.append(row)
+        fc = row["crossover_hz"]
+        text = (f"{label}: eps {row['eps']:.3f} crossover {'none' if fc is None else f'{fc:.2f} Hz'}"
+                f"{' (acts)' if row['acts'] else ''}")
+        if "robust_spread" in row:
+            text += f" spread {100 * row['robust_spread']:4.1f} %"
+        if "grid" in row:
+            gr = row["grid"]
+            text += (f" grid comfort {gr['body_acc']:.3f} worst travel {gr['susp_travel']:.3f} tyre "
+                     f"{gr['tyre_force_dyn']:.3f}")
+        print(text + (" FEASIBLE" if why is None else f" ({why})"), flush=True)
     feasible = [r for r in rows if r["feasible"]]
     if not feasible:
         raise SystemExit(f"no feasible hinf-ls candidate among {len(rows)}: nothing written")
-    choice = min(feasible, key=lambda r: (round(r["bump_peak"], 3), r["nominal"]["body_acc_rms"]))
+    choice = min(feasible, key=lambda r: (not r["acts"], r["grid"]["body_acc"]))
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     a.out.write_text(json.dumps({"generated_by": "tools/hinf_ls.py", "date": datetime.date.today().isoformat(),
-                                 "commit": commit, "sets": [a.params], "grid": GRID, "choice": choice,
+                                 "commit": commit, "sets": [a.params], "grid": GRID, "lqr_spread": lqr_spread,
+                                 "choice": choice,
                                  "candidates": rows}, indent=1))
-    print(f"chosen: {choice['settings']} eps {choice['eps']:.3f} bump {choice['bump_peak']:.3f}; "
-          f"{len(feasible)} of {len(rows)} feasible; wrote {a.out} in {time.time() - t0:.0f} s")
+    acting = [r for r in rows if r["acts"]]
+    print(f"chosen: {choice['settings']} eps {choice['eps']:.3f} crossover {choice['crossover_hz']} Hz (acts: "
+          f"{choice['acts']}) grid comfort {choice['grid']['body_acc']:.3f}; {len(feasible)} of {len(rows)} feasible, "
+          f"{sum(r['feasible'] for r in acting)} of the {len(acting)} whose outer loop acts; wrote {a.out} in "
+          f"{time.time() - t0:.0f} s")
 
 
 if __name__ == "__main__":

@@ -1,28 +1,32 @@
-"""Choose the weights of the catalogue's skyhook, LQR and LQG designs and the ideal-force LQ bound.
+"""Choose the Bryson weights of the catalogue's LQ-family designs and skyhook, and the ideal-force LQ bound.
 
 Run:  python tools/lqr_pareto.py [--params SET[,SET...]] [--out FILE]
 
-Writes ``hasctl/data/designs.json`` (about 40 s per parameter set).  ``--params`` names the sets to
-regenerate (default: every named set, ``thesis,upgraded,large-accumulator``); the other sets' entries
-already in the file are kept as they are.  The ideal-force bound is computed on the thesis car, so it is
-regenerated when ``thesis`` is among them.  ``--out`` writes elsewhere (e.g. to compare with the shipped
-file).
+Writes ``hasctl/data/designs.json`` (about half an hour per parameter set on one core).  ``--params``
+names the sets to regenerate (default: every named set, ``thesis,upgraded,large-accumulator``); the other
+sets' entries already in the file are kept as they are.  The ideal-force bound is computed on the thesis
+car, so it is regenerated when ``thesis`` is among them.  ``--out`` writes elsewhere (e.g. to compare with
+the shipped file).
 
-For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop, then
-:func:`hasctl.studies.selection.select` on the nonlinear plant (ISO 8608 class C, 60 km/h, 20 s, seed 1)
-for ``lqr`` and ``skyhook``.  For the sets in ``SCHEDULED_SETS``, the road-scheduled LQR
-(:mod:`hasctl.synthesis.scheduled`): :func:`hasctl.studies.selection.select_on_grid` picks the best fixed
-LQR on the acceptance grid (ISO 8608 classes A-D at 30, 60 and 100 km/h, 20 s each, and the bump; road
-seeds of its own, ``SELECTION_GRID`` seeds 1..12, where the report and the tests judge on 101..112) as the
-smooth-road gain, the class C choice is the rough-road gain, and the blend's travel thresholds are searched
-on the same grid: the lowest mean body acceleration with travel and tyre load within 0.98 x the limits in
-every cell.
-The large-accumulator set exists to meet the bump criterion (``ACCEPTANCE["bump"]``: peak body
-acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its LQR is selected with that limit too;
-the bump is the acceptance road itself, as there is only one.  The LQG, MPC and NMPC use the LQR's
-weights.  The ideal-force bound is the sweep's best on the seed 5.3 car within the ISO travel and
-tyre-load limits (it is linear, so the spectral ratios are exact).  The catalogue
-(:mod:`hasctl.registry`) reads the choices from the JSON; the report plots the sweeps.
+For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop (ISO 8608
+class C at 60 km/h, spectral), then, for each design of ``GRID_DESIGNS`` (``lqr``, ``lqg``, ``mpc``,
+``mpc-preview``, ``nmpc``) and ``skyhook``, :func:`hasctl.studies.selection.select_on_grid` with that
+design's own closed loop on the nonlinear plant: the acceptance grid (ISO 8608 classes A-D at 30, 60 and
+100 km/h, 20 s each, and the bump) on road seeds of its own (``SELECTION_GRID``, seeds 1..12, where the
+report and the tests judge on 101..112), the lowest mean body acceleration with travel and tyre load
+within 0.98 x the limits in every cell.  A car drives on every class, so a design is chosen where it
+holds everywhere, not on class C alone: the class C optimum breaks the tyre-load limit on classes A and
+B, where the hydraulics do not soften it.
+
+For the sets in ``SCHEDULED_SETS``, the road-scheduled LQR (:mod:`hasctl.synthesis.scheduled`): the
+catalogue's LQR is the smooth-road gain, the class C choice (:func:`hasctl.studies.selection.select`, 20 s,
+seed 1, kept as ``lqr-class-c``) the rough-road gain, and the blend's travel thresholds are searched on
+the same grid.  The large-accumulator set exists to meet the bump criterion (``ACCEPTANCE["bump"]``: peak
+body acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its class C LQR and its schedule are
+selected with that limit too (no fixed LQR on it holds the grid and the bump limit together: the grid
+choices hold the grid).  The ideal-force bound is the sweep's best on the seed 5.3 car within the ISO travel and
+tyre-load limits (it is linear, so the spectral ratios are exact).  The catalogue (:mod:`hasctl.registry`)
+reads the choices from the JSON; the report plots the sweeps.
 """
 
 import argparse
@@ -39,24 +43,28 @@ warnings.filterwarnings("ignore", category=RuntimeWarning)
 
 from hasctl import ACCEPTANCE, HydraulicSuspension, IdealForceSuspension, PassiveSuspension  # noqa: E402
 from hasctl.model.parameters import SETS, named  # noqa: E402
-from hasctl.studies.grid import RoadGrid  # noqa: E402
+from hasctl.studies.grid import SELECTION_GRID  # noqa: E402
 from hasctl.studies.evaluate import scenario_road  # noqa: E402
 from hasctl.studies.selection import select, select_on_grid  # noqa: E402
 from hasctl.synthesis import bryson_lqr  # noqa: E402
-from hasctl.synthesis.sky import skyhook_controller  # noqa: E402
 from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, skyhook_sweep, sweep  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "designs.json"
 DT = 1e-3
-#: the roads weights are chosen on: the acceptance grid on seeds the report and tests do not use
-SELECTION_GRID = RoadGrid(seed=1)
 #: the sets given a road-scheduled LQR, and the blend thresholds searched (RMS travel [m], hi / lo, tau [s])
 SCHEDULED_SETS = ("upgraded", "large-accumulator")
 SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005, 0.006, 0.007)
 SCHEDULE_RATIO = (1.5, 2.0, 2.5)
 SCHEDULE_TAU = 1.0
 SCHEDULE_ATTACK = (None, 0.05)
-#: the sets whose LQR must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
+#: the LQ-family designs whose Bryson weights are chosen on the grid, each with its own closed loop: how many
+#: of the sweep's linear-best candidates each screens (fewer where runs cost more) and how far beyond the
+#: limits the candidates' linear LQR ratios may be (the preview MPC is far from its LQR: wider)
+GRID_DESIGNS = {"lqr": {"screen": 24, "relax": 0.05}, "lqg": {"screen": 24, "relax": 0.05},
+                "mpc": {"screen": 16, "relax": 0.05}, "mpc-preview": {"screen": 16, "relax": 0.3},
+                "nmpc": {"screen": 12, "relax": 0.05}}
+SKYHOOK_SCREEN = 24
+#: the sets whose designs must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
 BUMP_SELECTED = ("large-accumulator",)
 
 
@@ -69,41 +77,52 @@ def parse_sets(spec: str) -> list[str]:
     return names
 
 
-def choose_set(set_name: str) -> dict:
-    """The LQR and skyhook sweeps and choices for one named set."""
+def choose_set(set_name: str, designs=GRID_DESIGNS) -> dict:
+    """The LQR and skyhook sweeps and every design's choice on the grid for one named set."""
+    from hasctl.registry import with_weights
+    from hasctl.synthesis.designs import skyhook
+
     params = named(set_name)
     plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
     lqr_sweep = sweep(plant, passive, dt=DT)
-    peak = {}
-    if set_name in BUMP_SELECTED:
-        (lim,) = ACCEPTANCE["bump"].limits
-        peak = {"peak_road": scenario_road(lim.scenario), "peak_limit": lim.bound}
-    build = lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
-    lqr_choice = select(lqr_sweep, build, plant, passive, **peak)
+    out = {"lqr_sweep": lqr_sweep}
+    for name in designs:
+        t = time.time()
+        build = lambda c, name=name: with_weights(name, params, limits=c["limits"],  # noqa: E731
+                                                   command_limit=c["command_limit"], dt=DT)
+        out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **designs[name])
+        _report(set_name, name, out[name], time.time() - t)
     sky_sweep = skyhook_sweep(plant, passive, dt=DT)
-    sky_choice = select(sky_sweep, lambda c: skyhook_controller(plant, dt=DT, c_sky=c["c_sky"],
-                                                                force_gain=c["force_gain"]), plant, passive)
-    scheduled = schedule_set(set_name, plant, lqr_sweep, lqr_choice, build, peak.get("peak_limit"))
-    print(f"{set_name}: lqr {lqr_choice['limits']} u_max {lqr_choice['command_limit']} -> linear "
-          f"{lqr_choice['ratios']['body_acc']:.3f}, nonlinear {lqr_choice['nonlinear']['body_acc']:.3f} "
-          f"(feasible {lqr_choice['feasible']}); skyhook c_sky {sky_choice['c_sky']} k_f {sky_choice['force_gain']}"
-          f" -> nonlinear {sky_choice['nonlinear']['body_acc']:.3f} (feasible {sky_choice['feasible']})", flush=True)
-    out = {"lqr": lqr_choice, "skyhook": sky_choice, "lqr_sweep": lqr_sweep, "skyhook_sweep": sky_sweep}
-    if scheduled is not None:
-        out["lqr-scheduled"] = scheduled
+    out["skyhook"] = select_on_grid(sky_sweep, lambda c: skyhook(params, dt=DT, c_sky=c["c_sky"],
+                                                                  force_gain=c["force_gain"]),
+                                    plant, grid=SELECTION_GRID, screen=SKYHOOK_SCREEN)
+    out["skyhook_sweep"] = sky_sweep
+    _report(set_name, "skyhook", out["skyhook"], 0.0)
+    if set_name in SCHEDULED_SETS:
+        build = lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
+        (lim,) = ACCEPTANCE["bump"].limits
+        bump = {"peak_road": scenario_road(lim.scenario), "peak_limit": lim.bound} if set_name in BUMP_SELECTED else {}
+        rough = select(lqr_sweep, build, plant, passive, **bump)
+        out["lqr-class-c"] = rough
+        out["lqr-scheduled"] = schedule_set(set_name, plant, out["lqr"], rough, bump.get("peak_limit"))
     return out
 
 
-def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict | None:
-    """The road-scheduled LQR of a set: the gentle gain is the best fixed LQR on the acceptance grid
-    (:func:`select_on_grid`), the rough-road gain the class C choice; the travel thresholds of the blend
-    searched on the grid (lowest comfort with every cell within 0.98 x the limits)."""
+def _report(set_name, name, c, seconds):
+    n = c["nonlinear"]
+    print(f"{set_name}: {name} {c.get('limits', '')} u_max {c.get('command_limit', '')} -> grid comfort "
+          f"{n['body_acc']:.3f}, worst travel {n['susp_travel']:.3f} ({n['susp_travel_cell']}), worst tyre "
+          f"{n['tyre_force_dyn']:.3f} ({n['tyre_force_dyn_cell']}); feasible {c['feasible']} ({c['screened']} "
+          f"screened, {seconds:.0f} s)", flush=True)
+
+
+def schedule_set(set_name, plant, smooth, rough, peak_limit) -> dict:
+    """The road-scheduled LQR of a set: the gentle gain is the catalogue's LQR (the best fixed LQR on the
+    acceptance grid), the rough-road gain the class C choice; the travel thresholds of the blend searched
+    on the grid (lowest comfort with every cell within 0.98 x the limits)."""
     from hasctl.studies.grid import GRID_LIMITS, evaluate_grid
     from hasctl.synthesis import scheduled_lqr
 
-    if set_name not in SCHEDULED_SETS:
-        return None
-    smooth = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, peak_limit=peak_limit)
     pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
     tried = []
     for attack, lo, ratio in itertools.product(SCHEDULE_ATTACK, SCHEDULE_LO, SCHEDULE_RATIO):
@@ -123,8 +142,8 @@ def schedule_set(set_name, plant, lqr_sweep, rough, build, peak_limit) -> dict |
           f"{best['comfort']:.3f} (fixed on the grid {smooth['nonlinear']['body_acc']:.3f}); feasible {bool(feasible)}",
           flush=True)
     return {"smooth": pick(smooth), "rough": pick(rough), "travel_lo": best["travel_lo"], "travel_hi": best["travel_hi"],
-            "tau": SCHEDULE_TAU, "attack": best["attack"], "comfort": best["comfort"], "feasible": bool(feasible), "tried": tried,
-            "fixed_on_grid": smooth, "grid": smooth["grid"]}
+            "tau": SCHEDULE_TAU, "attack": best["attack"], "comfort": best["comfort"], "feasible": bool(feasible),
+            "tried": tried, "grid": smooth["grid"]}
 
 
 def ideal_bound() -> dict:

@@ -286,6 +286,41 @@ def grid_md(evs: list) -> list[str]:
     return out + [""]
 
 
+def targets_md(evs: list) -> list[str]:
+    """The model-based designs against their targets on the grid (upgraded set)."""
+    from hasctl.studies.bound import bound_efficiency
+    from hasctl.synthesis.hinfls import outer_loop_acts
+
+    by = {ev.design.name: ev for ev in evs}
+    lqr = by["lqr"].comfort
+    held = lambda ev: f"{sum(r['meets'] for r in ev.table())} of {len(ev.cells)} cells within the limits"  # noqa: E731
+    rows = []
+    for name, target, factor in (("nmpc", "grid comfort <= 0.95 x `lqr`'s, limits held in every cell", 0.95),
+                                 ("lqg", "grid comfort <= 1.05 x `lqr`'s, limits held in every cell", 1.05)):
+        ev = by[name]
+        rows.append((name, target, f"{ev.comfort / lqr:.3f} x `lqr` ({f3(ev.comfort)} / {f3(lqr)}); {held(ev)}",
+                     ev.comfort <= factor * lqr and ev.passed))
+    mp = by["mpc-preview"]
+    eff = bound_efficiency(mp.design)
+    if eff is not None:
+        rows.append(("mpc-preview", "body acc <= 1.15 x the physical limit on the same roads, limits held",
+                     (f"{eff['acc'] / eff['bound']:.2f} x the bound ({f3(eff['acc'])} / {f3(eff['bound'])} on the "
+                      f"study's {eff['roads']} roads of 1 s); {held(mp)}"), eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
+    hl = by["hinf-ls"]
+    d = hl.design.details
+    acts = outer_loop_acts(d, hl.design.controller.info["settings"])
+    fc = "none" if d["crossover_hz"] is None else f"{d['crossover_hz']:.2f} Hz"
+    fs = "none" if d["shaped_crossover_hz"] is None else f"{d['shaped_crossover_hz']:.2f} Hz"
+    rows.append(("hinf-ls", "limits held in every cell, eps >= 0.25, the outer loop crossing 1 where the shaping puts it",
+                 f"{held(hl)}; eps {d['eps']:.3f}; crossover {fc} (shaped plant {fs})",
+                 hl.passed and d["eps"] >= 0.25 and acts))
+    out = ["### The model-based designs against their targets", "",
+           "From the grid runs above (and, for `mpc-preview`, the stored physical-limit study, as on the report's index).", "",
+           "| design | target | measured | met |", "|---|---|---|---|"]
+    out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
+    return out + [""]
+
+
 def faults(duration: float) -> dict:
     params = hasctl.parameters.upgraded()
     designs = [registry.design(n, params) for n in FAULT_DESIGNS]
@@ -353,7 +388,7 @@ def main(argv=None) -> int:
              f"* commit: {m['commit']}",
              (f"* the script took {wall / 60:.1f} min; load average {_load(m['load'])} at the start, "
              f"{_load(machine()['load'])} at the end (wall-clock figures such as × real time depend on it)"), ""]
-    lines += acceptance_md(rows, skipped) + grid_md(grid) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
+    lines += acceptance_md(rows, skipped) + grid_md(grid) + targets_md(grid) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
     lines += ["## Speed", "",
               ("`hasctl bench` on this machine (wall-clock medians; the peers run shorter records because they are "
                "slow, and every figure is per simulated second): the catalogue LQR's route through each engine, "

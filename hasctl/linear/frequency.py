@@ -23,7 +23,7 @@ import numpy as np
 
 from .scaling import scale_model
 
-__all__ = ["ROAD_OUTPUTS", "frequency_responses", "invariant_point"]
+__all__ = ["ROAD_OUTPUTS", "frequency_responses", "invariant_point", "crossovers"]
 
 ROAD_OUTPUTS = ("body_acc", "susp_travel", "tyre_force_dyn")
 
@@ -72,3 +72,21 @@ def frequency_responses(G: control.StateSpace, *, omega=None) -> dict[str, contr
 def invariant_point(*, tyre_stiffness: float, unsprung_mass: float, body_mass: float) -> tuple[float, float]:
     """``(w1 [rad/s], |body_acc / road height| there)`` = ``(sqrt(k_t/m_u), k_t/m_body)``."""
     return float(np.sqrt(tyre_stiffness / unsprung_mass)), float(tyre_stiffness / body_mass)
+
+
+def crossovers(f, gain, *, falling: bool = False) -> list[float]:
+    """Frequencies [Hz] where ``gain`` crosses 1 (log-linear interpolation between samples); with
+    ``falling`` only where it falls through 1 (a loop's gain crossovers: the lowest is its bandwidth).
+
+    >>> [round(x, 3) for x in crossovers([1.0, 10.0, 100.0], [10.0, 0.1, 10.0])]
+    [3.162, 31.623]
+    >>> [round(x, 3) for x in crossovers([1.0, 10.0, 100.0], [10.0, 0.1, 10.0], falling=True)]
+    [3.162]
+    """
+    f, g = np.asarray(f, float), np.log(np.abs(np.asarray(gain, float)))
+    cross = (g[:-1] > 0) & (g[1:] < 0) if falling else np.sign(g[:-1]) * np.sign(g[1:]) < 0
+    out = []
+    for i in np.nonzero(cross)[0]:
+        lf0, lf1 = np.log(f[i]), np.log(f[i + 1])
+        out.append(float(np.exp(lf0 + (lf1 - lf0) * g[i] / (g[i] - g[i + 1]))))
+    return out

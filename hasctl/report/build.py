@@ -29,7 +29,7 @@ from ..registry import WeightsMissing, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
 from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
-from ..studies.bound import stored_bounds
+from ..studies.bound import bound_efficiency, stored_bounds
 from ..studies.faults import TARGET_ACC_VS_PASSIVE, fault_study
 from ..studies.grid import RoadGrid, evaluate_grid
 from ..studies.robustness import robustness
@@ -97,21 +97,6 @@ def _row(design: Design, evs: dict, grid=None, bound=None) -> dict:
     return row
 
 
-def _bound_efficiency(design: Design) -> dict | None:
-    """The design on the roads of the stored physical-limit study of its car: its body-acceleration ratio
-    there and the efficiency, the bound's ratio over the design's (1: the design reaches the limit)."""
-    study = stored_bounds(design.params)
-    if study is None or design.controller is None or design.plant != "hydraulic":
-        return None
-    acc, lim = [], []
-    for b in study["bounds"]:
-        ev = evaluate(design, b["road"])
-        acc.append(ev.ratios["body_acc_rms"])
-        lim.append(b["replay_ratios"]["body_acc_rms"])
-    return {"acc": float(np.mean(acc)), "bound": float(np.mean(lim)), "efficiency": float(np.mean(lim) / np.mean(acc)),
-            "roads": len(acc)}
-
-
 def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict, str]:
     """One design's page (run in a worker process); returns its index row and path."""
     params = design.params
@@ -125,7 +110,7 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
                 "cells": [tables.metric_cell(key, runs[sc].metrics[key], rel[sc].get(key)) for sc in _SCEN]}
                for key in keys]
     grid = evaluate_grid(design, REPORT_GRID) if design.controller is not None else None
-    row = _row(design, evs, grid, _bound_efficiency(design))
+    row = _row(design, evs, grid, bound_efficiency(design))
     name = design.name
     figures = []
     G = _linear(design, plant)

@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..linear.frequency import crossovers  # noqa: E402
+
 __all__ = ["svg", "bode_road", "time_compare", "tradeoff", "pareto", "loop_shapes", "robustness", "crossovers",
            "legend_overlaps"]
 
@@ -185,16 +187,6 @@ def pareto_figure(sweep: list[dict], choice: dict, *, title: str):
 def pareto(sweep: list[dict], choice: dict, *, title: str) -> str:
     """The LQR weight sweep on the linear model (body acc vs travel, colour tyre load), choice marked."""
     return svg(pareto_figure(sweep, choice, title=title))
-
-
-def crossovers(f, gain) -> list[float]:
-    """Frequencies [Hz] where ``gain`` crosses 1 (log-linear interpolation between samples)."""
-    f, g = np.asarray(f, float), np.log(np.abs(np.asarray(gain, float)))
-    out = []
-    for i in np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]:
-        lf0, lf1 = np.log(f[i]), np.log(f[i + 1])
-        out.append(float(np.exp(lf0 + (lf1 - lf0) * g[i] / (g[i] - g[i + 1]))))
-    return out
 
 
 def loop_shapes_figure(loop: dict, *, eps: float):

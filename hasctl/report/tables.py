@@ -126,6 +126,8 @@ _KEYS = {
     "eps": ("stability margin eps, reduced controller", "-"),
     "order_full": ("controller order before reduction", "states"),
     "order": ("controller order", "states"),
+    "crossover_hz": ("crossover of the achieved loop Gs Ks above f_low (none: it stays below 1)", "Hz"),
+    "shaped_crossover_hz": ("crossover of the shaped plant Gs above f_low", "Hz"),
     "ts": ("controller sample time", "s"),
     "horizon": ("prediction horizon", "samples"),
     "preview_s": ("road preview", "s"),

@@ -36,9 +36,14 @@ closed-loop run on the same road.  A bound is a trajectory the plant really foll
 the optimal command history open loop through the ordinary simulation at the reference accuracy
 (CVODES, rtol 1e-10) and reports both (``Bound.ratios`` from the NLP, ``Bound.replay_ratios`` from the
 replay), with a warning when they differ by more than :data:`REPLAY_TOLERANCE` or ipopt did not
-converge.  Longer roads are slow today: on 2 s (4 substeps) ipopt had not converged after 72 iterations
-of about 15 s each.  ``tools/bound_study.py`` writes the study of 1 s roads the report reads; on so short
-a road the ratios carry the start from rest, so compare designs with the bound on the same roads only.
+converge.  One NLP over a long road is slow: on 2 s (4 substeps) ipopt had not converged after 72
+iterations of about 15 s each.  ``BoundSettings.window`` solves a long road in overlapping windows
+instead: each window knows its stretch of road, starts from the state the previous one committed to, and
+holds the travel and tyre-load budgets on the RMS *so far* at its end (the last window ends with the
+road, so the stitched history meets the whole road's limits).  Being held at every window's end as well,
+it is an achievable upper estimate of the one-NLP bound (a test holds it no better than the whole road's
+bound).  ``tools/bound_study.py`` writes the study of 1 s roads the report reads; on so short a road the
+ratios carry the start from rest, so compare designs with the bound on the same roads only.
 
 :func:`lq_bound` is the theory the NLP machinery must reproduce: on a linear car with a quadratic cost,
 the exact finite-horizon non-causal LQ optimum by the backward Riccati and feed-forward recursion of
@@ -68,7 +73,7 @@ from ..model.parameters import Parameters
 from ..model.roads import Road
 
 __all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp",
-           "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA"]
+           "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA", "bound_efficiency"]
 
 #: the physical-limit study the report reads (``tools/bound_study.py`` writes it)
 BOUND_DATA = Path(__file__).resolve().parents[1] / "data" / "bounds.json"
@@ -117,6 +122,10 @@ class BoundSettings:
     print_level: int = 0
     #: further ipopt options as ``(name, value)`` pairs (e.g. ``(("mumps_pivtol", 1e-8),)``)
     ipopt: tuple = ()
+    #: solve the road in overlapping windows of this many seconds (None: the whole road at once), each
+    #: committing ``commit`` seconds (default half the window) before the next starts from where it left
+    window: float | None = None
+    commit: float | None = None
 
     def __post_init__(self):
         if not (isinstance(self.degree, int) and 1 <= self.degree <= 5):
@@ -139,6 +148,12 @@ class BoundSettings:
             raise ValueError(f"BoundSettings.mu_strategy {self.mu_strategy!r} is not one of monotone, adaptive")
         if self.slew is not None and not (math.isfinite(self.slew) and 0 < self.slew <= 2):
             raise ValueError(f"BoundSettings.slew {self.slew!r} must be in (0, 2] (command change per sample) or None")
+        if self.window is not None and not (isinstance(self.window, (int, float)) and math.isfinite(self.window)
+                                            and self.window > 0):
+            raise ValueError(f"BoundSettings.window {self.window!r} s must be positive or None")
+        if self.commit is not None and not (isinstance(self.commit, (int, float)) and math.isfinite(self.commit)
+                                            and 0 < self.commit <= (self.window or math.inf)):
+            raise ValueError(f"BoundSettings.commit {self.commit!r} s must be positive and at most the window")
         if not (math.isfinite(self.stop_margin) and self.stop_margin >= 0):
             raise ValueError(f"BoundSettings.stop_margin {self.stop_margin!r} m must be non-negative")
 
@@ -327,26 +342,109 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     if N > 20000:
         raise ValueError(f"road of {N} samples: a bound takes at most 20000 (20 s at 1 kHz); use 5-10 s and seeds")
     pas = passive_run(params, road)
+    static = plant.static_tyre_load
+    # the budgets' passive sums of squares up to each sample (the limits hold for the RMS over 0..N)
+    cum_t = np.cumsum(pas.output("susp_travel")[:N + 1] ** 2) * limits["susp_travel_rms"] ** 2
+    cum_f = np.cumsum(pas.output("tyre_force_dyn")[:N + 1] ** 2) * limits["tyre_load_rms_rel"] ** 2
+    a0 = pas.metrics["body_acc_rms"]
+    Nw = N if settings.window is None else min(N, max(2, int(round(settings.window / dt))))
+    nlp = _window_nlp(plant, params, Nw, dt, settings)
+    n, nu, stage = nlp["n"], nlp["nu"], nlp["stage"]
+    scale = np.asarray(plant.state_scale, float)
+    guess = _warm_start(plant, road, settings, N, n, nu, scale, pts=nlp["pts"])
+    starts = _window_starts(N, Nw, settings, dt)
+    U, Xs, Ys = np.zeros((N, nu)), np.zeros((N + 1, n)), np.zeros((3, N + 1))
+    z = plant.reference.x / scale
+    used, prev, t0, statuses, iters = np.zeros(2), None, time.perf_counter(), [], 0
+    for j, s0 in enumerate(starts):
+        e = s0 + Nw
+        keep = (starts[j + 1] if j + 1 < len(starts) else N) - s0   # the samples this window commits
+        budget = np.array([cum_t[e], cum_f[e]])
+        w0 = _window_guess(guess, prev, s0, Nw, n, nu, stage, z, used / budget, budget, nlp["pts"])
+        sol, stats = _solve_window(nlp, w0, z, used / budget, np.r_[road.velocity[s0:e + 1], budget, a0])
+        statuses.append(str(stats.get("return_status")))
+        iters += int(stats.get("iter_count", 0))
+        w = np.asarray(sol["x"]).ravel()
+        S = w[:stage * Nw].reshape(Nw, stage)
+        Xw = np.vstack([S[:, :n], w[stage * Nw:stage * Nw + n][None, :]])
+        yw = np.asarray(nlp["outputs"](w, np.r_[road.velocity[s0:e + 1], budget, a0]))
+        U[s0:s0 + keep] = S[:keep, n:n + nu]
+        Xs[s0:s0 + keep + 1] = Xw[:keep + 1]
+        Ys[:, s0:s0 + keep + 1] = yw[:, :keep + 1]
+        used = used + np.array([np.sum(yw[1, :keep] ** 2), np.sum(yw[2, :keep] ** 2)])
+        z, prev = Xw[keep], (s0, w)
+    solve_s = time.perf_counter() - t0
+    u = np.clip(U.ravel(), -1.0, 1.0)
+    X = Xs * scale
+    status = next((st for st in statuses if st not in SOLVED), statuses[0])
+    # the NLP's own metrics, from its states at the samples 0..N (as a simulation's metrics count them)
+    every = time_metrics(t=road.t, signals=dict(zip(("body_acc", "susp_travel", "tyre_force_dyn"), Ys)),
+                         static_tyre_load=static, travel_limit=plant.travel_to_stop)
+    metrics = {k: every[k] for k in RATIO_KEYS}
+    nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
+    rep, rep_ratios, warns = None, {}, []
+    if replay:
+        rep = simulate(plant, PlaybackController(u, dt=dt), road, engine="reference", name="bound")
+        rep_ratios = {k: v for k, v in ratios(rep.metrics, pas.metrics).items() if k in RATIO_KEYS}
+        gap = {k: abs(rep_ratios[k] / nlp_ratios[k] - 1) for k in RATIO_KEYS}
+        worst = max(gap, key=gap.get)
+        if gap[worst] > REPLAY_TOLERANCE:
+            warns.append(f"the replay through the reference simulation differs from the NLP by {gap[worst]:.1%} on "
+                         f"{worst}: the transcription does not resolve this road (shorter than about 0.5 s with "
+                         f"shooting; try --transcription collocation)")
+    if status not in SOLVED:
+        warns.append(f"ipopt did not converge ({status}"
+                     + (f" in {sum(st not in SOLVED for st in statuses)} of {len(statuses)} windows" if len(starts) > 1
+                        else "") + "): the replayed command history is achievable, not proven optimal")
+    info = {"params": params.name, "transcription": settings.transcription, "degree": settings.degree,
+            "subintervals": settings.subintervals, "substeps": settings.substeps, "slew": settings.slew,
+            "warm_start": settings.warm_start}
+    if len(starts) > 1:
+        info.update(windows=len(starts), window=Nw * dt, commit=_commit(Nw, settings, dt) * dt,
+                    window_statuses=statuses)
+    return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
+                 status=status, iterations=iters, solve_s=solve_s, limits=limits, road=road, warnings=warns, info=info)
+
+
+def _commit(Nw: int, settings, dt: float) -> int:
+    """The samples a window commits before the next one starts."""
+    c = settings.commit if settings.commit is not None else 0.5 * Nw * dt
+    return max(1, min(Nw, int(round(c / dt))))
+
+
+def _window_starts(N: int, Nw: int, settings, dt: float) -> list[int]:
+    """Where the windows start: every ``commit`` samples, the last one ending at the road's end."""
+    if Nw >= N:
+        return [0]
+    c = _commit(Nw, settings, dt)
+    starts = list(range(0, N - Nw, c))
+    return starts + [N - Nw]
+
+
+def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
+    """The NLP of ``N`` samples from a given state with running sums already in use: parameters the road
+    velocities (N + 1), the travel and tyre-load budgets (sums of squares up to the window's end) and the
+    passive car's RMS body acceleration (the cost's scale); the initial state and sums are fixed through
+    the variables' bounds."""
     if settings.transcription == "collocation":
         tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals, sums=2)
     else:
         tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2, threads=settings.threads)
     n, nu, stage = tr["n"], tr["nu"], tr["stage"]
     scale = np.asarray(plant.state_scale, float)
-    Y = tr["Y_all"]
+    P = ca.MX.sym("p", N + 4)
+    Y = ca.substitute([tr["Y_all"]], [tr["v"]], [P[:N + 1].T])[0]
+    eq = ca.substitute([tr["g_eq"]], [tr["v"]], [P[:N + 1].T])[0]
+    t_lim, f_lim, a0 = P[N + 1], P[N + 2], P[N + 3]
     acc, travel, tyre = Y[0, :], Y[1, :], Y[2, :]
-    static = plant.static_tyre_load
-    a0 = pas.metrics["body_acc_rms"]
-    t_lim = (limits["susp_travel_rms"] * pas.metrics["susp_travel_rms"]) ** 2 * (N + 1)
-    f_lim = (limits["tyre_load_rms_rel"] * pas.metrics["tyre_load_rms_rel"] * static) ** 2 * (N + 1)
     J = ca.sumsqr(acc) / ((N + 1) * a0 ** 2)
-    # the travel and tyre-load budgets as running sums of their squares over the samples 0..N, each
-    # sample's share added stage to stage: S[:, 0] = 0, S[:, k+1] = S[:, k] + q_k, SN + q_N <= 1
+    # the travel and tyre-load budgets as running sums of their squares over the samples, each sample's
+    # share added stage to stage: S[:, k+1] = S[:, k] + q_k, SN + q_N <= 1 (S[:, 0]: what earlier windows used)
     q = ca.vertcat(travel ** 2 / t_lim, tyre ** 2 / f_lim)
     Ssum = ca.horzcat(tr["S"], tr["SN"])
     g_sum = ca.vec(Ssum[:, 1:] - Ssum[:, :-1] - q[:, :N])
-    g = ca.vertcat(tr["g_eq"], g_sum, tr["SN"] + q[:, N])
-    neq = tr["g_eq"].numel() + g_sum.numel()
+    g = ca.vertcat(eq, g_sum, tr["SN"] + q[:, N])
+    neq = eq.numel() + g_sum.numel()
     lbg = np.r_[np.zeros(neq), -np.inf, -np.inf]
     ubg = np.r_[np.zeros(neq), 1.0, 1.0]
     if settings.slew is not None:          # the command's change per sample
@@ -355,7 +453,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
         lbg = np.r_[lbg, -settings.slew * np.ones(du.numel())]
         ubg = np.r_[ubg, settings.slew * np.ones(du.numel())]
     # simple bounds: the command; travel away from the stops and chamber pressures above vapour, at every
-    # state variable (nodes and collocation points); the initial state fixed at the equilibrium
+    # state variable (nodes and collocation points)
     x_ref = plant.reference.x
     reach = plant.travel_to_stop - settings.stop_margin
     lo_x, hi_x = np.full(n, -np.inf), np.full(n, np.inf)
@@ -369,75 +467,69 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     lo_stage = np.r_[lo_x, -np.ones(nu), np.tile(lo_x, pts), -np.inf, -np.inf]
     hi_stage = np.r_[hi_x, np.ones(nu), np.tile(hi_x, pts), np.inf, np.inf]
     lbw, ubw = np.r_[np.tile(lo_stage, N), lo_x, -np.inf, -np.inf], np.r_[np.tile(hi_stage, N), hi_x, np.inf, np.inf]
-    z0 = x_ref / scale
-    lbw[:n], ubw[:n] = z0, z0
-    lbw[stage - 2:stage], ubw[stage - 2:stage] = 0.0, 0.0          # the sums start empty
-    w0 = _warm_start(plant, road, settings, N, n, nu, stage, scale, sums=(t_lim, f_lim), pts=pts)
-    opts = {"ipopt": {**dict(settings.ipopt), "tol": settings.tol, "max_iter": settings.max_iter, "print_level": settings.print_level,
-                      "linear_solver": settings.linear_solver, "mu_strategy": settings.mu_strategy, "sb": "yes",
+    opts = {"ipopt": {**dict(settings.ipopt), "tol": settings.tol, "max_iter": settings.max_iter,
+                      "print_level": settings.print_level, "linear_solver": settings.linear_solver,
+                      "mu_strategy": settings.mu_strategy, "sb": "yes",
                       "print_timing_statistics": "yes" if settings.print_level >= 5 else "no"},
             "print_time": False}
     if settings.hessian == "limited-memory":
         opts["ipopt"]["hessian_approximation"] = "limited-memory"
-    solver = ca.nlpsol("bound", "ipopt", {"x": tr["w"], "p": tr["v"], "f": J, "g": g}, opts)
-    t0 = time.perf_counter()
-    sol = solver(x0=w0, p=road.velocity[:N + 1][None, :], lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
-    solve_s = time.perf_counter() - t0
-    stats = solver.stats()
-    w = np.asarray(sol["x"]).ravel()
-    S = w[:stage * N].reshape(N, stage)
-    u = np.clip(S[:, n:n + nu].ravel(), -1.0, 1.0)
-    X = np.vstack([S[:, :n], w[stage * N:stage * N + n][None, :]]) * scale
-    # the NLP's own metrics, from its states at the samples 0..N (as a simulation's metrics count them)
-    ys = np.asarray(ca.Function("y", [tr["w"], tr["v"]], [Y])(w, road.velocity[:N + 1][None, :]))
-    every = time_metrics(t=road.t, signals=dict(zip(("body_acc", "susp_travel", "tyre_force_dyn"), ys)),
-                         static_tyre_load=static, travel_limit=plant.travel_to_stop)
-    metrics = {**{k: every[k] for k in RATIO_KEYS}, "objective": float(sol["f"])}
-    nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
-    rep, rep_ratios, warns = None, {}, []
-    if replay:
-        rep = simulate(plant, PlaybackController(u, dt=dt), road, engine="reference", name="bound")
-        rep_ratios = {k: v for k, v in ratios(rep.metrics, pas.metrics).items() if k in RATIO_KEYS}
-        gap = {k: abs(rep_ratios[k] / nlp_ratios[k] - 1) for k in RATIO_KEYS}
-        worst = max(gap, key=gap.get)
-        if gap[worst] > REPLAY_TOLERANCE:
-            warns.append(f"the replay through the reference simulation differs from the NLP by {gap[worst]:.1%} on "
-                         f"{worst}: the transcription does not resolve this road (shorter than about 0.5 s with "
-                         f"shooting; try --transcription collocation)")
-    if stats.get("return_status") not in SOLVED:
-        warns.append(f"ipopt did not converge ({stats.get('return_status')}): the replayed command history is "
-                     f"achievable, not proven optimal")
-    return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
-                 status=str(stats.get("return_status")), iterations=int(stats.get("iter_count", 0)),
-                 solve_s=solve_s, limits=limits, road=road, warnings=warns,
-                 info={"params": params.name, "transcription": settings.transcription, "degree": settings.degree,
-                       "subintervals": settings.subintervals, "substeps": settings.substeps,
-                       "slew": settings.slew, "warm_start": settings.warm_start})
+    solver = ca.nlpsol("bound", "ipopt", {"x": tr["w"], "p": P, "f": J, "g": g}, opts)
+    return {"solver": solver, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg, "n": n, "nu": nu, "stage": stage,
+            "pts": pts, "outputs": ca.Function("y", [tr["w"], P], [Y])}
 
 
-def _warm_start(plant, road, settings, N, n, nu, stage, scale, *, sums, pts) -> np.ndarray:
-    """The decision vector of a causal design's closed-loop run (states at the samples, its commands,
-    the collocation states interpolated between the samples, the running sums of its squared travel and
-    tyre load), or the equilibrium with zero command."""
+def _solve_window(nlp, w0, z0, sums0, p):
+    """Solve one window from the scaled state ``z0`` with the running sums starting at ``sums0``."""
+    n, stage = nlp["n"], nlp["stage"]
+    lbw, ubw = nlp["lbw"].copy(), nlp["ubw"].copy()
+    lbw[:n], ubw[:n] = z0, z0
+    lbw[stage - 2:stage], ubw[stage - 2:stage] = sums0, sums0
+    sol = nlp["solver"](x0=w0, p=p, lbx=lbw, ubx=ubw, lbg=nlp["lbg"], ubg=nlp["ubg"])
+    return sol, nlp["solver"].stats()
+
+
+def _window_guess(guess, prev, s0: int, Nw: int, n: int, nu: int, stage: int, z0, sums0, budget, pts) -> np.ndarray:
+    """A window's starting point: the previous window's solution where they overlap, the causal design's
+    run after it; its first state the committed one, its running sums recomputed from the guess."""
+    Z, Uc, Zc, q = (a[s0:s0 + Nw + 1] for a in (guess["Z"], guess["U"], guess["Zc"], guess["q"]))
+    Z, Uc, Zc, q = Z.copy(), Uc[:Nw].copy(), Zc[:Nw].copy(), q.copy()
+    if prev is not None:
+        p0, w = prev
+        Sp = w[:stage * Nw].reshape(Nw, stage)
+        off = s0 - p0
+        m = Nw - off                         # samples of the previous window after s0
+        Z[:m], Uc[:m], Zc[:m] = Sp[off:, :n], Sp[off:, n:n + nu], Sp[off:, n + nu:n + nu + n * pts]
+        Z[m] = w[stage * Nw:stage * Nw + n]
+    Z[0] = z0
+    q = q / budget[None, :]
+    run = sums0[None, :] + np.vstack([np.zeros((1, 2)), np.cumsum(q[:Nw], axis=0)])
+    S = np.hstack([Z[:-1], Uc, Zc, run[:Nw]])
+    return np.r_[S.ravel(), Z[-1], run[Nw]]
+
+
+def _warm_start(plant, road, settings, N, n, nu, scale, *, pts) -> dict:
+    """A causal design's closed-loop run on the whole road (scaled states at the samples, its commands,
+    the collocation states interpolated between the samples, its squared travel and tyre load per
+    sample), or the equilibrium with zero command; the windows slice it."""
     from .. import registry
     from ..simulation.closedloop import simulate
 
     if settings.warm_start is None:
         X = np.tile(plant.reference.x, (N + 1, 1))
-        U = np.zeros((N, nu))
+        U = np.zeros((N + 1, nu))
         q = np.zeros((N + 1, 2))
     else:
         d = registry.design(settings.warm_start, plant.params, dt=road.dt)
         r = simulate(plant, d.controller, road)
-        X, U = r.x, r.u[:N, :nu]
-        q = np.c_[r.output("susp_travel") ** 2 / sums[0], r.output("tyre_force_dyn") ** 2 / sums[1]]
+        X, U = r.x, np.vstack([r.u[:N, :nu], r.u[N - 1:N, :nu]])
+        q = np.c_[r.output("susp_travel") ** 2, r.output("tyre_force_dyn") ** 2]
     Zs = X / scale
     _, tau = _radau(settings.degree)
     frac = np.concatenate([(m + tau[1:]) / settings.subintervals for m in range(settings.subintervals)]) if pts else []
-    Zc = np.concatenate([Zs[:-1]] + [Zs[:-1] + f * (Zs[1:] - Zs[:-1]) for f in frac], axis=1)[:, n:]
-    run = np.vstack([np.zeros((1, 2)), np.cumsum(q[:N], axis=0)])
-    S = np.hstack([Zs[:-1], U, Zc, run[:N]])
-    return np.r_[S.ravel(), Zs[-1], run[N]]
+    nxt = np.vstack([Zs[1:], Zs[-1:]])
+    Zc = np.concatenate([Zs] + [Zs + f * (nxt - Zs) for f in frac], axis=1)[:, n:]
+    return {"Z": Zs, "U": U, "Zc": Zc, "q": q}
 
 
 def lq_bound(A, B, G, Cy, Dy, Q, r: float, w) -> tuple[np.ndarray, np.ndarray, float]:
@@ -544,3 +636,19 @@ def stored_bounds(params: Parameters) -> dict | None:
         out.append(dict(b, road=iso8608(r["road_class"], speed=r["speed_kmh"] / 3.6, duration=r["duration"],
                                         seed=r["seed"]), road_spec=r))
     return dict(study, bounds=out)
+
+
+def bound_efficiency(design) -> dict | None:
+    """A design on the roads of the stored physical-limit study of its car (:func:`stored_bounds`): its mean
+    body-acceleration ratio there (``acc``), the bound's (``bound``, from the replays) and the efficiency,
+    the bound's over the design's (1: the design reaches the limit); None without a study for the car or
+    for a design without a valve controller."""
+    from .evaluate import evaluate
+
+    study = stored_bounds(design.params)
+    if study is None or design.controller is None or design.plant != "hydraulic":
+        return None
+    acc = [evaluate(design, b["road"]).ratios["body_acc_rms"] for b in study["bounds"]]
+    lim = [b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]
+    return {"acc": float(np.mean(acc)), "bound": float(np.mean(lim)), "efficiency": float(np.mean(lim) / np.mean(acc)),
+            "roads": len(acc)}

@@ -39,7 +39,7 @@ from ..model.roads import ISO8608_GD0, Road, bump, iso8608
 from ..synthesis.design import Design
 from .evaluate import Evaluation, evaluate, passive_run
 
-__all__ = ["RoadGrid", "Cell", "GridEvaluation", "evaluate_grid", "GRID_LIMITS", "DEFAULT_GRID"]
+__all__ = ["RoadGrid", "Cell", "GridEvaluation", "evaluate_grid", "GRID_LIMITS", "DEFAULT_GRID", "SELECTION_GRID"]
 
 #: the limits every cell must meet (ratios to passive): the ``iso-comfort`` criterion's travel and tyre load,
 #: which ``ACCEPTANCE["iso-grid"]`` holds in every cell
@@ -94,6 +94,9 @@ class RoadGrid:
 
 #: the acceptance grid: classes A-D at 30, 60 and 100 km/h, 20 s each, and the bump
 DEFAULT_GRID = RoadGrid()
+#: the grid weights are chosen on (``tools/lqr_pareto.py``, ``tools/hinf_ls.py``): the same cells on road
+#: seeds of their own (1..12), so a choice is judged on roads it was not made on
+SELECTION_GRID = RoadGrid(seed=1)
 
 
 @dataclass(frozen=True, eq=False)

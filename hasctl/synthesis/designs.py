@@ -148,14 +148,15 @@ def hinf_ls(params: Parameters, *, settings=None, name: str = "hinf-ls", dt: flo
         data.append(RobustnessCheck())
     return _finish(name, ctrl, params, monitor=monitor, data=data,
                    summary=summary or "H-infinity loop shaping of body acceleration and travel around an inner LQR",
-                   details={"eps": i["eps"], "gamma_min": i["gamma_min"], "order": i["order"]})
+                   details={"eps": i["eps"], "gamma_min": i["gamma_min"], "order": i["order"],
+                            "crossover_hz": i["crossover_hz"], "shaped_crossover_hz": i["shaped_crossover_hz"]})
 
 
 @_rebuildable
 def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "mpc", dt: float = 1e-3,
         ts: float = MPC_TS, horizon: int = 20, preview: float = 0.0, settings=None, monitor: bool = True,
         summary: str = "") -> Design:
-    """Linear MPC with the LQR's cost (:class:`hasctl.synthesis.linear_mpc.LinearMPC`).
+    """Linear MPC with the Bryson LQ cost of ``limits`` (:class:`hasctl.synthesis.linear_mpc.LinearMPC`).
 
     ``preview`` [s] of road ahead: the first ``horizon * ts`` enter the constrained prediction, the rest
     the terminal cost's exact LQ preview term (0: no preview).  ``settings`` (an ``MPCSettings``)

@@ -25,7 +25,11 @@ discretising afterwards was unstable at 1 kHz: the inner loop's gain stays above
 
 Reported in ``info``: ``gamma_min``, ``emax`` (= 1/gamma_min), the achieved ``gamma`` of the shaped
 outer loop, ``eps_full`` / ``eps`` (``ncfmargin(Gs, Ks)`` before and after reducing ``Ks``),
-``order_full`` / ``order`` of ``K_ls = W1 Ks W2``, ``input_margins`` (disk margins at the valve of the
+``order_full`` / ``order`` of ``K_ls = W1 Ks W2``, ``crossover_hz`` / ``shaped_crossover_hz`` (the lowest
+frequency above the accelerometer band's lower corner ``f_low`` where the largest singular value of the
+achieved loop ``Gs Ks`` / of the shaped plant ``Gs`` falls through 1, the comfort loop's bandwidth; None
+when it never does, and then the outer loop is only a small correction to the inner LQR; below ``f_low``
+the travel channel's low-pass has crossovers of its own), ``input_margins`` (disk margins at the valve of the
 whole loop and of the inner LQR alone), and the singular-value data of
 ``G`` (inner closed loop, v -> a_body), ``Gs = W2 G W1`` and the achieved loop ``Gs Ks`` for the report.
 
@@ -46,17 +50,19 @@ import control
 import numpy as np
 
 from .controllers import LinearController
+from ..linear.frequency import crossovers
 from ..model.plant import Plant
 from .loopshaping import ncfmargin, ncfsyn
 from .lq import lq_design
 
-__all__ = ["HinfLSSettings", "hinf_ls_controller", "to_w_plane"]
+__all__ = ["HinfLSSettings", "hinf_ls_controller", "to_w_plane", "outer_loop_acts", "CROSSOVER_FACTOR"]
 
 
 @dataclass(frozen=True)
 class HinfLSSettings:
-    """Weights of the ``hinf-ls`` design; the defaults are ``tools/hinf_ls.py``'s choice for the
-    upgraded set (nonlinear screening, stored in ``hasctl/data/hinf_ls.json``)."""
+    """Weights of the ``hinf-ls`` design.  The defaults are a reference shaping (an accelerometer band of
+    2-5 Hz and a travel channel around the class C inner LQR); the catalogue's ``hinf-ls`` uses
+    ``tools/hinf_ls.py``'s choice for the upgraded set, stored in ``hasctl/data/hinf_ls.json``."""
 
     inner_limits: dict = field(default_factory=lambda: {"body_acc": 1.0, "susp_travel": 0.0316,
                                                         "tyre_force_dyn": 3162.0})
@@ -79,6 +85,28 @@ class HinfLSSettings:
             raise ValueError(f"HinfLSSettings: f_low {self.f_low!r} Hz must be below f_high {self.f_high!r} Hz")
         if not (np.isfinite(self.factor) and self.factor > 1):
             raise ValueError(f"HinfLSSettings.factor: {self.factor!r} must be > 1")
+
+
+#: how far (a factor either way) the achieved loop's crossover may sit from the shaped plant's and from the
+#: accelerometer weight's band for the outer loop to count as acting where the shaping put it
+CROSSOVER_FACTOR = 2.0
+
+
+def outer_loop_acts(info: dict, settings: HinfLSSettings) -> bool:
+    """True when the outer loop does what the shaping asks: the achieved loop ``Gs Ks`` crosses 1
+    (``info["crossover_hz"]``, from a controller's ``info`` or a design's ``details``) within
+    :data:`CROSSOVER_FACTOR` of the accelerometer band ``f_low .. f_high`` and of where the shaped plant
+    ``Gs`` crosses 1.  False for a loop whose gain never reaches 1: a small correction to the inner LQR.
+
+    >>> outer_loop_acts({"crossover_hz": 6.0, "shaped_crossover_hz": 8.6}, HinfLSSettings())
+    True
+    >>> outer_loop_acts({"crossover_hz": None, "shaped_crossover_hz": 8.6}, HinfLSSettings())
+    False
+    """
+    fc, fs = info["crossover_hz"], info["shaped_crossover_hz"]
+    k = CROSSOVER_FACTOR
+    return (fc is not None and fs is not None and settings.f_low / k <= fc <= settings.f_high * k
+            and 1 / k <= fc / fs <= k)
 
 
 def to_w_plane(Ad, Bd, Cd, Dd, dt: float) -> control.StateSpace:
@@ -178,10 +206,15 @@ def hinf_ls_controller(plant: Plant, *, dt: float, settings: HinfLSSettings | No
     jw = 1j * (2.0 / dt) * np.tan(np.pi * f * dt)
     def mag(sys):      # largest singular value
         return np.array([np.linalg.svd(np.atleast_2d(sys(x)), compute_uv=False)[0] for x in jw])
+    loop = {"f": f, "G": mag(G), "Gs": mag(Gs), "L": mag(Gs * Ks_used)}
+    # the crossovers in the comfort band: where the loop falls through 1 above the accelerometer weight's
+    # lower corner (below it the travel channel's low-pass has crossovers of its own)
+    fc, fs = ([x for x in crossovers(f, loop[k], falling=True) if x >= s.f_low] for k in ("L", "Gs"))
     ctrl.info = {"settings": s, "gamma_min": info["gamma_min"], "emax": info["emax"], "gamma": gamma,
                  "eps_full": eps_full, "eps": eps_used, "order_full": Kfull.nstates, "order": Kls.nstates,
                  "Gs": Gs, "Ks": Ks_used,
                  "input_margins": margins,
-                 "inner_gain": row, "loop": {"f": f, "G": mag(G), "Gs": mag(Gs), "L": mag(Gs * Ks_used)},
+                 "inner_gain": row, "loop": loop,
+                 "crossover_hz": fc[0] if fc else None, "shaped_crossover_hz": fs[0] if fs else None,
                  "limits": dict(s.inner_limits), "command_limit": s.inner_command_limit}
     return ctrl
