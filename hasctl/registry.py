@@ -287,8 +287,9 @@ def _ideal_lqr(params, dt):
                          summary=CATALOGUE["ideal-lqr"].summary)
 
 
-@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of body acceleration and travel (w-plane, "
-                             "1 kHz) around an inner road-holding LQR; eps >= 0.25", weights="hinf")
+@register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of the body acceleration (and, if weighted, "
+                             "the travel; w-plane, 1 kHz) around an inner road-holding LQR; eps >= 0.25; weights chosen "
+                             "on the acceptance grid", weights="hinf")
 def _hinf_ls(params, dt):
     from .synthesis.hinfls import HinfLSSettings
 

@@ -99,6 +99,13 @@ def test_cli_bound_json(capsys):
     assert out["transcription"] == "collocation"
     assert main(["bound", "--duration", "11"]) == 2
     assert "at most 10 s" in capsys.readouterr().err
+    assert main(["bound", "--duration", "0.05", "--window", "0.02", "--commit", "0.03"]) == 2
+    err = capsys.readouterr().err
+    assert "commit" in err and "at most the window" in err and len(err.strip().splitlines()) == 1
+    assert main(["bound", "--params", "upgraded", "--duration", "0.04", "--transcription", "collocation",
+                 "--window", "0.03", "--commit", "0.01", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["windows"] == 2 and out["window_statuses"] == ["Solve_Succeeded"] * 2 and out["success"]
 
 
 def test_scheduled_gain_blends_on_the_measured_travel():

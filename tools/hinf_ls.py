@@ -19,10 +19,9 @@ accelerometer (gain k_acc, band-pass f_low..f_high) and the travel (k_travel); e
    mass +-30 %, bulk modulus / 2), with the nominal controller, on a 30 s ISO 8608 class C road at 60 km/h
    (seed 11): finite, no travel stop, better comfort than the equally perturbed passive car, and dynamic
    travel and tyre load within 0.98 x the limits against it.  The spread (how far a ratio moves from its
-   nominal) is recorded beside the catalogue ``lqr``'s on the same cars: an outer loop that acts tightens
-   the body acceleration and lets the travel ratio move more with the sprung mass (measured: 14-22 %
-   against the LQR's 13 %; every acting candidate of the grid), so a bound on the spread would leave only
-   loops that do nothing;
+   nominal) is recorded beside the catalogue ``lqr``'s on the same cars (``lqr_spread`` in the JSON): an
+   outer loop that acts lets the travel ratio move more with the sprung mass than the LQR's does, so a
+   bound on the spread would leave only loops that do nothing;
 4. every road: on the acceptance grid the LQ designs are chosen on (
    :data:`hasctl.studies.grid.SELECTION_GRID`: ISO 8608 A-D at 30, 60, 100 km/h and the bump, road seeds 1..12), travel and tyre
    load within 0.98 x the limits in every cell (:func:`hasctl.studies.selection.select_on_grid`'s rule).
@@ -34,8 +33,8 @@ flat (about 10 in scaled units) from 2 Hz to 20 Hz but for a zero at the wheel-h
 car: the invariant point, where no force between body and wheel changes the body's acceleration), so a
 loop with gain above 1 in the body band crosses over at 4-9 Hz, near that zero, and the sensitivity it
 must then give back (Bode's integral) lands between crossover and wheel hop: the body acceleration rises
-instead of falling and the tyre load with it (class C, 30 s: 1.0-1.4 x passive body acceleration, 1.3-2.1 x
-tyre load for the acting candidates with a 3 Hz roll-off).  Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
+instead of falling and the tyre load with it (each candidate's class C ratios are in the JSON;
+``tests/test_hinfls.py`` keeps one such loop and the zero).  Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
 """
 
 import argparse

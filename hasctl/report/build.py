@@ -31,7 +31,7 @@ from ..studies.acceptance import ACCEPTANCE
 from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
 from ..studies.bound import bound_efficiency, stored_bounds
 from ..studies.faults import TARGET_ACC_VS_PASSIVE, fault_study
-from ..studies.grid import RoadGrid, evaluate_grid
+from ..studies.grid import DEFAULT_GRID, evaluate_grid
 from ..studies.robustness import robustness
 from ..synthesis import closed_loop
 from ..synthesis.designs import passive
@@ -52,8 +52,10 @@ _SHORT = {"iso-c-60": "ISO C, 60 km/h", "bump5": "5 cm bump", "step5": "5 cm ste
 _OMEGA = 2 * np.pi * np.logspace(-1, 2, 400)
 #: the fault page's runs: duration [s], road seed, tail [s] (see hasctl.studies.faults.fault_study)
 FAULT_RUN = (6.0, 3, 2.0)
-#: the acceptance grid the report judges every design on (10 s per cell: the report's time budget)
-REPORT_GRID = RoadGrid(duration=10.0)
+#: the acceptance grid the report judges every design on: the one ``hasctl grid``, the tests and the
+#: generated results use (20 s per cell; on 10 s cells the spread of a cell's ratio is as large as the
+#: 2 % margin the weights are chosen with, and the verdicts would differ from theirs)
+REPORT_GRID = DEFAULT_GRID
 
 
 def _param_rows(params: Parameters):

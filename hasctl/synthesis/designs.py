@@ -147,7 +147,7 @@ def hinf_ls(params: Parameters, *, settings=None, name: str = "hinf-ls", dt: flo
     if robustness:
         data.append(RobustnessCheck())
     return _finish(name, ctrl, params, monitor=monitor, data=data,
-                   summary=summary or "H-infinity loop shaping of body acceleration and travel around an inner LQR",
+                   summary=summary or "H-infinity loop shaping of the body acceleration around an inner LQR",
                    details={"eps": i["eps"], "gamma_min": i["gamma_min"], "order": i["order"],
                             "crossover_hz": i["crossover_hz"], "shaped_crossover_hz": i["shaped_crossover_hz"]})
 
