@@ -1,5 +1,6 @@
 """The acceptance grid: its roads, a design's verdict over them, weight selection on it, and the CLI."""
 
+import functools
 import json
 
 import numpy as np
@@ -146,6 +147,12 @@ def test_scheduled_gain_blends_on_the_measured_travel():
                       travel_lo=0.003, travel_hi=0.002)
 
 
+@functools.lru_cache(maxsize=None)
+def _grid(name: str) -> GridEvaluation:
+    """A catalogue design of the upgraded set on the acceptance grid, evaluated once per test session."""
+    return evaluate_grid(hasctl.registry.design(name, P))
+
+
 def _class_c_lqr():
     c = hasctl.registry.choices()["sets"]["upgraded"]["lqr-class-c"]
     return hasctl.registry.with_weights("lqr", P, limits=c["limits"], command_limit=c["command_limit"])
@@ -157,8 +164,7 @@ def test_the_scheduled_lqr_holds_every_cell_where_the_class_c_lqr_does_not():
     tyre-load limit on the smooth roads; the road-scheduled LQR holds travel and tyre load in every cell, no
     travel stop, and rides better than the best fixed LQR that holds them (the catalogue's)."""
     lqr_c = evaluate_grid(_class_c_lqr())
-    sched = evaluate_grid(hasctl.registry.design("lqr-scheduled", P))
-    fixed = evaluate_grid(hasctl.registry.design("lqr", P))
+    sched, fixed = _grid("lqr-scheduled"), _grid("lqr")
     assert not lqr_c.passed and any(f.startswith("A-") and "tyre_load" in f for f in lqr_c.failures)
     assert sched.passed, sched.failures
     assert sched.comfort < fixed.comfort < 0.95
@@ -173,7 +179,7 @@ ON_GRID = ("lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc")
 def test_catalogue_designs_hold_every_cell_on_roads_they_were_not_chosen_on(name):
     """Chosen on the selection grid's road seeds (1..12), judged on the acceptance grid's (101..112): travel
     and tyre load within the limits in every cell, no travel stop."""
-    g = evaluate_grid(hasctl.registry.design(name, P))
+    g = _grid(name)
     assert g.passed, (name, g.failures)
 
 
@@ -181,7 +187,7 @@ def test_catalogue_designs_hold_every_cell_on_roads_they_were_not_chosen_on(name
 def test_lqg_rides_within_five_percent_of_the_lqr_on_the_grid():
     """The LQG (a Kalman filter on five noisy sensors instead of the full state) holds the limits in every
     cell at a grid comfort within 1.05 x the full-state LQR's."""
-    lqg, lqr = (evaluate_grid(hasctl.registry.design(n, P)) for n in ("lqg", "lqr"))
+    lqg, lqr = _grid("lqg"), _grid("lqr")
     assert lqg.passed, lqg.failures
     assert lqg.comfort <= 1.05 * lqr.comfort, (lqg.comfort, lqr.comfort)
 

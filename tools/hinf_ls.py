@@ -32,8 +32,9 @@ comfort.  Why no acting loop is: the inner closed loop from the outer command to
 flat (about 10 in scaled units) from 2 Hz to 20 Hz but for a zero at the wheel-hop frequency (9 Hz on this
 car: the invariant point, where no force between body and wheel changes the body's acceleration), so a
 loop with gain above 1 in the body band crosses over at 4-9 Hz, near that zero, and the sensitivity it
-must then give back (Bode's integral) lands between crossover and wheel hop: the body acceleration rises
-instead of falling and the tyre load with it (each candidate's class C ratios are in the JSON;
+must then give back (Bode's integral) lands between crossover and wheel hop: the tyre load rises far
+beyond the limit and the body acceleration gains little or gets worse (each candidate's class C ratios are
+in the JSON;
 ``tests/test_hinfls.py`` keeps one such loop and the zero).  Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
 """
 
