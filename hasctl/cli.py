@@ -284,6 +284,8 @@ def _cmd_bound(args) -> int:
     if args.duration > MAX_BOUND_S:
         raise UsageError(f"hasctl bound: --duration {args.duration:g} s: a bound takes at most {MAX_BOUND_S:g} s of "
                          f"road (its NLP grows with the road; use several seeds)")
+    if args.commit is not None and args.window is None:
+        raise UsageError("hasctl bound: --commit needs --window (the seconds each window keeps)")
     params = named(args.params)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
@@ -630,7 +632,7 @@ def _build_parser() -> argparse.ArgumentParser:
             "The physical limit of the hardware: the least RMS body acceleration any valve command history "
             "achieves on the full nonlinear plant over the road, known in advance, within RMS travel <= 1.0 and "
             "tyre load <= 1.2 x the passive car's, the valve stroke and slew, no travel stop and no cavitation "
-            "(a multiple-shooting NLP solved by ipopt, whole or in windows), and its command history replayed "
+            "(an NLP solved by ipopt, multiple shooting or collocation, whole or in windows), and its command history replayed "
             "through the reference simulation.  --json: ratios (the NLP's) and replay_ratios against passive, beside metrics.  A "
             "second of road takes minutes.")
     add_params(p)
@@ -646,7 +648,8 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="multiple shooting on the simulator's step (default) or Radau collocation")
     p.add_argument("--window", type=_positive_float, default=None, metavar="W",
                    help="solve in overlapping windows of W s (each knowing its W s of road; the budgets held on "
-                        "the RMS so far at each window's end), for roads too long for one NLP (default: one NLP)")
+                        "the RMS so far at each window's end), for roads of several seconds, where one NLP is "
+                        "slow to converge (default: one NLP)")
     p.add_argument("--commit", type=_positive_float, default=None, metavar="C",
                    help="seconds each window keeps before the next starts (default W/2)")
     add_json(p)

@@ -98,20 +98,22 @@ def test_hydraulic_bound_is_a_trajectory_the_plant_follows():
 
 
 def test_windowed_bound_is_achievable_and_no_better_than_the_whole_road():
-    """60 ms solved in two windows of 40 ms (committing 20 ms): each window converges, the stitched command
-    history replays to 1 % and keeps the whole road's limits, and, being held to the budgets at each
-    window's end as well, it is no better than the one-NLP bound on the same road."""
+    """60 ms solved in two windows of 40 ms (committing 20 ms), with a slew of 0.02 per sample that binds:
+    each window converges, the stitched command history keeps the slew across the joint, replays to 1 %
+    and keeps the whole road's limits, and, being held to the budgets at each window's end as well, it is
+    no better than the one-NLP bound on the same road."""
     road = iso8608("C", speed=60 / 3.6, duration=0.06, seed=1)
     p = hasctl.parameters.upgraded()
-    whole = bound(p, road, settings=BoundSettings(transcription="collocation"))
-    win = bound(p, road, settings=BoundSettings(transcription="collocation", window=0.04, commit=0.02))
+    whole = bound(p, road, settings=BoundSettings(transcription="collocation", slew=0.02))
+    win = bound(p, road, settings=BoundSettings(transcription="collocation", window=0.04, commit=0.02, slew=0.02))
+    assert np.max(np.abs(np.diff(win.u))) <= 0.02 + 1e-6        # the slew holds across the windows' joint too
     assert win.info["windows"] == 2 and win.info["window_statuses"] == ["Solve_Succeeded"] * 2
     assert win.success and not win.warnings, win.warnings
     for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
         assert win.replay_ratios[k] == pytest.approx(win.ratios[k], rel=0.01), k
     assert _limits_hold(win.replay_ratios, win.limits, 1e-3)
     assert win.ratios["body_acc_rms"] >= whole.ratios["body_acc_rms"] * (1 - 1e-4)
-    one = bound(p, road, settings=BoundSettings(transcription="collocation", window=1.0), replay=False)
+    one = bound(p, road, settings=BoundSettings(transcription="collocation", window=1.0, slew=0.02), replay=False)
     assert "windows" not in one.info and np.array_equal(one.u, whole.u)
 
 

@@ -103,6 +103,8 @@ def test_cli_bound_json(capsys):
     assert main(["bound", "--duration", "0.05", "--window", "0.02", "--commit", "0.03"]) == 2
     err = capsys.readouterr().err
     assert "commit" in err and "at most the window" in err and len(err.strip().splitlines()) == 1
+    assert main(["bound", "--duration", "0.05", "--commit", "0.01"]) == 2
+    assert "--commit needs --window" in capsys.readouterr().err
     assert main(["bound", "--params", "upgraded", "--duration", "0.04", "--transcription", "collocation",
                  "--window", "0.03", "--commit", "0.01", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -76,12 +76,16 @@ def test_the_catalogue_loop_reports_its_crossover(design):
     catalogue design carries it in its details."""
     from hasctl.linear.frequency import crossovers
 
-    _, K = design
-    L, s = K.info["loop"], K.info["settings"]
-    above = [f for f in crossovers(L["f"], L["L"], falling=True) if f >= s.f_low]
-    assert K.info["crossover_hz"] == (above[0] if above else None)
     d = registry.design("hinf-ls", named("upgraded"))
-    assert set(d.details) >= {"crossover_hz", "shaped_crossover_hz", "eps"} and d.details["eps"] >= 0.25
+    for K in (design[1], d.controller):
+        L, s = K.info["loop"], K.info["settings"]
+        for key, curve in (("crossover_hz", "L"), ("shaped_crossover_hz", "Gs")):
+            above = [f for f in crossovers(L["f"], L[curve], falling=True) if f >= s.f_low]
+            assert K.info[key] == (above[0] if above else None)
+    assert d.details["crossover_hz"] == d.controller.info["crossover_hz"] and d.details["eps"] >= 0.25
+    # the catalogue loop stays below 1 above f_low: no crossover, and none claimed
+    above = np.asarray(d.controller.info["loop"]["L"])[np.asarray(d.controller.info["loop"]["f"]) >= s.f_low]
+    assert (d.details["crossover_hz"] is None) == bool(np.all(above < 1.0))
 
 
 def test_the_outer_plant_has_the_invariant_point_zero(design):

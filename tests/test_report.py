@@ -210,7 +210,7 @@ def test_design_data_is_labelled_with_units_and_no_reprs():
         assert not any(c in r["value"] for c in "{}[]()") and "nan" not in r["value"].lower(), r
         assert r["value"] in ("yes", "no", "none") or r["value"] == tables.DASH or r["value"][0] in "-0123456789", r
     assert by["controller order"] == {"label": "controller order", "value": str(d.details["order"]), "unit": "states"}
-    fc = by["crossover of the achieved loop Gs Ks above f_low (none: it stays below 1)"]
+    fc = by["crossover of the achieved loop Gs Ks above f_low (none: it does not fall through 1 there)"]
     assert (fc["value"] == "none") == (d.details["crossover_hz"] is None) and fc["unit"] in ("Hz", ""), fc
     assert by["input margins: phase margin, hinf-ls"]["unit"] == "deg"
     assert by["setting f_low"]["unit"] == "Hz" and by["Bryson scale (largest acceptable value): susp_travel"]["unit"] == "m"

@@ -7,8 +7,9 @@ Alleyne's 5 cm bump of at most 0.6 x passive.  The ``upgraded`` set meets the IS
 height (0.491 at 1 %), and it does not change when the supply pressure is kept as a design state,
 because at the valve's null the linear model has no supply sensitivity: the supply's droop during the
 bump's flow peak is a large-signal effect.  Then it grows the accumulator (and the pump) from
-``upgraded`` and, for each variant, chooses the LQR weights by the catalogue's procedure
-(:func:`hasctl.studies.selection.select`, with the bump as a fourth limit), and evaluates the winner on
+``upgraded`` and, for each variant, chooses the LQR weights on class C with the bump as a fourth limit
+(:func:`hasctl.studies.selection.select`; the catalogue keeps that choice as ``lqr-class-c``, its ``lqr``
+being chosen on the acceptance grid), and evaluates the winner on
 the acceptance roads (ISO class C 60 s seed 2, which is not the screening road, and the bump).  Printed:
 the ratios, the lowest supply pressure, whether a travel stop was hit and whether both criteria are met.
 The smallest accumulator that meets them, 16 L, is ``hasctl.parameters.large_accumulator()``.

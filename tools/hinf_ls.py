@@ -1,6 +1,6 @@
 """Choose the catalogue's hinf-ls weights: python tools/hinf_ls.py [--params SET] [--out FILE] [--candidates N]
 
-About 15 minutes for the 72 candidates on one idle core; writes ``hasctl/data/hinf_ls.json`` (``--out``
+A few minutes for the 60 candidates on one idle core (most are rejected before the grid); writes ``hasctl/data/hinf_ls.json`` (``--out``
 elsewhere; ``--candidates N`` screens only the first N, for a quick look: nothing is written unless a
 candidate is feasible).  ``--params`` is the named set to choose them for (default ``upgraded``); the file
 holds one choice, and the catalogue gives it to the set(s) listed under ``"sets"``.

@@ -363,7 +363,8 @@ def upgraded() -> Parameters:
 
 #: the accumulator of :func:`large_accumulator` [m^3 of gas] and the reason
 LARGE_ACCUMULATOR = (16e-3, "16 L of gas instead of 1 L: the smallest accumulator of tools/bump_hardware.py "
-                            "(1-16 L) with which the LQR meets the bump criterion (0.6 x passive, against a "
+                            "(1-16 L) with which the class C LQR (lqr-class-c in the catalogue's choices, chosen "
+                            "with the bump limit) meets the bump criterion (0.6 x passive, against a "
                             "passive car of the same body mass) as well as the ISO limits; the supply then "
                             "droops by 0.3 MPa over the bump instead of 1.1 MPa")
 

@@ -361,18 +361,20 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
         keep = (starts[j + 1] if j + 1 < len(starts) else N) - s0   # the samples this window commits
         budget = np.array([cum_t[e], cum_f[e]])
         w0 = _window_guess(guess, prev, s0, Nw, n, nu, stage, z, used / budget, budget, nlp["pts"])
-        sol, stats = _solve_window(nlp, w0, z, used / budget, np.r_[road.velocity[s0:e + 1], budget, a0])
+        u_last = U[s0 - 1, 0] if s0 > 0 else 0.0
+        pw = np.r_[road.velocity[s0:e + 1], budget, a0, u_last]
+        sol, stats = _solve_window(nlp, w0, z, used / budget, pw, first=s0 == 0)
         statuses.append(str(stats.get("return_status")))
         iters += int(stats.get("iter_count", 0))
         w = np.asarray(sol["x"]).ravel()
         S = w[:stage * Nw].reshape(Nw, stage)
         Xw = np.vstack([S[:, :n], w[stage * Nw:stage * Nw + n][None, :]])
-        yw = np.asarray(nlp["outputs"](w, np.r_[road.velocity[s0:e + 1], budget, a0]))
+        yw = np.asarray(nlp["outputs"](w, pw))
         U[s0:s0 + keep] = S[:keep, n:n + nu]
         Xs[s0:s0 + keep + 1] = Xw[:keep + 1]
         Ys[:, s0:s0 + keep + 1] = yw[:, :keep + 1]
         used = used + np.array([np.sum(yw[1, :keep] ** 2), np.sum(yw[2, :keep] ** 2)])
-        z, prev = Xw[keep], (s0, w)
+        z, prev = Xw[keep], (s0, w, yw)
     solve_s = time.perf_counter() - t0
     u = np.clip(U.ravel(), -1.0, 1.0)
     X = Xs * scale
@@ -432,7 +434,7 @@ def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
         tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2, threads=settings.threads)
     n, nu, stage = tr["n"], tr["nu"], tr["stage"]
     scale = np.asarray(plant.state_scale, float)
-    P = ca.MX.sym("p", N + 4)
+    P = ca.MX.sym("p", N + 5)             # road velocities, the two budgets, the cost scale, the last command
     Y = ca.substitute([tr["Y_all"]], [tr["v"]], [P[:N + 1].T])[0]
     eq = ca.substitute([tr["g_eq"]], [tr["v"]], [P[:N + 1].T])[0]
     t_lim, f_lim, a0 = P[N + 1], P[N + 2], P[N + 3]
@@ -452,6 +454,9 @@ def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
         g = ca.vertcat(g, du)
         lbg = np.r_[lbg, -settings.slew * np.ones(du.numel())]
         ubg = np.r_[ubg, settings.slew * np.ones(du.numel())]
+        # and from the command the previous window committed to its first (freed in the first window)
+        g = ca.vertcat(g, tr["U"][0, 0] - P[N + 4])
+        lbg, ubg = np.r_[lbg, -settings.slew], np.r_[ubg, settings.slew]
     # simple bounds: the command; travel away from the stops and chamber pressures above vapour, at every
     # state variable (nodes and collocation points)
     x_ref = plant.reference.x
@@ -476,31 +481,37 @@ def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
         opts["ipopt"]["hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol("bound", "ipopt", {"x": tr["w"], "p": P, "f": J, "g": g}, opts)
     return {"solver": solver, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg, "n": n, "nu": nu, "stage": stage,
-            "pts": pts, "outputs": ca.Function("y", [tr["w"], P], [Y])}
+            "pts": pts, "outputs": ca.Function("y", [tr["w"], P], [Y]), "joint": settings.slew is not None}
 
 
-def _solve_window(nlp, w0, z0, sums0, p):
-    """Solve one window from the scaled state ``z0`` with the running sums starting at ``sums0``."""
+def _solve_window(nlp, w0, z0, sums0, p, *, first: bool):
+    """Solve one window from the scaled state ``z0`` with the running sums starting at ``sums0`` (and, but
+    for the first window, the slew from the last committed command, ``p``'s last value)."""
     n, stage = nlp["n"], nlp["stage"]
     lbw, ubw = nlp["lbw"].copy(), nlp["ubw"].copy()
     lbw[:n], ubw[:n] = z0, z0
     lbw[stage - 2:stage], ubw[stage - 2:stage] = sums0, sums0
-    sol = nlp["solver"](x0=w0, p=p, lbx=lbw, ubx=ubw, lbg=nlp["lbg"], ubg=nlp["ubg"])
+    lbg, ubg = nlp["lbg"].copy(), nlp["ubg"].copy()
+    if nlp["joint"] and first:
+        lbg[-1], ubg[-1] = -np.inf, np.inf
+    sol = nlp["solver"](x0=w0, p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     return sol, nlp["solver"].stats()
 
 
 def _window_guess(guess, prev, s0: int, Nw: int, n: int, nu: int, stage: int, z0, sums0, budget, pts) -> np.ndarray:
-    """A window's starting point: the previous window's solution where they overlap, the causal design's
-    run after it; its first state the committed one, its running sums recomputed from the guess."""
+    """A window's starting point: the previous window's solution where they overlap (its states, commands
+    and squared travel and tyre load), the causal design's run after it; its first state the committed one,
+    its running sums the sums of the guess's squares."""
     Z, Uc, Zc, q = (a[s0:s0 + Nw + 1] for a in (guess["Z"], guess["U"], guess["Zc"], guess["q"]))
     Z, Uc, Zc, q = Z.copy(), Uc[:Nw].copy(), Zc[:Nw].copy(), q.copy()
     if prev is not None:
-        p0, w = prev
+        p0, w, yw = prev
         Sp = w[:stage * Nw].reshape(Nw, stage)
         off = s0 - p0
         m = Nw - off                         # samples of the previous window after s0
         Z[:m], Uc[:m], Zc[:m] = Sp[off:, :n], Sp[off:, n:n + nu], Sp[off:, n + nu:n + nu + n * pts]
         Z[m] = w[stage * Nw:stage * Nw + n]
+        q[:m + 1] = yw[1:3, off:].T ** 2
     Z[0] = z0
     q = q / budget[None, :]
     run = sums0[None, :] + np.vstack([np.zeros((1, 2)), np.cumsum(q[:Nw], axis=0)])

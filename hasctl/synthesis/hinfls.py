@@ -7,11 +7,10 @@ acceleration; several weightings tried, ``tools/hinf_ls.py`` keeps the record) g
 harsh loops, 1.2-4x the passive car's body acceleration.  So the design is a cascade:
 
 1. inner loop: a full-state discrete LQR (:func:`hasctl.synthesis.lq.lq_design`) with Bryson limits
-   chosen for road holding (``inner_limits``: more tyre-load and travel margin than the ``lqr``
-   design), ``u = -K x + v``;
+   chosen for road holding (``inner_limits``), ``u = -K x + v``;
 2. outer loop: ``v = K_ls(z) [a_body, travel]``, the accelerometer shaped by ``k_acc`` times a
    band-pass (``f_low`` .. ``f_high``: comfort) and the travel by ``k_travel`` times a low-pass
-   (``f_travel``: keeps the car centred, and was what made the design robust to the sprung mass),
+   (``f_travel``: keeps the car centred; ``k_travel = 0`` leaves it out),
    ``W1`` a first-order roll-off at ``f_roll``, robustified by
    :func:`hasctl.synthesis.loopshaping.ncfsyn` (``factor`` x gamma_min).
 
