@@ -204,12 +204,13 @@ def _skyhook(params, dt):
 _LQ_FAMILY: dict[str, Callable] = {}
 
 
-def _lq_entry(name: str, *, summary: str):
-    """Register an LQ-family design: its catalogue factory reads its own chosen weights."""
+def _lq_entry(name: str, *, summary: str, pareto: bool = False):
+    """Register an LQ-family design: its catalogue factory reads its own chosen weights (and, with
+    ``pareto``, hands the design the sweep they were screened from)."""
     def deco(build):
         _LQ_FAMILY[name] = build
         register(name, summary=summary, weights=name)(
-            lambda params, dt: build(params, dt, _lqr_weights(params, name), _pareto(params, name)))
+            lambda params, dt: build(params, dt, _lqr_weights(params, name), _pareto(params, name) if pareto else ()))
         return build
     return deco
 
@@ -241,7 +242,7 @@ def with_weights(name: str, params: Parameters, *, limits: dict, command_limit: 
 _SELECTED = "Bryson weights chosen on the acceptance grid with this design's own closed loop"
 
 
-@_lq_entry("lqr", summary=f"full-state discrete LQR on the residualised hydraulic model; {_SELECTED}")
+@_lq_entry("lqr", summary=f"full-state discrete LQR on the residualised hydraulic model; {_SELECTED}", pareto=True)
 def _lqr(params, dt, w, data):
     return syn.lqr(params, dt=dt, **w, name="lqr", summary=CATALOGUE["lqr"].summary, data=data)
 

@@ -272,7 +272,7 @@ def grid_md(evs: list) -> list[str]:
            "|---|---|---|---|---|---|---|"]
     for ev in evs:
         (ct, t), (cf, f) = ev.worst("susp_travel_rms"), ev.worst("tyre_load_rms_rel")
-        ok = sum(r["meets"] for r in ev.table())
+        ok = ev.cells_held
         out.append(f"| `{ev.design.name}` | {f3(ev.comfort)} | {f3(ev.comfort_wk)} | {f3(t)} ({ct}) | {f3(f)} ({cf}) | "
                    f"{ok} of {len(ev.cells)} | {f3(ev.ratio('bump', 'body_acc_peak'))} |")
     cells = list(evs[0].cells)
@@ -293,7 +293,7 @@ def targets_md(evs: list) -> list[str]:
 
     by = {ev.design.name: ev for ev in evs}
     lqr = by["lqr"].comfort
-    held = lambda ev: f"{sum(r['meets'] for r in ev.table())} of {len(ev.cells)} cells within the limits"  # noqa: E731
+    held = lambda ev: f"{ev.cells_held} of {len(ev.cells)} cells within the limits"  # noqa: E731
     rows = []
     for name, target, factor in (("nmpc", "grid comfort <= 0.95 x `lqr`'s, limits held in every cell", 0.95),
                                  ("lqg", "grid comfort <= 1.05 x `lqr`'s, limits held in every cell", 1.05)):

@@ -148,6 +148,12 @@ class GridEvaluation:
     def passed(self) -> bool:
         return not self.failures
 
+    @property
+    def cells_held(self) -> int:
+        """How many cells meet the limits (of ``len(cells)``)."""
+        failures = self.failures
+        return sum(not any(f.startswith(label + ":") for f in failures) for label in self.cells)
+
     def table(self) -> list[dict]:
         """One row per cell: label, the body acc, weighted body acc, travel and tyre-load ratios, the peak
         body-acceleration ratio, and whether the cell meets the limits."""
