@@ -23,6 +23,13 @@ def lqr(hydraulic):
     return bryson_lqr(hydraulic, dt=1e-3, limits=BENCH_LIMITS)
 
 
+#: power metrics whose mean is a small difference of large flows (the storage rate: the stored energy's change
+#: over the run; the leakage and line losses, which are small; the accumulator's energies [J]): compared on the
+#: scale of the pump's power (its work over the run for the energies)
+POWER_BALANCED = ("hydraulic_storage_rate_mean", "leakage_loss_mean", "line_loss_mean", "actuator_power_mean",
+                  "accumulator_energy_in", "accumulator_energy_out")
+
+
 def assert_metrics_close(a, b, duration, rel=5e-3):
     """Continuous metrics within ``rel``; sample-count metrics within ``rel`` of the run length."""
     for k, va in a.items():
@@ -35,6 +42,11 @@ def assert_metrics_close(a, b, duration, rel=5e-3):
             assert abs(va - vb) <= rel, (k, va, vb)
         elif k == "time_above_travel_limit":
             assert abs(va - vb) <= rel * duration, (k, va, vb)
+        elif k == "power_balance_error":        # the account closes at every sample: round-off in both
+            assert va < 1e-9 and vb < 1e-9, (k, va, vb)
+        elif k in POWER_BALANCED:               # balance terms near zero mean: on the scale of the pump's power
+            scale = b["pump_power_mean"] * (duration if k.startswith("accumulator_energy") else 1.0)
+            assert abs(va - vb) <= rel * max(abs(vb), scale) + 1e-12, (k, va, vb)
         else:
             assert abs(va - vb) <= rel * abs(vb) + 1e-12, (k, va, vb, (va - vb) / vb)
 

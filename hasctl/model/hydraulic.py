@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from .plant import Plant
+from .power import power_signals
 from .elements import (effort, laminar_flow, metering_edges, node_pressure_rate, oil_energy, orifice_flow,
                        relief_flow)
 from .quarter_car import MECH_STATES, QuarterCar
@@ -191,6 +192,7 @@ class HydraulicSuspension(Plant):
             "oil_chamber_a": oil_energy(pa, volume=va, **oil),
             "oil_chamber_b": oil_energy(pb, volume=vb, **oil),
         })
+        signals.update(power_signals(x, xdot, dissipators=dissipators, stores=stores))
         return {"xdot": xdot, "signals": signals, "sources": sources, "dissipators": dissipators,
                 "stores": stores}
 

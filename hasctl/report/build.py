@@ -86,7 +86,8 @@ def _row(design: Design, evs: dict, grid=None, bound=None) -> dict:
     row = {"name": design.name, "file": page_file(design.name), "summary": design.summary,
            "params": design.params.name, "acc": r["body_acc_rms"], "travel": r["susp_travel_rms"],
            "tyre": r["tyre_load_rms_rel"], "bump": bump.ratios["body_acc_peak"], "comfort": iso.metrics["comfort"],
-           "power": iso.metrics["hydraulic_power_mean"], "warnings": sum(len(e.warnings) for e in evs.values()),
+           "power": iso.metrics["pump_power_mean"], "valve_loss": iso.metrics.get("valve_loss_mean", 0.0),
+           "warnings": sum(len(e.warnings) for e in evs.values()),
            "grid": None, "efficiency": None}
     if grid is not None:
         (ct, t), (cf, f) = grid.worst("susp_travel_rms"), grid.worst("tyre_load_rms_rel")
@@ -106,7 +107,7 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
     plant = design.build_plant()
     evs = {sc: evaluate(design, roads[sc], passive=passive_runs[sc]) for sc in _SCEN}
     runs = {sc: e.result for sc, e in evs.items()}
-    keys = [k for k in runs["iso-c-60"].metrics if k != "comfort"]
+    keys = [k for k in runs["iso-c-60"].metrics if k != "comfort" and k not in tables.POWER_METRICS]
     rel = {sc: ratios(e.metrics, e.passive, keys=keys) for sc, e in evs.items()}
     metrics = [{"name": key, "unit": METRIC_UNITS.get(key, ""),
                 "cells": [tables.metric_cell(key, runs[sc].metrics[key], rel[sc].get(key)) for sc in _SCEN]}
@@ -144,6 +145,13 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
                                             ("p_b", "p_b [MPa]", 1e-6), ("spool_pos", "spool [-]", 1.0)],
                                            title="valve saturation and supply droop show here", t_max=5.0)))
     figures += _data_figures(design)
+    power = None
+    if plant.has_supply:
+        m = runs["iso-c-60"].metrics
+        power = {"rows": tables.power_rows(m), "bump_rows": tables.power_rows(runs["bump5"].metrics),
+                 "acc_in": m["accumulator_energy_in"], "acc_out": m["accumulator_energy_out"],
+                 "relief_lpm": m["relief_flow_mean"] * 6e4, "error": m["power_balance_error"],
+                 "figure": plots.power_flows(runs["iso-c-60"], title=SCENARIOS["iso-c-60"].description, t_max=5.0)}
     modes = tables.mode_rows(modal_analysis(plant.linearize()))
     why = sorted({(m["name"], c["why"]) for m in metrics for c in m["cells"] if c["why"]})
     html = ENV.get_template("design.html.j2").render(
@@ -151,7 +159,8 @@ def _design_page(design: Design, out: Path, nav, has_faults: bool) -> tuple[dict
         scenarios=[{"short": _SHORT[s], "full": SCENARIOS[s].description} for s in _SCEN], modes=modes,
         op=plant.reference.as_dict(), op_rows=tables.op_rows(plant), hydraulic=plant.has_supply, round_off=tables.ROUND_OFF,
         warnings={SCENARIOS[sc].description: r.warnings for sc, r in runs.items()}, linear=G is not None,
-        data=tables.design_rows(design, plant), why=why, nav=nav, generated=stamp(), has_faults=has_faults)
+        data=tables.design_rows(design, plant), why=why, nav=nav, generated=stamp(), has_faults=has_faults,
+        power=power, scenario_iso=SCENARIOS["iso-c-60"].description, scenario_bump=SCENARIOS["bump5"].description)
     path = out / page_file(name)
     write_atomic(path, html)
     return row, str(path)
@@ -299,6 +308,7 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
     index = ENV.get_template("index.html.j2").render(
         rows=rows, params=params, box=box, grid=REPORT_GRID, bound=study,
         tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None], box=box),
+        comfort_power=plots.comfort_power([r for r in rows if r["power"]]) if any(r["power"] for r in rows) else None,
         derived=derived(params), nav=nav, generated=stamp(), changed=changed_fields(params), has_faults=bool(valve),
         lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "")
     write_atomic(out / "index.html", index)

@@ -124,6 +124,31 @@ def time_compare(runs: dict[str, object], signals: list[tuple[str, str, float]],
     return svg(time_compare_figure(runs, signals, title=title, t_max=t_max, limits=limits))
 
 
+#: the power flows plotted (signal, label): the pump and where its power goes
+POWER_FLOWS = (("pump_power", "pump"), ("relief_loss", "relief"), ("valve_loss", "valve throttling"),
+               ("accumulator_power", "into the accumulator"), ("actuator_power", "actuator into the car"))
+
+
+def power_flows_figure(res, *, title: str, t_max=None):
+    """The figure of :func:`power_flows`."""
+    fig, ax = plt.subplots(figsize=(8.5, 3.2))
+    sel = slice(None) if t_max is None else res.t <= t_max
+    for name, label in POWER_FLOWS:
+        ax.plot(res.t[sel], res.signals[name][sel] / 1e3, lw=1, label=label)
+    ax.axhline(0.0, color="grey", lw=0.6)
+    ax.set_ylabel("power [kW]")
+    ax.set_xlabel("time [s]")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    _legend_right(ax, *ax.get_legend_handles_labels())
+    return fig
+
+
+def power_flows(res, *, title: str, t_max=None) -> str:
+    """Where the pump's power goes over a run (:mod:`hasctl.model.power`), in kW."""
+    return svg(power_flows_figure(res, title=title, t_max=t_max))
+
+
 def tradeoff_figure(rows: list[dict], *, y_max: float = 1.8, box: tuple[float, float] | None = None):
     """The figure of :func:`tradeoff`."""
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
@@ -162,6 +187,30 @@ def tradeoff(rows: list[dict], *, y_max: float = 1.8, box: tuple[float, float] |
     Designs above ``y_max`` are drawn at the top edge as triangles with their value in the label.
     """
     return svg(tradeoff_figure(rows, y_max=y_max, box=box))
+
+
+def comfort_power_figure(rows: list[dict]):
+    """The figure of :func:`comfort_power`."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    markers = "osDvPXh*p<>"
+    for i, r in enumerate(rows):
+        ax.scatter([r["power"] / 1e3], [r["acc"]], s=70, edgecolor="k", marker=markers[i % len(markers)], zorder=3,
+                   label=r["name"])
+        ax.scatter([r["valve_loss"] / 1e3], [r["acc"]], s=30, facecolor="none", edgecolor="grey",
+                   marker=markers[i % len(markers)], zorder=2)
+    ax.axhline(1.0, color="grey", lw=0.8)
+    ax.set_xlim(left=0.0)
+    ax.set_xlabel("mean power [kW]: pump (filled), valve throttling (open)")
+    ax.set_ylabel("RMS body acceleration / passive [-]")
+    ax.set_title("Comfort against power, ISO 8608 class C at 60 km/h, nonlinear plant", fontsize=9)
+    fig.tight_layout()
+    _legend_right(ax, *ax.get_legend_handles_labels())
+    return fig
+
+
+def comfort_power(rows: list[dict]) -> str:
+    """Each design's body-acceleration ratio against its mean pump power and valve loss (index rows)."""
+    return svg(comfort_power_figure(rows))
 
 
 def pareto_figure(sweep: list[dict], choice: dict, *, title: str):

@@ -103,6 +103,35 @@ def metric_cell(key: str, value, ratio) -> dict:
             math.isfinite(ratio) else "", "why": why}
 
 
+# --- power ---------------------------------------------------------------------------------------------
+#: the power account's rows on a design's page (:mod:`hasctl.model.power`): metric stem, what it is
+POWER_ACCOUNT = (
+    ("pump_power", "pump: shaft power (what the relief dumps included)"),
+    ("relief_loss", "relief valve: the pump flow the circuit does not take"),
+    ("valve_loss", "spool valve: throttling at the metering edges"),
+    ("leakage_loss", "piston seal and bypass leakage"),
+    ("line_loss", "line friction"),
+    ("hydraulic_storage_rate", "stored in the oil, the accumulator's gas and the lines"),
+    ("actuator_power", "actuator: mechanical power into the car"),
+)
+#: the power metrics the account shows (the generic metrics table leaves them out)
+POWER_METRICS = frozenset({f"{k}_{s}" for k, _ in POWER_ACCOUNT for s in ("mean", "peak")}
+                          | {"accumulator_energy_in", "accumulator_energy_out", "relief_flow_mean",
+                             "power_balance_error"}) - {"pump_power_mean", "actuator_power_mean"}
+
+
+def power_rows(metrics: dict) -> list[dict]:
+    """The account of one run's ``metrics``: mean and peak [kW] and the share of the pump's mean power."""
+    pump = metrics["pump_power_mean"]
+    rows = []
+    for key, label in POWER_ACCOUNT:
+        mean, peak = metrics[f"{key}_mean"], metrics.get(f"{key}_peak")
+        rows.append({"key": key, "label": label, "mean": f"{mean / 1e3:.3f}",
+                     "peak": DASH if peak is None else f"{peak / 1e3:.3f}",
+                     "share": f"{100 * mean / pump + 0.0:.1f} %".replace("-0.0 %", "0.0 %") if pump else DASH})
+    return rows
+
+
 # --- design data -----------------------------------------------------------------------------------
 #: what a key of ``controller.info`` / ``design.details`` is: (label, unit) -- unit "signal" takes the
 #: unit of each entry's signal, "command" the unit of the plant's command

@@ -18,9 +18,18 @@ Time domain, :func:`time_metrics`, over every sample of a run (simulations start
 ``spool_saturation_fraction`` fraction of valve commands at or beyond the spool stroke [-] (nan without a valve)
 ``min_chamber_pressure``    lowest p_a, p_b [Pa, absolute] (the cavitation margin)
 ``hydraulic_power_mean``    mean hydraulic power the valve draws from the supply [W]
-``pump_power_mean``         mean pump power [W]
-``actuator_power_mean``     mean mechanical power of the actuator into the car [W]
+``pump_power_mean``, ``_peak`` the pump's shaft power, what the relief dumps included [W]
+``relief_loss_mean``, ``valve_loss_mean``, ``leakage_loss_mean``, ``line_loss_mean`` (and ``_peak``)
+                            the losses of :mod:`hasctl.model.power` [W]
+``hydraulic_storage_rate_mean`` mean rate of the oil's, gas's and lines' stored energy [W]
+``actuator_power_mean``, ``_peak`` mechanical power of the actuator into the car (peak: of its magnitude) [W]
+``accumulator_energy_in``, ``_out`` energy the accumulator's gas stored and returned over the run [J]
+``relief_flow_mean``        mean flow over the relief valve [m^3/s]
+``power_balance_error``     ``|pump - losses - storage - actuator|`` of the means over the pump's [-]
+                            (the account closes at every sample: round-off)
 =========================== ===============================================================
+
+The power terms count as zero for a plant without them (the passive car).
 
 Spectral, :func:`spectral_rms`: for a stable linear model (continuous, or discrete with the road
 velocity held over each sample as in the simulation, ``P = A P A' + B (S / 2dt) B'``) with input ``road_velocity`` driven by
@@ -47,6 +56,7 @@ import numpy as np
 import scipy.signal
 
 from ..linear.spectral import wk_factors, spectral_rms, wk_weighting
+from ..model.power import HYDRAULIC_LOSSES
 
 __all__ = ["wk_weighting", "wk_filter", "comfort_label", "COMFORT_BANDS", "time_metrics", "MetricsAccumulator", "spectral_rms",
            "METRIC_UNITS"]
@@ -64,7 +74,36 @@ METRIC_UNITS = {
     "tyre_load_rms_rel": "-", "tyre_load_peak_rel": "-", "tyre_liftoff_fraction": "-",
     "actuator_force_rms": "N", "spool_saturation_fraction": "-", "min_chamber_pressure": "Pa",
     "hydraulic_power_mean": "W", "pump_power_mean": "W", "actuator_power_mean": "W", "comfort": "",
+    **{f"{k}_{s}": "W" for k in (*HYDRAULIC_LOSSES, "pump_power", "actuator_power") for s in ("mean", "peak")},
+    "hydraulic_storage_rate_mean": "W", "accumulator_energy_in": "J", "accumulator_energy_out": "J",
+    "relief_flow_mean": "m^3/s", "power_balance_error": "-",
 }
+
+#: the power signals whose means (and peaks) are metrics, and the signal of the relief's flow
+_POWER_MEANS = ("pump_power", "actuator_power", *HYDRAULIC_LOSSES, "hydraulic_storage_rate")
+_POWER_PEAKS = ("pump_power", "actuator_power", *HYDRAULIC_LOSSES)
+
+
+def _power_sums(signals: dict, n: int) -> dict:
+    """Sums (means' numerators), peaks and the accumulator's energy sums of the power signals over
+    ``n`` samples; zero where a signal is absent."""
+    zero = np.zeros(n)
+    out = {f"sum_{k}": float(np.sum(signals.get(k, zero))) for k in (*_POWER_MEANS, "q_relief")}
+    out.update({f"peak_{k}": float(np.max(np.abs(signals.get(k, zero)))) if n else 0.0 for k in _POWER_PEAKS})
+    acc = np.asarray(signals.get("accumulator_power", zero), float)
+    out["acc_in"], out["acc_out"] = float(np.sum(np.maximum(acc, 0.0))), float(np.sum(np.maximum(-acc, 0.0)))
+    return out
+
+
+def _power_metrics(sums: dict, n: int, dt: float) -> dict:
+    """The power metrics (module table) from :func:`_power_sums`'s sums (and peaks) over ``n`` samples."""
+    m = {f"{k}_mean": sums[f"sum_{k}"] / n for k in _POWER_MEANS}
+    m.update({f"{k}_peak": sums[f"peak_{k}"] for k in _POWER_PEAKS})
+    m.update(accumulator_energy_in=sums["acc_in"] * dt, accumulator_energy_out=sums["acc_out"] * dt,
+             relief_flow_mean=sums["sum_q_relief"] / n)
+    rest = sum(m[f"{k}_mean"] for k in (*HYDRAULIC_LOSSES, "hydraulic_storage_rate", "actuator_power"))
+    m["power_balance_error"] = abs(m["pump_power_mean"] - rest) / m["pump_power_mean"] if m["pump_power_mean"] else 0.0
+    return m
 
 
 def wk_filter(acc: np.ndarray, dt: float) -> np.ndarray:
@@ -128,9 +167,8 @@ def time_metrics(*, t: np.ndarray, signals: dict[str, np.ndarray], static_tyre_l
                                       else math.nan),
         "min_chamber_pressure": float(min(np.min(signals["p_a"]), np.min(signals["p_b"]))) if "p_a" in signals else math.nan,
         "hydraulic_power_mean": float(np.mean(signals.get("supply_power", zero))),
-        "pump_power_mean": float(np.mean(signals.get("pump_power", zero))),
-        "actuator_power_mean": float(np.mean(signals.get("actuator_power", zero))),
     }
+    m.update(_power_metrics(_power_sums(signals, len(acc)), len(acc), dt))
     m["comfort"] = comfort_label(m["body_acc_wk_rms"])
     return m
 
@@ -154,13 +192,14 @@ class MetricsAccumulator:
     """
 
     _SUMS = ("acc2", "aw2", "aw4", "trav2", "trav_d", "trav_d2", "above", "tyre2", "lift", "force2", "sat",
-             "supply", "pump", "act")
+             "supply")
 
     def __init__(self, *, dt: float, static_tyre_load: float, travel_limit: float, commands: bool = False) -> None:
         self.dt, self.static, self.limit, self.commands = float(dt), float(static_tyre_load), float(travel_limit), commands
         self._sos = _wk_sos(self.dt)
         self._zi = np.zeros((self._sos.shape[0], 2))
         self._s = dict.fromkeys(self._SUMS, 0.0)
+        self._power: dict = {}
         self._n, self._ncmd = 0, 0
         self._acc_peak = self._trav_peak = self._tyre_peak = 0.0
         self._pmin = math.inf
@@ -191,8 +230,12 @@ class MetricsAccumulator:
         s["lift"] += float(np.sum(tyre <= -self.static))
         force = np.asarray(signals.get("actuator_force", zero), float)
         s["force2"] += float(np.sum(force * force))
-        for key, name in (("supply", "supply_power"), ("pump", "pump_power"), ("act", "actuator_power")):
-            s[key] += float(np.sum(signals.get(name, zero)))
+        s["supply"] += float(np.sum(signals.get("supply_power", zero)))
+        for k, v in _power_sums(signals, acc.size).items():
+            if k.startswith("peak_"):
+                self._power[k] = max(self._power.get(k, 0.0), v)
+            else:
+                self._power[k] = self._power.get(k, 0.0) + v
         if commands is not None and len(commands):
             s["sat"] += float(np.sum(np.abs(commands) >= 1.0))
             self._ncmd += len(commands)
@@ -224,8 +267,7 @@ class MetricsAccumulator:
             "spool_saturation_fraction": s["sat"] / self._ncmd if self.commands and self._ncmd else math.nan,
             "min_chamber_pressure": self._pmin if self._has_p else math.nan,
             "hydraulic_power_mean": s["supply"] / n,
-            "pump_power_mean": s["pump"] / n,
-            "actuator_power_mean": s["act"] / n,
         }
+        m.update(_power_metrics(self._power or _power_sums({}, 0), n, dt))
         m["comfort"] = comfort_label(m["body_acc_wk_rms"])
         return m

@@ -34,7 +34,8 @@ class OpenLoopResult:
     """Trajectory on the grid ``t``: states ``x`` (N, n), inputs ``u`` (N, m), outputs ``y`` (N, p).
 
     With ``audit=True``, ``work`` holds the cumulative energies [J] on the grid: ``sources`` and
-    ``dissipated`` (integrated powers) and ``stored`` (sum of the stores, evaluated).
+    ``dissipated`` (integrated powers), ``stored`` (sum of the stores, evaluated), ``stores`` (each),
+    and ``terms``: each source's and dissipator's work and the actuator's (``actuator_power``), integrated.
     """
 
     t: np.ndarray
@@ -70,7 +71,9 @@ def _integrator(plant: Plant, n_steps: int, rtol: float, atol: float, audit: boo
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
     if audit:
         src, dis, _ = plant.power(x, u)
-        dae["quad"] = dt * ca.vertcat(ca.sum1(src), ca.sum1(dis))
+        extra = [plant.signals(x, u)[plant.signal_names.index("actuator_power")]] \
+            if "actuator_power" in plant.signal_names else []
+        dae["quad"] = dt * ca.vertcat(ca.sum1(src), ca.sum1(dis), src, dis, *extra)
         opts["quad_err_con"] = True
     return ca.integrator("open_loop", "cvodes", dae, 0.0, 1.0, opts).mapaccum(n_steps)
 
@@ -125,10 +128,13 @@ def simulate_open_loop(plant: Plant, *, t, u, x0=None, rtol: float = 1e-8, atol:
     y = np.asarray(plant.output.map(len(t))(x.T, u_full.T)).T
     work = {}
     if audit:
-        q = np.hstack([np.zeros((2, 1)), np.cumsum(np.asarray(out["qf"]), axis=1)])
+        qf = np.asarray(out["qf"])
+        q = np.hstack([np.zeros((len(qf), 1)), np.cumsum(qf, axis=1)])
         stores = np.asarray(plant.power.map(len(t))(x.T, u_full.T)[2])
+        names = (*plant.source_names, *plant.dissipator_names) + (
+            ("actuator_power",) if "actuator_power" in plant.signal_names else ())
         work = {"sources": q[0], "dissipated": q[1], "stored": stores.sum(axis=0),
-                "stores": dict(zip(plant.store_names, stores))}
+                "stores": dict(zip(plant.store_names, stores)), "terms": dict(zip(names, q[2:]))}
     return OpenLoopResult(t=t, x=x, u=u_full, y=y, state_names=plant.state_names,
                           input_names=plant.input_names, output_names=plant.output_names, work=work)
 
@@ -145,5 +151,25 @@ def power_audit(result: OpenLoopResult) -> dict:
     src, dis = float(w["sources"][-1]), float(w["dissipated"][-1])
     dh = float(w["stored"][-1] - w["stored"][0])
     imbalance = src - dis - dh
-    return {"sources": src, "dissipated": dis, "stored_change": dh, "imbalance": imbalance,
-            "relative": abs(imbalance) / max(abs(src), abs(dis), abs(dh), 1e-300)}
+    out = {"sources": src, "dissipated": dis, "stored_change": dh, "imbalance": imbalance,
+           "relative": abs(imbalance) / max(abs(src), abs(dis), abs(dh), 1e-300)}
+    terms = w.get("terms", {})
+    if "pump" in terms:
+        out["account"] = _hydraulic_account(w)
+    return out
+
+
+def _hydraulic_account(w: dict) -> dict:
+    """The hydraulic side's energy account [J] (:mod:`hasctl.model.power`): the pump's work against the
+    losses, the actuator's work into the car and the change of the hydraulic stores, and its imbalance."""
+    from ..model.power import HYDRAULIC_LOSSES, HYDRAULIC_STORES
+
+    terms = {k: float(v[-1]) for k, v in w["terms"].items()}
+    acc = {"pump_work": terms["pump"], "actuator_work": terms["actuator_power"],
+           **{k.replace("_loss", "_work"): sum(terms[n] for n in names) for k, names in HYDRAULIC_LOSSES.items()},
+           "hydraulic_stored_change": sum(float(w["stores"][n][-1] - w["stores"][n][0]) for n in HYDRAULIC_STORES),
+           "accumulator_stored_change": float(w["stores"]["accumulator_gas"][-1] - w["stores"]["accumulator_gas"][0])}
+    out = acc["pump_work"] - sum(acc[k] for k in acc if k not in ("pump_work", "accumulator_stored_change"))
+    acc["imbalance"] = out
+    acc["relative"] = abs(out) / max(abs(acc["pump_work"]), 1e-300)
+    return acc
