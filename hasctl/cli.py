@@ -476,7 +476,7 @@ def _short(reason: str) -> str:
 def _cmd_params(args) -> int:
     import dataclasses
 
-    from .model.parameters import changed_fields, derived, field_info, named
+    from .model.parameters import changed_fields, derived, field_info, named, show_value
 
     if args.list:
         sets = []
@@ -512,7 +512,7 @@ def _cmd_params(args) -> int:
         mark = "*" if r["changed"] else " "
         print(f"{mark}{r['name']:29s} {val:>14s} {r['unit']:12s} {r['source']}")
         if r["changed"]:
-            print(f"{'':58s} changed from {r['thesis_value']:.6g} (thesis): {r['reason'] or 'see the set'}")
+            print(f"{'':58s} changed from {show_value(r['thesis_value'])} (thesis): {r['reason'] or 'see the set'}")
         if r["note"]:
             print(f"{'':58s} note: {r['note']}")
     print("\nderived:")

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hasctl import Parameters
 from hasctl.model.parameters import changed_fields, field_info, thesis
 
-NUMERIC = [f.name for f in dataclasses.fields(Parameters) if f.name != "name"]
+NUMERIC = [f.name for f in dataclasses.fields(Parameters) if f.type in ("float", float)]
 
 # Table 10 of the seed, in its own units, converted here independently of parameters.py.
 TABLE10 = {

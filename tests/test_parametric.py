@@ -13,7 +13,9 @@ from hasctl.model.parameters import thesis, upgraded
 from hasctl.simulation.cache import CACHE
 from hasctl.simulation.closedloop import parametric_step, plant_step
 
-CARS = [thesis(), upgraded(), replace(upgraded(), sprung_mass=300.0, oil_bulk_modulus=9e8, pump_speed=200.0)]
+CARS = [thesis(), upgraded(), replace(upgraded(), sprung_mass=300.0, oil_bulk_modulus=9e8, pump_speed=200.0),
+        replace(upgraded(), name="pc", supply="pressure-compensated"),
+        replace(upgraded(), name="ls", supply="load-sensing", bypass_pilot_pressure=1.0e6)]
 
 
 def _plants(params):
@@ -38,11 +40,11 @@ def test_parametric_equations_are_the_plants(params):
             assert np.allclose(ys[:ny] - output_offsets(plant), np.asarray(plant.output(x, u)).ravel(),
                                rtol=1e-12, atol=1e-9)
             assert np.allclose(ys[ny:], np.asarray(plant.signals(x, u)).ravel(), rtol=1e-12, atol=1e-9)
-    assert len(THETA_NAMES) == 43 and "sprung_mass" in THETA_NAMES and "name" not in THETA_NAMES
+    assert len(THETA_NAMES) == 46 and "sprung_mass" in THETA_NAMES and "name" not in THETA_NAMES
 
 
 def test_one_compiled_step_serves_every_car():
-    a, b = (hasctl.HydraulicSuspension(p) for p in CARS[1:])
+    a, b = (hasctl.HydraulicSuspension(p) for p in CARS[1:3])
     fa, ia = parametric_step(a, dt=1e-3, substeps=8, jacobian_every=8)
     fb, ib = parametric_step(b, dt=1e-3, substeps=8, jacobian_every=8)
     assert fa is fb and CACHE.model(a) is CACHE.model(b)

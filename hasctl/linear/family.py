@@ -52,10 +52,10 @@ def linear_family(params: Parameters, *, plant: str = "hydraulic", valve_command
     """
     if plant not in PLANTS:
         raise ValueError(f"plant: {plant!r} is not one of {', '.join(PLANTS)}")
-    fields = {f.name for f in dataclasses.fields(Parameters)} - {"name"}
+    fields = {f.name for f in dataclasses.fields(Parameters) if f.type in ("float", float)}
     for name in ranges:
         if name not in fields:
-            raise ValueError(f"unknown parameter {name!r} in the family ranges")
+            raise ValueError(f"unknown parameter {name!r} in the family ranges (numeric fields of hasctl.Parameters)")
     cls = PLANTS[plant]
     if plant != "hydraulic" and tuple(valve_command) != (0.0,):
         raise ValueError(f"valve_command ranges need the hydraulic plant, not {plant!r}")

@@ -37,6 +37,7 @@ import numpy as np
 
 from .plant import Plant
 from .power import power_signals
+from .supply import pump_stroke
 from .elements import (effort, laminar_flow, metering_edges, node_pressure_rate, oil_energy, orifice_flow,
                        relief_flow)
 from .quarter_car import MECH_STATES, QuarterCar
@@ -122,7 +123,8 @@ class HydraulicSuspension(Plant):
                                                 full_area=p.valve_full_area, edge_smoothing=p.spool_edge_smoothing,
                                                 null_conductance=p.null_leakage_conductance, **orf)
         pump_share = 1.0 - self.fault.severity if fault == "pump-loss" else 1.0     # a failing pump drive
-        w_pump = p.pump_flow * pump_share
+        stroke = pump_stroke(p, p_supply=ps, p_port_a=pva, p_port_b=pvb)    # the supply's kind (model.supply)
+        w_pump = p.pump_flow * pump_share * stroke
         # a burst supply line: an orifice to tank passing severity x the pump flow at the relief setting
         a_burst = (self.fault.severity * p.pump_flow / (p.discharge_coefficient * ca.sqrt(
             2.0 * p.relief_cracking_pressure / p.oil_density))) if fault == "supply-leak" else 0.0
@@ -168,7 +170,7 @@ class HydraulicSuspension(Plant):
         signals.update({"actuator_force": force, "p_supply": ps, "p_a": pa, "p_b": pb, "spool": spool,
                         "p_port_a": pva, "p_port_b": pvb, "q_pa": w_pa, "q_at": w_at, "q_pb": w_pb,
                         "q_bt": w_bt, "q_relief": w_relief, "q_leak": w_leak, "q_burst": w_burst, "q_bypass": w_bypass,
-                        "q_pump": w_pump + 0 * ps, "pump_speed": p.pump_speed * pump_share + 0 * ps,
+                        "q_pump": w_pump + 0 * ps, "pump_stroke": stroke + 0 * ps, "pump_speed": p.pump_speed * pump_share + 0 * ps,
                         "q_line_a": qa, "q_line_b": qb,
                         "supply_power": (w_pa + w_pb) * g(ps), "pump_power": w_pump * g(ps),
                         "actuator_power": force * v_rel})
@@ -203,6 +205,10 @@ class HydraulicSuspension(Plant):
         gl_total = p.null_leakage_conductance
         dp_s = p.relief_cracking_pressure + max(
             (p.pump_flow - gl_total * p.relief_cracking_pressure) / p.relief_flow_gradient, 0.0)
+        if p.supply == "pressure-compensated":       # at the deadhead, less the stroke null leakage takes
+            dp_s = p.compensator_pressure - p.compensator_band * gl_total * p.compensator_pressure / p.pump_flow
+        elif p.supply == "load-sensing":              # the margin above chambers at half the supply
+            dp_s = min(2.0 * p.load_sensing_margin, p.compensator_pressure)
         ps = p.return_pressure + dp_s
         pm = p.return_pressure + 0.5 * dp_s
         spool = float(np.clip(u[0], -1.0, 1.0))

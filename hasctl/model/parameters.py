@@ -28,7 +28,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Parameters", "thesis", "upgraded", "large_accumulator", "named", "SETS", "UPGRADE", "LARGE_ACCUMULATOR", "field_info", "changed_fields", "derived"]
+__all__ = ["Parameters", "thesis", "upgraded", "large_accumulator", "named", "SETS", "UPGRADE", "LARGE_ACCUMULATOR",
+           "SUPPLIES", "field_info", "changed_fields", "derived", "show_value"]
 
 _INF = math.inf
 _RPM = 2.0 * math.pi / 60.0
@@ -51,6 +52,8 @@ _SPOOL_STROKE = 0.5e-3
 _EDGE_DP_RATED = 3.5e6                           # ISO 10770-1: 7 MPa valve drop, 3.5 MPa per edge
 _AREA_GRADIENT = _PUMP_FLOW / (0.61 * _SPOOL_STROKE * math.sqrt(2 * _EDGE_DP_RATED / 850.0))
 _NULL_LEAK = 0.3e-3 / 60.0                       # 0.3 L/min
+#: the supplies (:mod:`hasctl.model.supply`)
+SUPPLIES = ("fixed-pump", "pressure-compensated", "load-sensing")
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,29 @@ class Parameters:
         "the order of a pilot-operated relief valve's p-Q characteristic)")
     relief_smoothing_pressure: float = _p(
         2.0e4, "Pa", "numerical: width of the smooth hyperbolic opening ramp at the cracking point")
+
+    # --- the supply's kind (hasctl.model.supply) ------------------------------------------------------
+    supply: str = field(default="fixed-pump", metadata={
+        "unit": "-", "bounds": None, "choices": SUPPLIES,
+        "source": "the seed's circuit: a fixed-displacement pump with a relief valve (seed 6.2.1-6.2.2)",
+        "note": "fixed-pump: the whole pump flow at the relief pressure, what the circuit does not take over the "
+                "relief; pressure-compensated: a variable pump that destrokes at compensator_pressure; "
+                "load-sensing: a variable pump held load_sensing_margin above the higher valve port pressure "
+                "(a shuttle), cut off at compensator_pressure (hasctl.model.supply)"})
+    compensator_pressure: float = _p(
+        _RELIEF / 1.1, "Pa", "Hartmann Controls, PV 320/420 pressure-compensated pumps: the relief valve is set "
+        "10 % over the compensator setting (so the compensator, not the relief, limits the pressure)",
+        note="Gauge pressure at which a variable pump delivers no flow (its deadhead); it destrokes over the "
+             "compensator_band below it. Unused by the fixed pump.")
+    compensator_band: float = _p(
+        0.5e6, "Pa", "engineering choice: a flat cut-off compensator (Eaton PVE: full to zero displacement "
+        "over a few bar); the compensator is static, its yoke's response (tens of ms, Kavanagh, ASME J. "
+        "Dyn. Syst. 112, 1990) is not modelled, so the variable supplies are somewhat stiffer than real ones")
+    load_sensing_margin: float = _p(
+        2.1e6, "Pa", "US Army TM 5-2410-241-23-1 (a load-sensing piston pump): the margin spool holds the pump "
+        "outlet about 2.1 MPa (305 psi) above the load signal pressure",
+        note="The valve's pressure drop a load-sensing supply leaves (both metering edges in series). Unused "
+             "by the other supplies.")
 
     # --- four-way spool valve (seed 6.2.3: R7, R8, R20, R21) ----------------------------------------
     oil_density: float = _p(850.0, "kg/m^3", _TABLE10)
@@ -194,6 +220,8 @@ class Parameters:
         lower=-_INF, strict=False)
 
     def __post_init__(self) -> None:
+        if self.supply not in SUPPLIES:
+            raise ValueError(f"Parameters.supply: {_show(self.supply)} is not one of {', '.join(SUPPLIES)}")
         for f in dataclasses.fields(self):
             bounds = f.metadata.get("bounds")
             if bounds is None:
@@ -223,6 +251,13 @@ class Parameters:
                              f"most a tenth of the cracking pressure, {0.1 * self.relief_cracking_pressure:g} Pa "
                              f"(Parameters.relief_cracking_pressure = {self.relief_cracking_pressure!r} Pa): a wider "
                              f"ramp opens the relief valve far below its setting")
+        if self.supply != "fixed-pump" and self.compensator_pressure >= self.relief_cracking_pressure:
+            raise ValueError(f"Parameters.compensator_pressure: {self.compensator_pressure!r} Pa must be below the "
+                             f"relief setting, {self.relief_cracking_pressure:g} Pa (Parameters.relief_cracking_pressure):"
+                             f" the relief guards a {self.supply} supply, the compensator sets its pressure")
+        if self.supply == "load-sensing" and self.load_sensing_margin + self.compensator_band >= self.compensator_pressure:
+            raise ValueError(f"Parameters.load_sensing_margin: {self.load_sensing_margin!r} Pa plus the compensator band "
+                             f"must be below the compensator pressure, {self.compensator_pressure:g} Pa")
         if self.piston_clearance >= 0.5 * self.piston_diameter:
             raise ValueError(f"Parameters.piston_clearance: {self.piston_clearance!r} m must be below "
                              f"half the piston diameter, {0.5 * self.piston_diameter:g} m "
@@ -282,6 +317,11 @@ class Parameters:
     def valve_full_area(self) -> float:
         """Orifice area of one metering edge at full stroke [m^2]."""
         return self.valve_area_gradient * self.spool_stroke
+
+
+def show_value(value: Any) -> str:
+    """A field's value for tables: a number to 6 significant digits, a word (the supply) as it is."""
+    return value if isinstance(value, str) else f"{value:.6g}"
 
 
 def _show(value: Any) -> str:
@@ -443,7 +483,7 @@ def field_info(name: str, params: Parameters | None = None) -> dict[str, Any]:
     elif name in UPGRADE and value == getattr(up, name):
         source = "upgraded set: " + UPGRADE[name][1]
     else:
-        source = f"changed in the set {params.name!r} from the thesis value {ref:.6g} {info['unit']}"
+        source = f"changed in the set {params.name!r} from the thesis value {show_value(ref)} {info['unit']}"
     notes = {   # notes that describe a value, recomputed for this one
         "pump_displacement": lambda p: f"Pump flow {p.pump_flow * 6e4:.1f} L/min at "
                                        f"{p.pump_speed / _RPM:.0f} rpm.",

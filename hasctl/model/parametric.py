@@ -48,8 +48,9 @@ def theta_of(params: Parameters, *, safe_valve: float = 0.0) -> np.ndarray:
 
 def model_key(plant) -> tuple:
     """What makes two plants the same model up to parameter values and the fail-safe valve's state:
-    class, tyre contact, fault."""
-    return (type(plant).__module__, type(plant).__qualname__, plant.tyre_contact, plant.fault)
+    class, tyre contact, fault and the supply's kind (``Parameters.supply``: different equations)."""
+    return (type(plant).__module__, type(plant).__qualname__, plant.tyre_contact, plant.fault,
+            getattr(plant.params, "supply", None))
 
 
 class _SymbolicParameters:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..model.parameters import Parameters, changed_fields, field_info
+from ..model.parameters import Parameters, changed_fields, field_info, show_value
 
 __all__ = ["fmt", "state_unit", "param_rows", "op_rows", "mode_rows", "design_rows", "metric_cell",
            "SIGNAL_UNITS", "DASH"]
@@ -62,9 +62,9 @@ def param_rows(params: Parameters) -> list[dict]:
             continue
         info = field_info(f.name, params)
         was = info.get("thesis_value")
-        rows.append({"name": f.name, "value": f"{getattr(params, f.name):.6g}", "unit": info["unit"],
+        rows.append({"name": f.name, "value": show_value(getattr(params, f.name)), "unit": info["unit"],
                      "source": info["source"], "note": info["note"], "changed": f.name in changed,
-                     "was": None if was is None else f"{was:.6g}"})
+                     "was": None if was is None else show_value(was)})
     return rows
 
 

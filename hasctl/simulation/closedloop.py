@@ -1004,6 +1004,8 @@ def _sx_io(fun: ca.Function):
 def _warnings(plant, ev, metrics, limit, *, fault=None, vented=False) -> list[str]:
     """What a run's evidence (:class:`_Recorder`) says went wrong; a supply that falls only after a
     fault is put down to it (and to the fail-safe valve, which vents it, when that opened)."""
+    from ..model.supply import nominal_supply_pressure
+
     p = plant.params
     out = []
     if plant.has_chambers:
@@ -1011,8 +1013,10 @@ def _warnings(plant, ev, metrics, limit, *, fault=None, vented=False) -> list[st
             where = ", ".join(f"{k} at t = {t:.3f} s" for k, t in sorted(ev["low"].items(), key=lambda kv: (kv[1], kv[0])))
             out.append(f"cavitation: below the vapour pressure ({p.vapour_pressure / 1e3:g} kPa): {where}; "
                        f"the model has no cavitation, results after it are not physical")
-        low_p = p.return_pressure + 0.5 * p.relief_cracking_pressure
-        relief = f"relief setting {p.relief_cracking_pressure / 1e6:.2f} MPa"
+        nominal = nominal_supply_pressure(p)
+        low_p = p.return_pressure + 0.5 * nominal
+        relief = (f"relief setting {nominal / 1e6:.2f} MPa" if p.supply == "fixed-pump" else
+                  f"{p.supply} supply's nominal {nominal / 1e6:.2f} MPa")
         if ev["ps_min_before"] < low_p:
             out.append(f"supply pressure fell to {ev['ps_min_before'] / 1e6:.2f} MPa ({relief}): the pump cannot keep up")
         elif ev["ps_min"] < low_p:

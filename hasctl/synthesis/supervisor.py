@@ -21,7 +21,8 @@ What trips it, checked every sample on the measurements the controller receives 
    checked: a stiff pressure node at a quasi-static balance (a saturated spool, a tyre in the air: its
    force) can hold a value to the last bit in the model; the spool check sees a frozen LVDT as a spool
    that does not follow;
-5. **supply pressure low**: below ``SUPPLY_THRESHOLD`` of the relief setting (gauge) for ``SUPPLY_CONFIRM``;
+5. **supply pressure low**: below ``SUPPLY_THRESHOLD`` of the supply's nominal pressure (gauge; the relief setting
+   of a fixed pump, :func:`hasctl.model.supply.nominal_supply_pressure`) for ``SUPPLY_CONFIRM``;
 6. the **spool does not follow its command**: the spool LVDT against the commanded spool through the
    valve's first-order lag (``spool_time_constant``), outside the hull of that expectation over the
    last ``SPOOL_WINDOW`` (which absorbs a measurement delay up to that long) by more than
@@ -47,11 +48,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..model.supply import nominal_supply_pressure
+
 __all__ = ["Supervision", "Supervisor", "Supervised", "supervision_for", "plausible_ranges",
            "supervisor_function", "initial_state", "supervisor_c", "CAUSES", "SUPPLY_THRESHOLD", "SUPPLY_CONFIRM", "SPOOL_TOLERANCE",
            "SPOOL_WINDOW", "SPOOL_CONFIRM", "PUMP_THRESHOLD", "FROZEN_TIME", "FROZEN_CHECKED"]
 
-#: the supply check trips below this fraction of the relief setting (gauge) ...
+#: the supply check trips below this fraction of the supply's nominal pressure (gauge) ...
 SUPPLY_THRESHOLD = 0.4
 #: ... held for this long [s]
 SUPPLY_CONFIRM = 0.02
@@ -170,7 +173,8 @@ def supervision_for(plant, measurements, *, dt: float, safe_command: float = 0.0
     """The :class:`Supervision` of a controller sampled every ``dt`` that measures ``measurements``
     (which must include ``p_supply`` and the spool, ``spool_pos`` or ``spool``, for those checks)."""
     if not 0 < supply_threshold < 1:
-        raise ValueError(f"supply_threshold {supply_threshold!r} must be in (0, 1) (a fraction of the relief setting)")
+        raise ValueError(f"supply_threshold {supply_threshold!r} must be in (0, 1) (a fraction of the nominal supply "
+                         f"pressure)")
     for key, v in (("supply_confirm", supply_confirm), ("spool_window", spool_window),
                    ("spool_confirm", spool_confirm), ("frozen_time", frozen_time)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -189,7 +193,7 @@ def supervision_for(plant, measurements, *, dt: float, safe_command: float = 0.0
     return Supervision(
         nm=len(names), safe_command=float(safe_command),
         supply=names.index("p_supply") if "p_supply" in names else -1,
-        supply_threshold=p.return_pressure + supply_threshold * p.relief_cracking_pressure,
+        supply_threshold=p.return_pressure + supply_threshold * nominal_supply_pressure(p),
         supply_samples=samples(supply_confirm),
         spool=spool, spool_alpha=-math.expm1(-dt / p.spool_time_constant), spool_tolerance=float(spool_tolerance),
         spool_window=samples(spool_window) + 1, spool_samples=samples(spool_confirm),
