@@ -416,6 +416,54 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_size(args) -> int:
+    from .model.parameters import named
+    from .report.size_page import write_report
+    from .studies.sizing import SizeSpec, best, pareto, parse_ranges, run_size, _size_column
+
+    try:
+        if not args.vary:
+            raise ValueError("give at least one --vary VARIABLE=LO:HI")
+        if args.points < 2:
+            raise ValueError(f"--points {args.points} must be at least 2")
+        spec = SizeSpec(design=args.design, vary=parse_ranges(args.vary, points=args.points), params=named(args.params),
+                        supply=args.supply, limits=args.limits, objective=args.objective, screen=args.screen,
+                        points=args.points)
+    except ValueError as exc:
+        raise UsageError(f"hasctl size: {str(exc).removeprefix('size: ')}") from None
+    out = _out_dir(args.out)
+    try:
+        res = run_size(spec, out=out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                       progress=sys.stderr.isatty())
+    except ValueError as exc:
+        raise UsageError(f"hasctl size: {str(exc).removeprefix('size: ')}") from None
+    res.update(best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
+               pareto_size=pareto(res["rows"], _size_column(spec)))
+    page = write_report(res, spec, out)
+    met = sum(str(r.get("meets")) == "True" for r in res["rows"])
+    text = ("case", "weights", "failures", "warnings", "error")
+    keep = lambda r: {k: (None if v in ("", None) else v if k in text else v == "True" if k == "meets"  # noqa: E731
+                          else float(v)) for k, v in r.items() if k != "trace"}
+    if args.json:
+        _emit_json({"candidates": len(res["rows"]), "ran": res["ran"], "skipped": res["skipped"],
+                    "failed": res["failed"], "met": met, "wall_s": res["wall_s"], "objective": spec.objective,
+                    "best": keep(res["best"]) if res["best"] else None,
+                    "pareto_power": [r["case"] for r in res["pareto_power"]],
+                    "pareto_size": [r["case"] for r in res["pareto_size"]],
+                    "results": res["path"], "report": page})
+        return 0
+    print(f"{len(res['rows'])} candidates ({res['ran']} run, {res['skipped']} resumed, {res['failed']} failed) in "
+          f"{res['wall_s']:.0f} s; {met} meet {', '.join(spec.limits)}; {res['path']}, {page}")
+    b = res["best"]
+    if b is None:
+        print("  none meets every limit in these ranges")
+    else:
+        vals = ", ".join(f"{k}={float(b[k]):.4g}" for k in spec.vary)
+        print(f"  smallest by {spec.objective}: candidate {b['case']} ({vals}): body acc x{float(b['body_acc_rms']):.3f}, "
+              f"pump power {float(b['pump_power_mean']) / 1e3:.2f} kW, valve loss {float(b['valve_loss_mean']) / 1e3:.2f} kW")
+    return 0
+
+
 def _sweep_units(spec) -> dict:
     """Units of the sweep's numeric columns (``results.csv`` and the summary): metric -> its unit,
     ``METRIC_ratio`` and ``ratio`` (to the equally perturbed passive car) ``-``, varied fields ``-``
@@ -541,7 +589,7 @@ def _version() -> str:
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hasctl", description=textwrap.fill(
                          "Control design for a hydraulic active suspension (quarter car).  The commands that take "
-                         f"--params (linearize, simulate, bound, grid, report, sweep, export, params) default to the "
+                         f"--params (linearize, simulate, bound, grid, report, sweep, size, export, params) default to the "
                          f"{DEFAULT_PARAMS!r} set; reproduce-seed and bench run the thesis car they are about.", 100),
                      formatter_class=argparse.RawDescriptionHelpFormatter,
                      epilog="Run 'hasctl COMMAND --help' for a command's options and an example.")
@@ -720,6 +768,41 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="sweeps", help="output folder (default sweeps/)")
     add_json(p)
     p.set_defaults(func=_cmd_sweep)
+
+    p = add("size", "hardware sizing: the smallest hardware, at what pump power, that meets the limits with a "
+            "re-chosen controller", "hasctl size --design lqr --supply pressure-compensated --vary "
+            "piston_diameter=0.035:0.06 --vary supply_pressure=5e6:10e6 --limits iso-comfort --objective pump-power "
+            "--out sizing/",
+            "Hardware sizing: every combination of the --vary ranges (LO:HI gives --points geometric values; "
+            "V1,V2 a list; SI units), the design's weights chosen again for each car by the registry's procedure, "
+            "the limits checked on the nonlinear plant, comfort and pump power on ISO class C at 60 km/h; writes "
+            "results.csv (resumable) and size.html (the Pareto fronts of comfort against pump power and against "
+            "the hardware's size, the smallest candidate that meets the limits).")
+    p.add_argument("--design", default="lqr", metavar="NAME", help="an LQ-family catalogue design: "
+                   "lqr, lqg, mpc, mpc-preview, nmpc (default lqr)")
+    add_params(p)
+    p.add_argument("--supply", default=None, metavar="KIND", help="the supply: fixed-pump, pressure-compensated, "
+                   "load-sensing (default: the set's own)")
+    p.add_argument("--vary", action="append", metavar="VAR=LO:HI|V1,V2",
+                   help="a hardware variable: piston_diameter [m], supply_pressure [Pa], pump_displacement "
+                        "[m^3/rad], accumulator_volume [m^3], valve_area_gradient [m], load_sensing_margin [Pa]; "
+                        "repeatable")
+    p.add_argument("--points", type=_positive_int, default=3, metavar="N",
+                   help="values per LO:HI range, geometrically spaced (default 3)")
+    p.add_argument("--limits", default="iso-comfort", metavar="A[,B]",
+                   help="acceptance criteria to meet: iso-comfort, bump, iso-grid, ... (default iso-comfort)")
+    p.add_argument("--objective", default="pump-power", metavar="NAME",
+                   help="what the chosen candidate minimises: pump-power, valve-loss, accumulator-volume, "
+                        "piston-area, pump-flow, supply-pressure, comfort (default pump-power)")
+    p.add_argument("--screen", type=_positive_int, default=8, metavar="N",
+                   help="weight candidates run on the nonlinear plant per car (default 8)")
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="local processes (default: one per CPU)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed scheduler instead")
+    p.add_argument("--resume", action="store_true", help="skip the candidates already in OUT/results.csv")
+    p.add_argument("--out", metavar="DIR", default="sizing", help="output folder (default sizing/)")
+    add_json(p)
+    p.set_defaults(func=_cmd_size)
 
     p = add("export", "a design's controller as C99: plain C for the LTI designs, CasADi-generated code around "
             "DAQP for the linear MPCs", "hasctl export --design mpc --out export/",
