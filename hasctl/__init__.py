@@ -41,6 +41,7 @@ from .simulation.result import SimulationResult
 from .studies.acceptance import ACCEPTANCE, Acceptance, Verdict
 from .studies.evaluate import SCENARIOS, Evaluation, evaluate
 from .report.sweep_page import sweep
+from .report.size_page import size
 from .report.build import report
 from .export import export
 
@@ -58,5 +59,5 @@ __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "Hy
            "linear_family", "frequency_responses", "spectral_rms", "modal_analysis", "reduce_model",
            "scale_model", "metrics", "roads", "faults", "registry", "synthesis", "simulate", "simulate_many", "SimulationResult",
            "Controller", "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "Design", "evaluate",
-           "Evaluation", "SCENARIOS", "ACCEPTANCE", "Acceptance", "Verdict", "report", "sweep", "export",
+           "Evaluation", "SCENARIOS", "ACCEPTANCE", "Acceptance", "Verdict", "report", "sweep", "size", "export",
            "__version__"]

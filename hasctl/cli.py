@@ -428,7 +428,7 @@ def _cmd_size(args) -> int:
             raise ValueError(f"--points {args.points} must be at least 2")
         spec = SizeSpec(design=args.design, vary=parse_ranges(args.vary, points=args.points), params=named(args.params),
                         supply=args.supply, limits=args.limits, objective=args.objective, screen=args.screen,
-                        points=args.points)
+                        points=args.points, margin=args.margin)
     except ValueError as exc:
         raise UsageError(f"hasctl size: {str(exc).removeprefix('size: ')}") from None
     out = _out_dir(args.out)
@@ -796,6 +796,9 @@ def _build_parser() -> argparse.ArgumentParser:
                         "piston-area, pump-flow, supply-pressure, comfort (default pump-power)")
     p.add_argument("--screen", type=_positive_int, default=8, metavar="N",
                    help="weight candidates run on the nonlinear plant per car (default 8)")
+    p.add_argument("--margin", type=_positive_float, default=0.98, metavar="M",
+                   help="the re-chosen weights' travel and tyre load within M x the limits on the selection's road "
+                        "(default 0.98)")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="local processes (default: one per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed scheduler instead")

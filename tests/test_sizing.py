@@ -13,8 +13,9 @@ from hasctl import HydraulicSuspension
 from hasctl.cli import main
 from hasctl.model.parameters import upgraded
 from hasctl.model.supply import nominal_supply_pressure
+from hasctl import size
 from hasctl.studies.sizing import (GAS_EXPONENT, PILOT_FRACTION, RELIEF_OVER_COMPENSATOR, SizeSpec, best, parse_ranges,
-                                   pareto, resize, size)
+                                   pareto, resize)
 
 
 def _stiffness(p):

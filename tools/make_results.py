@@ -121,7 +121,8 @@ def acceptance_table() -> tuple[list[dict], list[str]]:
                          "bump": bump.ratios["body_acc_peak"], "verdicts": verdicts,
                          "realtime": iso.result.info.get("realtime_factor"), "engine": iso.result.info.get("engine"),
                          "warnings": {sc: ev.warnings for sc, ev in evs.items()}, "wall": wall,
-                         "fallbacks": _fallbacks(design, evs)})
+                         "fallbacks": _fallbacks(design, evs), "pump_kw": iso.metrics["pump_power_mean"] / 1e3,
+                         "valve_kw": iso.metrics["valve_loss_mean"] / 1e3})
             log(f"acceptance: {name} on {set_name}: acc {iso.ratios['body_acc_rms']:.3f}, "
                 f"bump {bump.ratios['body_acc_peak']:.3f} ({wall:.1f} s)")
     return rows, skipped
@@ -148,18 +149,20 @@ def acceptance_md(rows: list[dict], skipped: list[str]) -> list[str]:
            f"(`hasctl.evaluate`). Scenarios: `iso-c-60` ({SCENARIOS['iso-c-60'].description}) and "
            f"`bump5` ({SCENARIOS['bump5'].description}). Ratios to passive; verdicts of "
            "`hasctl.ACCEPTANCE[\"iso-comfort\"]` and `[\"bump\"]`, and for `hinf-ls` and `mpc-preview` their own "
-           "criterion (`\"hinf-ls\"`, `\"preview\"`)."), "",
-           ("| design | set | body acc RMS | travel RMS | tyre load RMS | bump peak acc | iso-comfort | bump | own "
-           "criterion | solver fallbacks | × real time (iso-c-60) |"),
-           "|---|---|---|---|---|---|---|---|---|---|---|",
+           "criterion (`\"hinf-ls\"`, `\"preview\"`). Pump power: the pump's mean shaft power on `iso-c-60`, what "
+           "the relief dumps included; valve loss: the metering edges' mean throttling there (`hasctl.model.power`)."), "",
+           ("| design | set | body acc RMS | travel RMS | tyre load RMS | bump peak acc | pump power [kW] | valve loss "
+           "[kW] | iso-comfort | bump | own criterion | solver fallbacks | × real time (iso-c-60) |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
            (f"| limits | | ≤ {lim['body_acc_rms']:g} | ≤ {lim['susp_travel_rms']:g} | ≤ {lim['tyre_load_rms_rel']:g} "
-           f"| ≤ {lim['body_acc_peak']:g} | | | | | |")]
+           f"| ≤ {lim['body_acc_peak']:g} | | | | | | | |")]
     for r in rows:
         v = r["verdicts"]
         own = next((f"{k}: {_verdict(x)}" for k, x in v.items() if k not in ("iso-comfort", "bump")), "")
         rt = f"{r['realtime']:.1f} ({r['engine']})" if r["realtime"] else ""
         out.append(f"| `{r['design']}` | {r['set']} | {f3(r['acc'])} | {f3(r['travel'])} | {f3(r['tyre'])} | "
-                   f"{f3(r['bump'])} | {_verdict(v['iso-comfort'])} | {_verdict(v['bump'])} | {own} | {r['fallbacks']} | {rt} |")
+                   f"{f3(r['bump'])} | {r['pump_kw']:.2f} | {r['valve_kw']:.2f} | {_verdict(v['iso-comfort'])} | "
+                   f"{_verdict(v['bump'])} | {own} | {r['fallbacks']} | {rt} |")
     out.append("")
     if skipped:
         out += ["Skipped (the catalogue refuses weights chosen for another car):", ""]

@@ -10,11 +10,12 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from ..files import write_atomic
-from ..studies.sizing import HARDWARE, OBJECTIVES, SizeSpec, _meets, _num, _size_column
+from ..model.parameters import Parameters, upgraded
+from ..studies.sizing import HARDWARE, OBJECTIVES, SizeSpec, _meets, _num, _size_column, best, pareto, run_size
 from . import plots
 from .pages import ENV, stamp
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "size"]
 
 #: how each column is shown: label, scale, unit
 _SHOW = {"piston_diameter": ("bore", 1e3, "mm"), "supply_pressure": ("supply", 1e-6, "MPa"),
@@ -72,3 +73,25 @@ def write_report(res: dict, spec: SizeSpec, out) -> str:
     path = Path(out) / "size.html"
     write_atomic(path, html)
     return str(path)
+
+
+def size(design: str = "lqr", *, vary: dict, params: Parameters | None = None, supply: str | None = None,
+         limits="iso-comfort", objective: str = "pump-power", screen: int = 8, points: int = 3, margin: float = 0.98,
+         out, workers: int | None = None, scheduler: str | None = None, resume: bool = False, progress: bool = False,
+         report: bool = True) -> dict:
+    """Size the hardware for ``design`` (:mod:`hasctl.studies.sizing`: :class:`~hasctl.studies.sizing.SizeSpec`
+    says what each argument means; ``params`` default the ``upgraded`` set); writes ``out/results.csv`` and
+    (``report``) ``out/size.html``.  Returns :func:`~hasctl.studies.sizing.run_size`'s dict with ``spec``,
+    ``best`` (the smallest candidate by ``objective`` that meets every limit, or None), ``pareto_power`` and
+    ``pareto_size`` (and ``report``, the page's path).
+
+    ``hasctl size`` on the command line; ``tools/size_study.py`` runs the study behind the ``low-power`` set.
+    """
+    spec = SizeSpec(design=design, vary=dict(vary), params=upgraded() if params is None else params, supply=supply,
+                    limits=limits, objective=objective, screen=screen, points=points, margin=margin)
+    res = run_size(spec, out=out, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
+    res.update(spec=spec, best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
+               pareto_size=pareto(res["rows"], _size_column(spec)))
+    if report:
+        res["report"] = write_report(res, spec, out)
+    return res

@@ -67,11 +67,13 @@ def _violation(r: dict, peak_limit: float | None = None, margin: float = 1.0) ->
 
 
 def select(candidates: list[dict], build: Callable, plant, passive, *, screen: int = 40, speed: float = 60 / 3.6,
-           duration: float = 20.0, seed: int = 1, peak_road=None, peak_limit: float | None = None) -> dict:
+           duration: float = 20.0, seed: int = 1, peak_road=None, peak_limit: float | None = None,
+           margin: float = 1.0) -> dict:
     """Run the ``screen`` best linear candidates on the nonlinear plant; return the winner (with ratios).
 
     ``build(candidate)`` returns the candidate's controller (or Design) for ``plant``; ``passive`` is the
-    passive plant of the same car.
+    passive plant of the same car.  ``margin``: the winner's travel and tyre load within that fraction
+    of the limits (below 1, so that a choice made on this road's seed holds on another's).
 
     With ``peak_road`` (a :class:`hasctl.roads.Road`) each candidate's peak body acceleration on it is
     also measured (``nonlinear["body_acc_peak"]``, ratio to passive), and ``peak_limit`` bounds it.
@@ -92,11 +94,13 @@ def select(candidates: list[dict], build: Callable, plant, passive, *, screen: i
         tried.append(c)
     if not tried:
         raise ValueError("no candidate design within the relaxed limits")
-    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit) == 0.0]
+    if not (0 < margin <= 1):
+        raise ValueError(f"select: margin {margin!r} must be in (0, 1]")
+    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit, margin) <= 0.0]
     if feasible:
         best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
     else:
-        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit), c["nonlinear"]["body_acc"]))
+        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit, margin), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried))
 
 

@@ -10,12 +10,13 @@ displacement, accumulator volume, valve size) around a base parameter set, on th
    (:mod:`hasctl.studies.selection` over the linear Pareto sweep of Bryson weights, with the design's own
    closed loop, :func:`hasctl.registry.with_weights`): on the acceptance grid for ``iso-grid`` (as the
    catalogue's weights are chosen), otherwise on class C, with the bump's peak limit when ``bump`` is
-   asked (as ``lqr-class-c``);
+   asked (as ``lqr-class-c``); the winner's travel and tyre load within ``margin`` (0.98) of the limits
+   on the selection's road, so that they hold on the acceptance's, another seed;
 3. judged on the nonlinear plant: every criterion asked (:data:`hasctl.ACCEPTANCE`), and its power on the
    ``iso-comfort`` road (ISO 8608 class C at 60 km/h, 60 s, seed 2): the pump's mean shaft power (what the
    relief dumps included) and the valve's throttling loss (:mod:`hasctl.model.power`).
 
-Then the two Pareto fronts (comfort against pump power, comfort against the objective's hardware
+:func:`hasctl.size` runs it and writes the page (:mod:`hasctl.report.size_page`).  Then the two Pareto fronts (comfort against pump power, comfort against the objective's hardware
 size) and the smallest candidate by the ``objective`` among those meeting every limit (:func:`best`).
 Candidates run in a local process pool (or on a Dask scheduler); each finished one is appended to
 ``results.csv`` at once, so an interrupted run resumes where it stopped (``resume=True``, the same spec).
@@ -50,7 +51,7 @@ from ..model.parameters import SUPPLIES, Parameters, upgraded
 from .acceptance import ACCEPTANCE
 
 __all__ = ["HARDWARE", "OBJECTIVES", "SizeSpec", "resize", "candidates", "size_candidate", "run_size", "pareto",
-           "best", "parse_ranges", "size"]
+           "best", "parse_ranges"]
 
 #: the hardware a sizing run can vary: name -> (unit, what it sets)
 HARDWARE = {
@@ -168,6 +169,9 @@ class SizeSpec:
     objective: str = "pump-power"
     screen: int = 8
     points: int = 3
+    #: the re-chosen weights keep travel and tyre load within this fraction of the limits on the selection's
+    #: road (so that they hold on the acceptance's road, another seed)
+    margin: float = 0.98
 
     def __post_init__(self):
         if self.design not in DESIGNS:
@@ -189,6 +193,8 @@ class SizeSpec:
             raise ValueError(f"size: objective {self.objective!r} is not one of {', '.join(OBJECTIVES)}")
         if not (isinstance(self.screen, int) and 1 <= self.screen <= 200):
             raise ValueError(f"size: screen {self.screen!r} must be an integer in 1..200")
+        if not (isinstance(self.margin, (int, float)) and 0.5 <= self.margin <= 1):
+            raise ValueError(f"size: margin {self.margin!r} must be in [0.5, 1]")
         if not (isinstance(self.points, int) and 2 <= self.points <= 20):
             raise ValueError(f"size: points {self.points!r} must be an integer in 2..20")
         if not self.vary:
@@ -231,7 +237,7 @@ class SizeSpec:
         return {"design": self.design, "vary": {k: list(v) for k, v in self.vary.items()}, "params": self.params.name,
                 "params_fields": {f.name: getattr(self.params, f.name) for f in dataclasses.fields(self.params)},
                 "supply": self.base.supply, "limits": list(self.limits), "objective": self.objective,
-                "screen": self.screen}
+                "screen": self.screen, "margin": self.margin}
 
     def fingerprint(self) -> str:
         import hashlib
@@ -264,11 +270,11 @@ def _choose(spec: SizeSpec, params: Parameters) -> tuple[object, dict]:
         (lim,) = ACCEPTANCE["bump"].limits
         peak = {"peak_limit": lim.bound}
     if "iso-grid" in spec.limits:
-        c = select_on_grid(linear, build, plant, grid=SELECTION_GRID, screen=spec.screen, **peak)
+        c = select_on_grid(linear, build, plant, grid=SELECTION_GRID, screen=spec.screen, margin=spec.margin, **peak)
     else:
         if peak:
             peak["peak_road"] = scenario_road(ACCEPTANCE["bump"].limits[0].scenario)
-        c = select(linear, build, plant, passive, screen=spec.screen, **peak)
+        c = select(linear, build, plant, passive, screen=spec.screen, margin=spec.margin, **peak)
     return build(c), {"limits": c["limits"], "command_limit": c["command_limit"], "feasible": bool(c["feasible"])}
 
 
@@ -436,25 +442,6 @@ def best(rows: list[dict], spec: SizeSpec) -> dict | None:
     key = OBJECTIVES[spec.objective][2]
     ok = [r for r in rows if _meets(r) and not r.get("error")]
     return min(ok, key=lambda r: (key(r), _num(r["body_acc_rms"]))) if ok else None
-
-
-def size(design: str = "lqr", *, vary: dict, params: Parameters | None = None, supply: str | None = None,
-         limits="iso-comfort", objective: str = "pump-power", screen: int = 8, points: int = 3, out,
-         workers: int | None = None, scheduler: str | None = None, resume: bool = False, progress: bool = False,
-         report: bool = True) -> dict:
-    """Size the hardware for ``design`` (module docstring); writes ``out/results.csv`` and (``report``)
-    ``out/size.html``.  Returns :func:`run_size`'s dict with ``spec``, ``best``, ``pareto_power`` and
-    ``pareto_size`` (and ``report``, the page's path)."""
-    spec = SizeSpec(design=design, vary=dict(vary), params=upgraded() if params is None else params, supply=supply,
-                    limits=limits, objective=objective, screen=screen, points=points)
-    res = run_size(spec, out=out, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
-    res.update(spec=spec, best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
-               pareto_size=pareto(res["rows"], _size_column(spec)))
-    if report:
-        from ..report.size_page import write_report
-
-        res["report"] = write_report(res, spec, out)
-    return res
 
 
 def _size_column(spec: SizeSpec) -> str:
