@@ -286,6 +286,8 @@ def _cmd_bound(args) -> int:
                          f"road (its NLP grows with the road; use several seeds)")
     if args.commit is not None and args.window is None:
         raise UsageError("hasctl bound: --commit needs --window (the seconds each window keeps)")
+    if args.power_budget is not None and args.window is not None:
+        raise UsageError("hasctl bound: --power-budget holds over the whole road: give it without --window")
     params = named(args.params)
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
@@ -293,7 +295,7 @@ def _cmd_bound(args) -> int:
                                  window=args.window, commit=args.commit)
     except ValueError as exc:
         raise UsageError(f"hasctl bound: {exc}") from None
-    b = bound(params, road, settings=settings)
+    b = bound(params, road, settings=settings, power_budget=args.power_budget)
     obj = b.to_json()
     obj.update({"params": params.name, "seed": args.seed, "speed_kmh": args.speed_kmh, "success": b.success})
     if args.json:
@@ -308,6 +310,9 @@ def _cmd_bound(args) -> int:
     print(f"  {'ratio to passive':28s} {'NLP':>10s} {'replay':>10s}")
     for k in RATIO_KEYS:
         print(f"  {k:28s} {b.ratios[k]:10.4f} {b.replay_ratios[k]:10.4f}")
+    if args.power_budget is not None:
+        print(f"  {'pump power [W] (budget ' + format(args.power_budget, 'g') + ')':28s} "
+              f"{b.metrics['pump_power_mean']:10.1f} {b.replay.metrics['pump_power_mean']:10.1f}")
     for w in b.warnings:
         print(f"  warning: {w}")
     return 0
@@ -428,7 +433,7 @@ def _cmd_size(args) -> int:
             raise ValueError(f"--points {args.points} must be at least 2")
         spec = SizeSpec(design=args.design, vary=parse_ranges(args.vary, points=args.points), params=named(args.params),
                         supply=args.supply, limits=args.limits, objective=args.objective, screen=args.screen,
-                        points=args.points, margin=args.margin)
+                        points=args.points, margin=args.margin, power_limit=args.power_limit)
     except ValueError as exc:
         raise UsageError(f"hasctl size: {str(exc).removeprefix('size: ')}") from None
     out = _out_dir(args.out)
@@ -497,12 +502,10 @@ def _cmd_export(args) -> int:
 
 
 def _set_reasons(name: str) -> dict[str, str]:
-    """Why each field of the named set differs from the thesis set (:data:`UPGRADE`, :data:`LARGE_ACCUMULATOR`)."""
-    from .model.parameters import LARGE_ACCUMULATOR, UPGRADE
+    """Why each field of the named set differs from the thesis set (:func:`hasctl.model.parameters.set_reasons`)."""
+    from .model.parameters import set_reasons
 
-    upgrade = {k: why for k, (_, why) in UPGRADE.items()}
-    return {"thesis": {}, "upgraded": upgrade,
-            "large-accumulator": {**upgrade, "accumulator_volume": LARGE_ACCUMULATOR[1]}}.get(name, {})
+    return set_reasons(name)
 
 
 def _set_summary(name: str) -> str:
@@ -700,6 +703,9 @@ def _build_parser() -> argparse.ArgumentParser:
                         "slow to converge (default: one NLP)")
     p.add_argument("--commit", type=_positive_float, default=None, metavar="C",
                    help="seconds each window keeps before the next starts (default W/2)")
+    p.add_argument("--power-budget", type=_positive_float, default=None, metavar="W",
+                   help="the pump's mean shaft power over the road at most W [W] (a variable supply's follows the "
+                        "commands: --params low-power); not with --window")
     add_json(p)
     p.set_defaults(func=_cmd_bound)
 
@@ -796,6 +802,8 @@ def _build_parser() -> argparse.ArgumentParser:
                         "piston-area, pump-flow, supply-pressure, comfort (default pump-power)")
     p.add_argument("--screen", type=_positive_int, default=8, metavar="N",
                    help="weight candidates run on the nonlinear plant per car (default 8)")
+    p.add_argument("--power-limit", type=_positive_float, default=None, metavar="W",
+                   help="the re-chosen weights' mean pump shaft power at most W [W] on the selection's road")
     p.add_argument("--margin", type=_positive_float, default=0.98, metavar="M",
                    help="the re-chosen weights' travel and tyre load within M x the limits on the selection's road "
                         "(default 0.98)")

@@ -151,3 +151,27 @@ def test_bound_rejects_bad_input():
         bound(p, road, acceptance={"body_acc_rms": 1.0})
     with pytest.raises(ValueError, match="positive"):
         bound(p, road, acceptance={"susp_travel_rms": -1.0})
+
+
+def test_a_power_budget_holds_and_costs_comfort():
+    """On a pressure-compensated car (whose pump power follows the commands): the bound under a budget of
+    0.9 x the free bound's pump power meets it, in the NLP and in the replay, and rides no better."""
+    import dataclasses
+
+    p = dataclasses.replace(hasctl.parameters.upgraded(), supply="pressure-compensated")
+    road = iso8608("C", speed=60 / 3.6, duration=0.05, seed=1)
+    s = BoundSettings()                                        # shooting on the simulator's step
+    free = bound(p, road, settings=s, power_budget=1e6)          # a budget that does not bind
+    assert free.ratios["body_acc_rms"] == pytest.approx(bound(p, road, settings=s, replay=False).ratios["body_acc_rms"],
+                                                        rel=1e-4)
+    budget = 0.9 * free.replay.metrics["pump_power_mean"]
+    held = bound(p, road, settings=s, power_budget=budget)
+    assert held.success and not held.warnings, held.warnings
+    assert held.metrics["pump_power_mean"] <= budget * (1 + 1e-6)
+    assert held.replay.metrics["pump_power_mean"] <= budget * 1.01
+    assert held.ratios["body_acc_rms"] > free.ratios["body_acc_rms"]
+    assert held.info["power_budget"] == budget
+    with pytest.raises(ValueError, match="without windows"):
+        bound(p, road, settings=BoundSettings(window=0.02), power_budget=budget)
+    with pytest.raises(ValueError, match="power_budget"):
+        bound(p, road, power_budget=-1.0)

@@ -142,3 +142,24 @@ def test_the_cli_refuses_bad_input(args, text, capsys, tmp_path):
     err = capsys.readouterr().err
     assert text in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_the_selection_can_limit_the_pump_power():
+    """Power as a design objective: on the pressure-compensated car (whose pump power follows the design),
+    a power limit below the free choice's power picks weights that draw at most that, at a comfort cost (the
+    top candidates' power differs by about 20 %: a limit at 0.9 of the free choice's is one they can meet)."""
+    from hasctl import PassiveSuspension
+    from hasctl.studies.selection import select
+    from hasctl.synthesis.tuning import sweep
+
+    p = replace(upgraded(), supply="pressure-compensated")
+    plant, passive = HydraulicSuspension(p), PassiveSuspension(p)
+    linear = sweep(plant, passive, dt=1e-3)
+    build = lambda c: hasctl.registry.with_weights("lqr", p, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
+    free = select(linear, build, plant, passive, screen=12)
+    limit = 0.9 * free["nonlinear"]["pump_power_mean"]
+    held = select(linear, build, plant, passive, screen=12, power_limit=limit)
+    assert held["feasible"] and held["nonlinear"]["pump_power_mean"] <= limit
+    assert held["nonlinear"]["body_acc"] >= free["nonlinear"]["body_acc"]
+    with pytest.raises(ValueError, match="power_limit"):
+        select(linear, build, plant, passive, screen=1, power_limit=-1.0)

@@ -1,12 +1,13 @@
 """Choose the Bryson weights of the catalogue's LQ-family designs and skyhook, and the ideal-force LQ bound.
 
-Run:  python tools/lqr_pareto.py [--params SET[,SET...]] [--out FILE]
+Run:  python tools/lqr_pareto.py [--params SET[,SET...]] [--designs A,B] [--out FILE]
 
 Writes ``hasctl/data/designs.json`` (about half an hour per parameter set on one core).  ``--params``
 names the sets to regenerate (default: every named set, ``thesis,upgraded,large-accumulator``); the other
 sets' entries already in the file are kept as they are.  The ideal-force bound is computed on the thesis
-car, so it is regenerated when ``thesis`` is among them.  ``--out`` writes elsewhere (e.g. to compare with
-the shipped file).
+car, so it is regenerated when ``thesis`` is among them.  ``--designs`` chooses only those designs' weights
+(a set's other choices in the file are kept).  ``--out`` writes elsewhere (e.g. to compare with the shipped
+file).
 
 For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop (ISO 8608
 class C at 60 km/h, spectral), then, for each design of ``GRID_DESIGNS`` (``lqr``, ``lqg``, ``mpc``,
@@ -77,8 +78,9 @@ def parse_sets(spec: str) -> list[str]:
     return names
 
 
-def choose_set(set_name: str, designs=GRID_DESIGNS) -> dict:
-    """The LQR and skyhook sweeps and every design's choice on the grid for one named set."""
+def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook")) -> dict:
+    """The LQR and skyhook sweeps and each design's choice on the grid for one named set (``designs``: the
+    LQ-family names of :data:`GRID_DESIGNS` and ``"skyhook"``)."""
     from hasctl.registry import with_weights
     from hasctl.synthesis.designs import skyhook
 
@@ -86,19 +88,20 @@ def choose_set(set_name: str, designs=GRID_DESIGNS) -> dict:
     plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
     lqr_sweep = sweep(plant, passive, dt=DT)
     out = {"lqr_sweep": lqr_sweep}
-    for name in designs:
+    for name in (d for d in designs if d in GRID_DESIGNS):
         t = time.time()
         build = lambda c, name=name: with_weights(name, params, limits=c["limits"],  # noqa: E731
                                                    command_limit=c["command_limit"], dt=DT)
         out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **designs[name])
         _report(set_name, name, out[name], time.time() - t)
-    sky_sweep = skyhook_sweep(plant, passive, dt=DT)
-    out["skyhook"] = select_on_grid(sky_sweep, lambda c: skyhook(params, dt=DT, c_sky=c["c_sky"],
-                                                                  force_gain=c["force_gain"]),
-                                    plant, grid=SELECTION_GRID, screen=SKYHOOK_SCREEN)
-    out["skyhook_sweep"] = sky_sweep
-    _report(set_name, "skyhook", out["skyhook"], 0.0)
-    if set_name in SCHEDULED_SETS:
+    if "skyhook" in designs:
+        sky_sweep = skyhook_sweep(plant, passive, dt=DT)
+        out["skyhook"] = select_on_grid(sky_sweep, lambda c: skyhook(params, dt=DT, c_sky=c["c_sky"],
+                                                                      force_gain=c["force_gain"]),
+                                        plant, grid=SELECTION_GRID, screen=SKYHOOK_SCREEN)
+        out["skyhook_sweep"] = sky_sweep
+        _report(set_name, "skyhook", out["skyhook"], 0.0)
+    if set_name in SCHEDULED_SETS and "lqr" in designs:
         build = lambda c: bryson_lqr(plant, dt=DT, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
         (lim,) = ACCEPTANCE["bump"].limits
         bump = {"peak_road": scenario_road(lim.scenario), "peak_limit": lim.bound} if set_name in BUMP_SELECTED else {}
@@ -162,7 +165,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default=",".join(SETS), help=f"sets to regenerate, comma-separated ({', '.join(SETS)})")
     ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default hasctl/data/designs.json)")
+    ap.add_argument("--designs", default=",".join((*GRID_DESIGNS, "skyhook")),
+                    help="the designs to choose, comma-separated (default all: " + ", ".join((*GRID_DESIGNS, "skyhook"))
+                         + "); a set's other choices are kept")
     a = ap.parse_args(argv)
+    designs = tuple(d.strip() for d in a.designs.split(",") if d.strip())
+    bad = [d for d in designs if d not in (*GRID_DESIGNS, "skyhook")]
+    if bad or not designs:
+        ap.error(f"--designs: {', '.join(bad) or repr(a.designs)} not among {', '.join((*GRID_DESIGNS, 'skyhook'))}")
     try:
         sets = parse_sets(a.params)
     except ValueError as exc:
@@ -174,7 +184,7 @@ def main(argv=None) -> int:
             "grid": {k: list(v) for k, v in GRID.items()}, "skyhook_grid": {k: list(v) for k, v in SKYHOOK_GRID.items()},
             "sets": dict(old.get("sets", {}))}
     for set_name in sets:
-        data["sets"][set_name] = choose_set(set_name)
+        data["sets"][set_name] = {**data["sets"].get(set_name, {}), **choose_set(set_name, designs)}
     data["ideal"] = ideal_bound() if "thesis" in sets or "ideal" not in old else old["ideal"]
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(data, indent=1))

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import json
 import math
 import os
 import platform
@@ -172,6 +173,50 @@ def acceptance_md(rows: list[dict], skipped: list[str]) -> list[str]:
     if warned:
         out += ["Warnings of these runs:", ""]
         out += [f"* `{r['design']}` on {r['set']}, {sc}: {w}" for r, sc, w in warned]
+        out.append("")
+    return out
+
+
+# --- (a2) power and sizing ------------------------------------------------------------------------------
+
+SIZING = ROOT / "hasctl" / "data" / "sizing.json"
+#: how the sizing tables show the hardware: column -> (label, scale)
+_HW = {"piston_diameter": ("bore [mm]", 1e3), "supply_pressure": ("supply [MPa]", 1e-6),
+       "pump_displacement": ("pump [cm³/rev]", 2e6 * 3.141592653589793)}
+
+
+def sizing_md(rows: list[dict]) -> list[str]:
+    """The sizing study of ``hasctl/data/sizing.json`` (``tools/size_study.py``) against the upgraded car's LQR
+    of the acceptance table (its pump power is the reference)."""
+    if not SIZING.is_file():
+        return []
+    data = json.loads(SIZING.read_text())
+    ref = next((r for r in rows if r["design"] == "lqr" and r["set"] == "upgraded"), None)
+    out = ["## Power and hardware sizing", "",
+           (f"`python tools/size_study.py` (date {data['date']}, commit {data['commit']}): `hasctl.size` of the "
+            f"`{data['design']}` on the `{data['base']}` car, each candidate's weights chosen again for its car on class C "
+            f"({data['screen']} screened), `{', '.join(data['limits'])}` checked on the nonlinear plant, the objective the "
+            "pump's mean shaft power on `iso-c-60` (the relief's dump included). The reference is the catalogue's "
+            "LQR on the `upgraded` car in the acceptance table above"
+            + (f": {ref['pump_kw']:.2f} kW at body acceleration {ref['acc']:.3f} × passive." if ref else ".")), ""]
+    for name, run in data["runs"].items():
+        rs = run["rows"]
+        met = [r for r in rs if r["meets"] == "True"]
+        keys = list(run["vary"])
+        out += [f"**{name}** supply: {len(rs)} candidates, {len(met)} meet the limits; the Pareto front of comfort "
+                f"against pump power among them (`{run['report']}` plots it):", "",
+                "| candidate | " + " | ".join(_HW[k][0] for k in keys) + " | body acc RMS | travel RMS | tyre load RMS "
+                "| pump power [kW] | valve loss [kW] |" + (" × reference pump power |" if ref else ""),
+                "|---" * (len(keys) + 6 + (1 if ref else 0)) + "|"]
+        by = {r["case"]: r for r in rs}
+        for c in run["pareto_power"]:
+            r = by[c]
+            kw = float(r["pump_power_mean"]) / 1e3
+            mark = " (smallest)" if c == run["best"] else ""
+            out.append(f"| {c}{mark} | " + " | ".join(f"{float(r[k]) * _HW[k][1]:.3g}" for k in keys)
+                       + f" | {f3(float(r['body_acc_rms']))} | {f3(float(r['susp_travel_rms']))} | "
+                       f"{f3(float(r['tyre_load_rms_rel']))} | {kw:.2f} | {float(r['valve_loss_mean']) / 1e3:.2f} |"
+                       + (f" {kw / ref['pump_kw']:.2f} |" if ref else ""))
         out.append("")
     return out
 
@@ -391,7 +436,7 @@ def main(argv=None) -> int:
              f"* commit: {m['commit']}",
              (f"* the script took {wall / 60:.1f} min; load average {_load(m['load'])} at the start, "
              f"{_load(machine()['load'])} at the end (wall-clock figures such as × real time depend on it)"), ""]
-    lines += acceptance_md(rows, skipped) + grid_md(grid) + targets_md(grid) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
+    lines += acceptance_md(rows, skipped) + sizing_md(rows) + grid_md(grid) + targets_md(grid) + linear_md(lin) + robustness_md(rob) + faults_md(study, args.fault_duration)
     lines += ["## Speed", "",
               ("`hasctl bench` on this machine (wall-clock medians; the peers run shorter records because they are "
                "slow, and every figure is per simulated second): the catalogue LQR's route through each engine, "

@@ -33,10 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "hasctl" / "data" / "sizing.json"
 #: the runs: name -> (supply, the ranges: variable -> (lo, hi, points))
 RUNS = {
-    "fixed-pump": ("fixed-pump", {"piston_diameter": (0.035, 0.06, 3), "supply_pressure": (5e6, 10.3425e6, 3),
-                                  "pump_displacement": (3.8038e-6, 7.6076e-6, 3)}),
-    "pressure-compensated": ("pressure-compensated", {"piston_diameter": (0.025, 0.045, 5),
-                                                      "supply_pressure": (2.5e6, 8e6, 5)}),
+    "fixed-pump": ("fixed-pump", {"piston_diameter": (0.025, 0.05, 3), "supply_pressure": (2.5e6, 10.3425e6, 3),
+                                  "pump_displacement": (1.9019e-6, 7.6076e-6, 3)}),
+    "pressure-compensated": ("pressure-compensated", {"piston_diameter": (0.016, 0.045, 6),
+                                                      "supply_pressure": (1.5e6, 8e6, 6)}),
 }
 SCREEN = 8
 

@@ -28,8 +28,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Parameters", "thesis", "upgraded", "large_accumulator", "named", "SETS", "UPGRADE", "LARGE_ACCUMULATOR",
-           "SUPPLIES", "field_info", "changed_fields", "derived", "show_value"]
+__all__ = ["Parameters", "thesis", "upgraded", "large_accumulator", "low_power", "named", "SETS", "UPGRADE",
+           "LARGE_ACCUMULATOR", "LOW_POWER", "set_reasons",
+           "SUPPLIES", "field_info", "changed_fields", "derived", "show_value", "HARDWARE", "resize"]
 
 _INF = math.inf
 _RPM = 2.0 * math.pi / 60.0
@@ -318,10 +319,79 @@ class Parameters:
         """Orifice area of one metering edge at full stroke [m^2]."""
         return self.valve_area_gradient * self.spool_stroke
 
+    @property
+    def nominal_supply_pressure(self) -> float:
+        """The gauge pressure a healthy supply holds at least [Pa] (:mod:`hasctl.model.supply`): the relief
+        setting (fixed pump), the compensator's (pressure-compensated), the margin (load-sensing: the supply
+        follows the load down to it when the load signal is at tank pressure)."""
+        return {"fixed-pump": self.relief_cracking_pressure, "pressure-compensated": self.compensator_pressure,
+                "load-sensing": self.load_sensing_margin}[self.supply]
+
 
 def show_value(value: Any) -> str:
     """A field's value for tables: a number to 6 significant digits, a word (the supply) as it is."""
     return value if isinstance(value, str) else f"{value:.6g}"
+
+
+# --- hardware changes that keep a car consistent (the variables of ``hasctl size``) --------------------
+
+#: the hardware a sizing run can vary: name -> (unit, what it sets)
+HARDWARE = {
+    "piston_diameter": ("m", "the piston bore; the chambers keep their dead length (their volumes scale with "
+                             "the area)"),
+    "supply_pressure": ("Pa", "the supply's nominal pressure (gauge): the relief setting of a fixed pump, the "
+                              "compensator's of a variable one (its relief 10 % above); the accumulator's gas "
+                              "bulk modulus follows (polytropic, 1.4 p) and the bypass pilot (0.35 of it)"),
+    "pump_displacement": ("m^3/rad", "the pump's displacement; the relief's override (the pressure above "
+                                     "cracking at which it passes the whole pump flow) is kept"),
+    "accumulator_volume": ("m^3", "the accumulator's gas volume"),
+    "valve_area_gradient": ("m", "the spool valve's size (its metering edges' area gradient)"),
+    "load_sensing_margin": ("Pa", "the load-sensing supply's margin above the load signal"),
+}
+#: polytropic gas: the accumulator's bulk modulus at the supply pressure (the ``upgraded`` set's 1.4 p)
+GAS_EXPONENT = 1.4
+#: the bypass pilot as a fraction of the nominal supply pressure (the thesis set's 3.6 of 10.3 MPa)
+PILOT_FRACTION = 0.35
+#: a variable supply's relief above its compensator (Hartmann Controls PV: 10 %)
+RELIEF_OVER_COMPENSATOR = 1.1
+
+
+
+def resize(params: Parameters, **values: float) -> Parameters:
+    """``params`` with the :data:`HARDWARE` variables set to ``values`` and the fields that follow them
+    kept consistent (see :data:`HARDWARE`); ValueError for an unknown variable or an impossible car.
+
+    Examples
+    --------
+    >>> p = resize(upgraded(), piston_diameter=0.04, supply_pressure=8e6)
+    >>> round(p.piston_diameter, 3), p.relief_cracking_pressure, round(p.accumulator_bulk_modulus / 8e6, 2)
+    (0.04, 8000000.0, 1.4)
+    """
+    bad = [k for k in values if k not in HARDWARE]
+    if bad:
+        raise ValueError(f"unknown hardware variable {', '.join(map(repr, bad))}; variables: {', '.join(HARDWARE)}")
+    p = params
+    ch: dict = {}
+    if "piston_diameter" in values:
+        d = float(values["piston_diameter"])
+        r = (d / p.piston_diameter) ** 2
+        ch.update(piston_diameter=d, chamber_volume_a=p.chamber_volume_a * r, chamber_volume_b=p.chamber_volume_b * r)
+    if "pump_displacement" in values:
+        q = float(values["pump_displacement"])
+        ch.update(pump_displacement=q, relief_flow_gradient=p.relief_flow_gradient * q / p.pump_displacement)
+    for k in ("accumulator_volume", "valve_area_gradient", "load_sensing_margin"):
+        if k in values:
+            ch[k] = float(values[k])
+    if "supply_pressure" in values:
+        ps = float(values["supply_pressure"])
+        if p.supply == "fixed-pump":
+            ch.update(relief_cracking_pressure=ps)
+        else:
+            ch.update(compensator_pressure=ps, relief_cracking_pressure=RELIEF_OVER_COMPENSATOR * ps)
+        ch.update(accumulator_bulk_modulus=GAS_EXPONENT * ps)
+    out = dataclasses.replace(p, **ch)
+    return dataclasses.replace(out, bypass_pilot_pressure=PILOT_FRACTION * out.nominal_supply_pressure) \
+        if ("supply_pressure" in values or "load_sensing_margin" in values) else out
 
 
 def _show(value: Any) -> str:
@@ -402,10 +472,11 @@ def upgraded() -> Parameters:
 
 
 #: the accumulator of :func:`large_accumulator` [m^3 of gas] and the reason
-LARGE_ACCUMULATOR = (16e-3, "16 L of gas instead of 1 L: the smallest accumulator of tools/bump_hardware.py "
-                            "(1-16 L) with which the class C LQR (lqr-class-c in the catalogue's choices, chosen "
-                            "with the bump limit) meets the bump criterion (0.6 x passive, against a "
-                            "passive car of the same body mass) as well as the ISO limits; the supply then "
+LARGE_ACCUMULATOR = (16e-3, "16 L of gas instead of 1 L: the smallest accumulator of 1-16 L with which the "
+                            "class C LQR (lqr-class-c in the catalogue's choices, chosen with the bump limit) meets "
+                            "the bump criterion (0.6 x passive, against a passive car of the same body mass) as "
+                            "well as the ISO limits (hasctl size --vary accumulator_volume=... --limits "
+                            "iso-comfort,bump --objective accumulator-volume, docs/power.md); the supply then "
                             "droops by 0.3 MPa over the bump instead of 1.1 MPa")
 
 
@@ -413,7 +484,7 @@ def large_accumulator() -> Parameters:
     """The :func:`upgraded` car with a 16 L gas accumulator (:data:`LARGE_ACCUMULATOR`).
 
     The second upgraded parameter set: the smallest hardware change found with which the registry's
-    LQR meets all four acceptance limits, the bump included (``tools/bump_hardware.py``).  Sixteen
+    LQR meets all four acceptance limits, the bump included (``hasctl size``, docs/power.md).  Sixteen
     litres per corner is not passenger-car hardware: the bump's 0.6 needs a nearly ideal supply.
 
     Examples
@@ -425,8 +496,55 @@ def large_accumulator() -> Parameters:
     return dataclasses.replace(upgraded(), name="large-accumulator", accumulator_volume=LARGE_ACCUMULATOR[0])
 
 
+#: the hardware of :func:`low_power` (``hasctl size`` variables -> values) and why
+LOW_POWER = ({"piston_diameter": 0.02, "supply_pressure": 2.0e6},
+             "the least mean pump shaft power with which the LQR, its weights chosen again for the car, meets the "
+             "iso-comfort limits in a clean run (no cavitation, no travel stop): tools/size_study.py's "
+             "pressure-compensated sizing over bore and supply pressure")
+#: why each field of :func:`low_power` differs from the upgraded set's
+_LOW_POWER_FIELDS = {
+    "supply": "a pressure-compensated pump: it delivers the flow the valve takes at its compensator's pressure, "
+              "instead of its whole flow at the relief's with the rest dumped",
+    "piston_diameter": LOW_POWER[1],
+    "compensator_pressure": LOW_POWER[1] + " (the supply pressure)",
+    "relief_cracking_pressure": "10 % over the compensator (Hartmann Controls PV pumps), so the compensator sets the "
+                                "pressure",
+    "chamber_volume_a": "follows the bore: the chamber keeps its dead length",
+    "chamber_volume_b": "follows the bore: the chamber keeps its dead length",
+    "accumulator_bulk_modulus": "the gas at the supply pressure: polytropic n = 1.4, 1.4 p",
+    "bypass_pilot_pressure": "0.35 of the supply pressure (the thesis set's 3.6 of 10.3 MPa), so the fail-safe bypass "
+                             "stays shut while the supply is healthy",
+}
+
+
+def low_power() -> Parameters:
+    """The upgraded car with a pressure-compensated pump, sized for the least pump power at ISO comfort.
+
+    The bore and supply pressure of :data:`LOW_POWER`: the least mean pump shaft power with which the LQR
+    meets the ``iso-comfort`` limits (``tools/size_study.py``).
+
+    Sized for ISO 8608 class C comfort with the LQR: the results (docs/results.md) show it against the bump
+    and the acceptance grid, which it was not sized for.
+
+    Examples
+    --------
+    >>> p = low_power()
+    >>> p.name, p.supply, p.compensator_pressure == LOW_POWER[0]["supply_pressure"]
+    ('low-power', 'pressure-compensated', True)
+    """
+    base = dataclasses.replace(upgraded(), supply="pressure-compensated")
+    return dataclasses.replace(resize(base, **LOW_POWER[0]), name="low-power")
+
+
+def set_reasons(name: str) -> dict[str, str]:
+    """Why each field of the named set ``name`` differs from the thesis set (empty for the thesis set)."""
+    upgrade = {k: why for k, (_, why) in UPGRADE.items()}
+    return {"thesis": {}, "upgraded": upgrade, "large-accumulator": {**upgrade, "accumulator_volume": LARGE_ACCUMULATOR[1]},
+            "low-power": {**upgrade, **_LOW_POWER_FIELDS}}.get(name, {})
+
+
 def named(name: str) -> Parameters:
-    """A named parameter set: ``thesis``, ``upgraded`` or ``large-accumulator``."""
+    """A named parameter set: ``thesis``, ``upgraded``, ``large-accumulator`` or ``low-power``."""
     try:
         return SETS[name]()
     except KeyError:
@@ -480,6 +598,8 @@ def field_info(name: str, params: Parameters | None = None) -> dict[str, Any]:
     up = upgraded()
     if name == "accumulator_volume" and value == LARGE_ACCUMULATOR[0]:
         source = "large-accumulator set: " + LARGE_ACCUMULATOR[1]
+    elif name in _LOW_POWER_FIELDS and params.name == "low-power" and value == getattr(low_power(), name):
+        source = "low-power set: " + _LOW_POWER_FIELDS[name]
     elif name in UPGRADE and value == getattr(up, name):
         source = "upgraded set: " + UPGRADE[name][1]
     else:
@@ -520,4 +640,4 @@ def changed_fields(params: Parameters, reference: Parameters | None = None) -> d
 
 
 #: the named parameter sets (``--params`` on the CLI)
-SETS = {"thesis": thesis, "upgraded": upgraded, "large-accumulator": large_accumulator}
+SETS = {"thesis": thesis, "upgraded": upgraded, "large-accumulator": large_accumulator, "low-power": low_power}

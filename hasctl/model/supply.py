@@ -31,8 +31,6 @@ True
 
 from __future__ import annotations
 
-import casadi as ca
-
 from .elements import smooth_ramp
 
 __all__ = ["pump_stroke", "nominal_supply_pressure", "RAMP_SMOOTHING"]
@@ -81,5 +79,4 @@ def nominal_supply_pressure(params) -> float:
     >>> nominal_supply_pressure(dataclasses.replace(p, supply="load-sensing")) == p.load_sensing_margin
     True
     """
-    return {"fixed-pump": params.relief_cracking_pressure, "pressure-compensated": params.compensator_pressure,
-            "load-sensing": params.load_sensing_margin}[params.supply]
+    return params.nominal_supply_pressure

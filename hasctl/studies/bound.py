@@ -61,6 +61,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -198,18 +199,21 @@ def _radau(degree: int):
     return C, tau
 
 
-def _layout(plant, N: int, nz: int, sums: int) -> dict:
+def _layout(plant, N: int, nz: int, sums: int, power: bool = False) -> dict:
     """The decision vector both transcriptions share, stage-wise: for each sample the state, the command,
     ``nz`` transcription variables and ``sums`` running sums; then the final state and sums.  With the
     sampled outputs (body_acc, susp_travel, tyre_force_dyn) at the samples 0..N (``"Y_all"``; the last
     with the last command held, as a simulation's metrics count it: an NLP that left it out would park
     the excess travel there) and at 0..N-1 (``"Y"``), functions of ``w`` and the road velocities ``v``
-    (N + 1 values)."""
+    (N + 1 values); with ``power`` a fourth row, the pump's shaft power (:mod:`hasctl.model.power`)."""
     n, nu = len(plant.state_names), len(plant.input_names) - 1
     x, u, vr = ca.SX.sym("x", n), ca.SX.sym("u", nu), ca.SX.sym("v")
-    yx = plant.output(ca.DM(plant.state_scale) * x, ca.vertcat(u, vr))
-    rows = [plant.output_names.index(k) for k in ("body_acc", "susp_travel", "tyre_force_dyn")]
-    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*[yx[i] for i in rows])])
+    xs, us = ca.DM(plant.state_scale) * x, ca.vertcat(u, vr)
+    yx = plant.output(xs, us)
+    rows = [yx[plant.output_names.index(k)] for k in ("body_acc", "susp_travel", "tyre_force_dyn")]
+    if power:
+        rows.append(plant.signals(xs, us)[plant.signal_names.index("pump_power")])
+    outputs = ca.Function("outputs", [x, u, vr], [ca.vertcat(*rows)])
     stage = n + nu + nz + sums
     W = ca.MX.sym("w", stage * N + n + sums)
     V = ca.MX.sym("v", 1, N + 1)
@@ -222,7 +226,7 @@ def _layout(plant, N: int, nz: int, sums: int) -> dict:
             "SN": W[stage * N + n:], "nz": nz}
 
 
-def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: int = 0) -> dict:
+def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: int = 0, power: bool = False) -> dict:
     """The collocation NLP's pieces for ``N`` samples of ``sub`` Radau intervals each: the decision vector
     ``w`` (stage-wise: for each sample the state, the command, the collocation states and ``sums``
     running sums; then the final state and sums), the residuals (equalities), and the sampled outputs
@@ -234,7 +238,7 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: in
     in)."""
     n, nu = len(plant.state_names), len(plant.input_names) - 1
     scale = ca.DM(plant.state_scale)
-    tr = _layout(plant, N, n * degree * sub, sums)
+    tr = _layout(plant, N, n * degree * sub, sums, power)
     X, U, V, XN = tr["X"], tr["U"], tr["v"], tr["XN"]
     C, _ = _radau(degree)
     h = dt / sub
@@ -255,7 +259,8 @@ def collocation_nlp(plant, N: int, dt: float, degree: int, sub: int, *, sums: in
     return tr
 
 
-def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, threads: int = 1) -> dict:
+def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, threads: int = 1,
+                 power: bool = False) -> dict:
     """:func:`collocation_nlp`'s pieces for multiple shooting on the simulator's own step: each sample's
     state is a decision variable and the next one must equal the plant step from it
     (:func:`hasctl.simulation.integrators.rosenbrock_step`, ``substeps`` ROS2 steps per sample, one
@@ -265,7 +270,7 @@ def shooting_nlp(plant, N: int, dt: float, substeps: int, *, sums: int = 0, thre
     from ..simulation.integrators import rosenbrock_step
 
     phi = rosenbrock_step(plant, dt=dt, substeps=substeps, jacobian_every=substeps)
-    tr = _layout(plant, N, 0, sums)
+    tr = _layout(plant, N, 0, sums, power)
     X, U, V = tr["X"], tr["U"], tr["v"]
     ends = (phi.map(N, "thread", threads) if threads > 1 else phi.map(N))(X, ca.vertcat(U, V[:, :N]))
     tr["g_eq"] = ca.vec(ends - ca.horzcat(X[:, 1:], tr["XN"]))
@@ -311,10 +316,12 @@ class Bound:
 
 
 def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, preview: str = "full",
-          settings: BoundSettings | None = None, replay: bool = True) -> Bound:
+          settings: BoundSettings | None = None, replay: bool = True, power_budget: float | None = None) -> Bound:
     """The least RMS body acceleration any valve command history achieves on ``road`` with the whole road
     known (module docstring); ``acceptance`` overrides :data:`ACCEPTANCE` (ratios against the passive car,
-    keys ``susp_travel_rms``, ``tyre_load_rms_rel``)."""
+    keys ``susp_travel_rms``, ``tyre_load_rms_rel``); ``power_budget`` [W] bounds the pump's mean shaft power
+    over the road (:mod:`hasctl.model.power`: what a variable supply draws follows the commands; a fixed
+    pump's hardly does), on the whole road at once (not with windows)."""
     from ..errors import ArgumentError
     from ..model.hydraulic import HydraulicSuspension
     from ..simulation.closedloop import simulate
@@ -330,6 +337,11 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     settings = BoundSettings() if settings is None else settings
     if not isinstance(settings, BoundSettings):
         raise ArgumentError(f"settings must be a BoundSettings, not {type(settings).__name__}")
+    if power_budget is not None:
+        if not (isinstance(power_budget, (int, float)) and math.isfinite(power_budget) and power_budget > 0):
+            raise ValueError(f"power_budget {power_budget!r} W must be a positive number (the pump's mean shaft power)")
+        if settings.window is not None:
+            raise ValueError("power_budget holds over the whole road: solve it without windows")
     limits = dict(ACCEPTANCE)
     for k, v in (acceptance or {}).items():
         if k not in ACCEPTANCE:
@@ -348,12 +360,12 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     cum_f = np.cumsum(pas.output("tyre_force_dyn")[:N + 1] ** 2) * limits["tyre_load_rms_rel"] ** 2
     a0 = pas.metrics["body_acc_rms"]
     Nw = N if settings.window is None else min(N, max(2, int(round(settings.window / dt))))
-    nlp = _window_nlp(plant, params, Nw, dt, settings)
+    nlp = _window_nlp(plant, params, Nw, dt, settings, power_budget=power_budget)
     n, nu, stage = nlp["n"], nlp["nu"], nlp["stage"]
     scale = np.asarray(plant.state_scale, float)
     guess = _warm_start(plant, road, settings, N, n, nu, scale, pts=nlp["pts"])
     starts = _window_starts(N, Nw, settings, dt)
-    U, Xs, Ys = np.zeros((N, nu)), np.zeros((N + 1, n)), np.zeros((3, N + 1))
+    U, Xs, Ys, Ps = np.zeros((N, nu)), np.zeros((N + 1, n)), np.zeros((3, N + 1)), np.zeros(N + 1)
     z = plant.reference.x / scale
     used, prev, t0, statuses, iters = np.zeros(2), None, time.perf_counter(), [], 0
     for j, s0 in enumerate(starts):
@@ -372,7 +384,9 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
         yw = np.asarray(nlp["outputs"](w, pw))
         U[s0:s0 + keep] = S[:keep, n:n + nu]
         Xs[s0:s0 + keep + 1] = Xw[:keep + 1]
-        Ys[:, s0:s0 + keep + 1] = yw[:, :keep + 1]
+        Ys[:, s0:s0 + keep + 1] = yw[:3, :keep + 1]
+        if power_budget is not None:
+            Ps[s0:s0 + keep + 1] = yw[3, :keep + 1]
         used = used + np.array([np.sum(yw[1, :keep] ** 2), np.sum(yw[2, :keep] ** 2)])
         z, prev = Xw[keep], (s0, w, yw)
     solve_s = time.perf_counter() - t0
@@ -384,11 +398,15 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
                          static_tyre_load=static, travel_limit=plant.travel_to_stop)
     metrics = {k: every[k] for k in RATIO_KEYS}
     nlp_ratios = {k: metrics[k] / pas.metrics[k] for k in RATIO_KEYS}
+    if power_budget is not None:
+        metrics["pump_power_mean"] = float(np.mean(Ps))
     rep, rep_ratios, warns = None, {}, []
     if replay:
         rep = simulate(plant, PlaybackController(u, dt=dt), road, engine="reference", name="bound")
         rep_ratios = {k: v for k, v in ratios(rep.metrics, pas.metrics).items() if k in RATIO_KEYS}
         gap = {k: abs(rep_ratios[k] / nlp_ratios[k] - 1) for k in RATIO_KEYS}
+        if power_budget is not None:
+            gap["pump_power_mean"] = abs(rep.metrics["pump_power_mean"] / metrics["pump_power_mean"] - 1)
         worst = max(gap, key=gap.get)
         if gap[worst] > REPLAY_TOLERANCE:
             warns.append(f"the replay through the reference simulation differs from the NLP by {gap[worst]:.1%} on "
@@ -399,6 +417,7 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
                      + (f" in {sum(st not in SOLVED for st in statuses)} of {len(statuses)} windows" if len(starts) > 1
                         else "") + "): the replayed command history is achievable, not proven optimal")
     info = {"params": params.name, "transcription": settings.transcription, "degree": settings.degree,
+            **({"power_budget": float(power_budget)} if power_budget is not None else {}),
             "subintervals": settings.subintervals, "substeps": settings.substeps, "slew": settings.slew,
             "warm_start": settings.warm_start}
     if len(starts) > 1:
@@ -423,15 +442,16 @@ def _window_starts(N: int, Nw: int, settings, dt: float) -> list[int]:
     return starts + [N - Nw]
 
 
-def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
+def _window_nlp(plant, params, N: int, dt: float, settings, *, power_budget: float | None = None) -> dict:
     """The NLP of ``N`` samples from a given state with running sums already in use: parameters the road
     velocities (N + 1), the travel and tyre-load budgets (sums of squares up to the window's end) and the
     passive car's RMS body acceleration (the cost's scale); the initial state and sums are fixed through
     the variables' bounds."""
+    power = power_budget is not None
     if settings.transcription == "collocation":
-        tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals, sums=2)
+        tr = collocation_nlp(plant, N, dt, settings.degree, settings.subintervals, sums=2, power=power)
     else:
-        tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2, threads=settings.threads)
+        tr = shooting_nlp(plant, N, dt, settings.substeps, sums=2, threads=settings.threads, power=power)
     n, nu, stage = tr["n"], tr["nu"], tr["stage"]
     scale = np.asarray(plant.state_scale, float)
     P = ca.MX.sym("p", N + 5)             # road velocities, the two budgets, the cost scale, the last command
@@ -449,6 +469,9 @@ def _window_nlp(plant, params, N: int, dt: float, settings) -> dict:
     neq = eq.numel() + g_sum.numel()
     lbg = np.r_[np.zeros(neq), -np.inf, -np.inf]
     ubg = np.r_[np.zeros(neq), 1.0, 1.0]
+    if power:                               # the pump's mean shaft power over the samples 0..N
+        g = ca.vertcat(g, ca.sum2(Y[3, :]) / ((N + 1) * power_budget))
+        lbg, ubg = np.r_[lbg, -np.inf], np.r_[ubg, 1.0]
     if settings.slew is not None:          # the command's change per sample
         du = ca.vec(tr["U"][:, 1:] - tr["U"][:, :-1])
         g = ca.vertcat(g, du)
@@ -522,10 +545,13 @@ def _window_guess(guess, prev, s0: int, Nw: int, n: int, nu: int, stage: int, z0
 def _warm_start(plant, road, settings, N, n, nu, scale, *, pts) -> dict:
     """A causal design's closed-loop run on the whole road (scaled states at the samples, its commands,
     the collocation states interpolated between the samples, its squared travel and tyre load per
-    sample), or the equilibrium with zero command; the windows slice it."""
+    sample), or the equilibrium with zero command (also for a car the catalogue holds no weights for);
+    the windows slice it."""
     from .. import registry
     from ..simulation.closedloop import simulate
 
+    if settings.warm_start is not None and not registry.has_weights(settings.warm_start, plant.params):
+        settings = dataclasses.replace(settings, warm_start=None)
     if settings.warm_start is None:
         X = np.tile(plant.reference.x, (N + 1, 1))
         U = np.zeros((N + 1, nu))

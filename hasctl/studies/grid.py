@@ -126,6 +126,11 @@ class GridEvaluation:
         """Mean over the ISO cells of the ISO 2631-1 weighted RMS body-acceleration ratio."""
         return float(np.mean([self.ratio(k, "body_acc_wk_rms") for k in self.iso_labels]))
 
+    @property
+    def pump_power(self) -> float:
+        """Mean over the ISO cells of the pump's mean shaft power [W] (:mod:`hasctl.model.power`)."""
+        return float(np.mean([self.cells[k].metrics["pump_power_mean"] for k in self.iso_labels]))
+
     def worst(self, metric: str) -> tuple[str, float]:
         """The cell with the largest ``metric`` ratio and that ratio."""
         k = max(self.cells, key=lambda c: self.ratio(c, metric))
@@ -170,7 +175,8 @@ class GridEvaluation:
         """Plain values (JSON-ready)."""
         failures = self.failures
         return {"design": self.design.name, "params": self.design.params.name, "comfort": self.comfort,
-                "comfort_wk": self.comfort_wk, "passed": not failures, "failures": failures,
+                "comfort_wk": self.comfort_wk, "pump_power_mean": self.pump_power, "passed": not failures,
+                "failures": failures,
                 "limits": dict(self.limits), "cells": self.table(),
                 "grid": {"classes": list(self.grid.classes), "speeds_kmh": list(self.grid.speeds_kmh),
                          "duration": self.grid.duration, "seed": self.grid.seed, "bump": self.grid.bump}}

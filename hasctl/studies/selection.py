@@ -54,26 +54,36 @@ def nonlinear_ratios(plant, controller, passive, road) -> dict:
     r = ev.ratios
     return {"body_acc": r["body_acc_rms"], "susp_travel": r["susp_travel_rms"],
             "tyre_force_dyn": r["tyre_load_rms_rel"],
-            "spool_saturation_fraction": ev.metrics["spool_saturation_fraction"]}
+            "spool_saturation_fraction": ev.metrics["spool_saturation_fraction"],
+            "pump_power_mean": ev.metrics["pump_power_mean"]}
 
 
-def _violation(r: dict, peak_limit: float | None = None, margin: float = 1.0) -> float:
+def _violation(r: dict, peak_limit: float | None = None, margin: float = 1.0, power_limit: float | None = None) -> float:
     """How far ``r`` is beyond the limits (``margin`` x them; 1 more for a travel stop), 0 within."""
     v = [r["susp_travel"] / (margin * LIMITS["susp_travel"]), r["tyre_force_dyn"] / (margin * LIMITS["tyre_force_dyn"]),
          2.0 if r.get("travel_stop") else 1.0]
     if peak_limit is not None:
         v.append(r["body_acc_peak"] / peak_limit)
+    if power_limit is not None:
+        v.append(r["pump_power_mean"] / power_limit)
     return max(v) - 1.0
+
+
+def _check_power_limit(power_limit) -> None:
+    if power_limit is not None and not (isinstance(power_limit, (int, float)) and 0 < power_limit < float("inf")):
+        raise ValueError(f"power_limit {power_limit!r} W must be a positive number (the mean pump shaft power)")
 
 
 def select(candidates: list[dict], build: Callable, plant, passive, *, screen: int = 40, speed: float = 60 / 3.6,
            duration: float = 20.0, seed: int = 1, peak_road=None, peak_limit: float | None = None,
-           margin: float = 1.0) -> dict:
+           margin: float = 1.0, power_limit: float | None = None) -> dict:
     """Run the ``screen`` best linear candidates on the nonlinear plant; return the winner (with ratios).
 
     ``build(candidate)`` returns the candidate's controller (or Design) for ``plant``; ``passive`` is the
     passive plant of the same car.  ``margin``: the winner's travel and tyre load within that fraction
     of the limits (below 1, so that a choice made on this road's seed holds on another's).
+    ``power_limit`` [W]: the winner's mean pump shaft power on the road at most that (power as a design
+    objective: :mod:`hasctl.model.power`).
 
     With ``peak_road`` (a :class:`hasctl.roads.Road`) each candidate's peak body acceleration on it is
     also measured (``nonlinear["body_acc_peak"]``, ratio to passive), and ``peak_limit`` bounds it.
@@ -96,11 +106,13 @@ def select(candidates: list[dict], build: Callable, plant, passive, *, screen: i
         raise ValueError("no candidate design within the relaxed limits")
     if not (0 < margin <= 1):
         raise ValueError(f"select: margin {margin!r} must be in (0, 1]")
-    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit, margin) <= 0.0]
+    _check_power_limit(power_limit)
+    over = lambda c: _violation(c["nonlinear"], peak_limit, margin, power_limit)  # noqa: E731
+    feasible = [c for c in tried if over(c) <= 0.0]
     if feasible:
         best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
     else:
-        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit, margin), c["nonlinear"]["body_acc"]))
+        best = min(tried, key=lambda c: (over(c), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried))
 
 
@@ -114,13 +126,15 @@ def _grid_ratios(g) -> dict:
                      for r in g.table()}}
     if "bump" in g.cells:
         out["body_acc_peak"] = g.ratio("bump", "body_acc_peak")
+    out["pump_power_mean"] = g.pump_power
     return out
 
 
 def select_on_grid(candidates: list[dict], build: Callable, plant, *, grid, screen: int = 40, relax: float = 0.05,
-                   margin: float = 0.98, peak_limit: float | None = None) -> dict:
+                   margin: float = 0.98, peak_limit: float | None = None, power_limit: float | None = None) -> dict:
     """Run the ``screen`` best linear candidates on every road of ``grid`` (module docstring); return the
-    winner, with ``nonlinear`` holding its grid comfort and worst cells, ``feasible``, ``screened``."""
+    winner, with ``nonlinear`` holding its grid comfort and worst cells, ``feasible``, ``screened``;
+    ``power_limit`` [W] bounds its mean pump shaft power over the ISO cells."""
     from .grid import evaluate_grid
 
     if not (0 < margin <= 1):
@@ -135,11 +149,13 @@ def select_on_grid(candidates: list[dict], build: Callable, plant, *, grid, scre
     if not tried:
         raise ValueError("no candidate design within the relaxed linear limits")
 
-    feasible = [c for c in tried if _violation(c["nonlinear"], peak_limit, margin) <= 0.0]
+    _check_power_limit(power_limit)
+    over = lambda c: _violation(c["nonlinear"], peak_limit, margin, power_limit)  # noqa: E731
+    feasible = [c for c in tried if over(c) <= 0.0]
     if feasible:
         best = min(feasible, key=lambda c: c["nonlinear"]["body_acc"])
     else:
-        best = min(tried, key=lambda c: (_violation(c["nonlinear"], peak_limit, margin), c["nonlinear"]["body_acc"]))
+        best = min(tried, key=lambda c: (over(c), c["nonlinear"]["body_acc"]))
     return dict(best, feasible=bool(feasible), screened=len(tried), selection="grid", margin=margin,
                 grid={"classes": list(grid.classes), "speeds_kmh": list(grid.speeds_kmh), "duration": grid.duration,
                       "seed": grid.seed, "bump": grid.bump})

@@ -12,7 +12,8 @@ displacement, accumulator volume, valve size) around a base parameter set, on th
    catalogue's weights are chosen), otherwise on class C, with the bump's peak limit when ``bump`` is
    asked (as ``lqr-class-c``); the winner's travel and tyre load within ``margin`` (0.98) of the limits
    on the selection's road, so that they hold on the acceptance's, another seed;
-3. judged on the nonlinear plant: every criterion asked (:data:`hasctl.ACCEPTANCE`), and its power on the
+3. judged on the nonlinear plant: every criterion asked (:data:`hasctl.ACCEPTANCE`) and a clean run (no
+   cavitation, which the model does not have, and no travel stop: :data:`UNPHYSICAL`), and its power on the
    ``iso-comfort`` road (ISO 8608 class C at 60 km/h, 60 s, seed 2): the pump's mean shaft power (what the
    relief dumps included) and the valve's throttling loss (:mod:`hasctl.model.power`).
 
@@ -47,32 +48,13 @@ from pathlib import Path
 import numpy as np
 
 from ..files import write_atomic
-from ..model.parameters import SUPPLIES, Parameters, upgraded
+from ..model.parameters import (GAS_EXPONENT, HARDWARE, PILOT_FRACTION, RELIEF_OVER_COMPENSATOR, SUPPLIES, Parameters,
+                                resize, upgraded)
 from .acceptance import ACCEPTANCE
 
-__all__ = ["HARDWARE", "OBJECTIVES", "SizeSpec", "resize", "candidates", "size_candidate", "run_size", "pareto",
+__all__ = ["HARDWARE", "OBJECTIVES", "SizeSpec", "resize", "GAS_EXPONENT", "PILOT_FRACTION", "RELIEF_OVER_COMPENSATOR",
+           "candidates", "size_candidate", "run_size", "pareto",
            "best", "parse_ranges"]
-
-#: the hardware a sizing run can vary: name -> (unit, what it sets)
-HARDWARE = {
-    "piston_diameter": ("m", "the piston bore; the chambers keep their dead length (their volumes scale with "
-                             "the area)"),
-    "supply_pressure": ("Pa", "the supply's nominal pressure (gauge): the relief setting of a fixed pump, the "
-                              "compensator's of a variable one (its relief 10 % above); the accumulator's gas "
-                              "bulk modulus follows (polytropic, 1.4 p) and the bypass pilot (0.35 of it)"),
-    "pump_displacement": ("m^3/rad", "the pump's displacement; the relief's override (the pressure above "
-                                     "cracking at which it passes the whole pump flow) is kept"),
-    "accumulator_volume": ("m^3", "the accumulator's gas volume"),
-    "valve_area_gradient": ("m", "the spool valve's size (its metering edges' area gradient)"),
-    "load_sensing_margin": ("Pa", "the load-sensing supply's margin above the load signal"),
-}
-#: polytropic gas: the accumulator's bulk modulus at the supply pressure (the ``upgraded`` set's 1.4 p)
-GAS_EXPONENT = 1.4
-#: the bypass pilot as a fraction of the nominal supply pressure (the thesis set's 3.6 of 10.3 MPa)
-PILOT_FRACTION = 0.35
-#: a variable supply's relief above its compensator (Hartmann Controls PV: 10 %)
-RELIEF_OVER_COMPENSATOR = 1.1
-
 
 def _size(key):
     return lambda row: float(row[key])
@@ -90,40 +72,10 @@ OBJECTIVES = {
 }
 #: the sizes every row reports (the objective's among them)
 SIZES = ("piston_area", "pump_flow", "accumulator_volume", "supply_pressure", "valve_full_area")
+#: warnings that disqualify a candidate's run: the model holds no cavitation, and a travel stop is a hard hit
+UNPHYSICAL = ("cavitation", "travel stop hit")
 #: the designs whose weights a sizing run re-chooses (the LQ family: hasctl.registry.with_weights)
 DESIGNS = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc")
-
-
-def resize(params: Parameters, **values: float) -> Parameters:
-    """``params`` with the :data:`HARDWARE` variables set to ``values`` and the fields that follow them
-    kept consistent (see :data:`HARDWARE`); ValueError for an unknown variable or an impossible car."""
-    bad = [k for k in values if k not in HARDWARE]
-    if bad:
-        raise ValueError(f"unknown hardware variable {', '.join(map(repr, bad))}; variables: {', '.join(HARDWARE)}")
-    p = params
-    ch: dict = {}
-    if "piston_diameter" in values:
-        d = float(values["piston_diameter"])
-        r = (d / p.piston_diameter) ** 2
-        ch.update(piston_diameter=d, chamber_volume_a=p.chamber_volume_a * r, chamber_volume_b=p.chamber_volume_b * r)
-    if "pump_displacement" in values:
-        q = float(values["pump_displacement"])
-        ch.update(pump_displacement=q, relief_flow_gradient=p.relief_flow_gradient * q / p.pump_displacement)
-    for k in ("accumulator_volume", "valve_area_gradient", "load_sensing_margin"):
-        if k in values:
-            ch[k] = float(values[k])
-    if "supply_pressure" in values:
-        ps = float(values["supply_pressure"])
-        if p.supply == "fixed-pump":
-            ch.update(relief_cracking_pressure=ps)
-        else:
-            ch.update(compensator_pressure=ps, relief_cracking_pressure=RELIEF_OVER_COMPENSATOR * ps)
-        ch.update(accumulator_bulk_modulus=GAS_EXPONENT * ps)
-    out = dataclasses.replace(p, **ch)
-    from ..model.supply import nominal_supply_pressure
-
-    return dataclasses.replace(out, bypass_pilot_pressure=PILOT_FRACTION * nominal_supply_pressure(out)) \
-        if ("supply_pressure" in values or "load_sensing_margin" in values) else out
 
 
 def parse_ranges(items, points: int = 3) -> dict:
@@ -172,6 +124,8 @@ class SizeSpec:
     #: the re-chosen weights keep travel and tyre load within this fraction of the limits on the selection's
     #: road (so that they hold on the acceptance's road, another seed)
     margin: float = 0.98
+    #: the re-chosen weights' mean pump shaft power on the selection's road(s) at most this [W] (None: free)
+    power_limit: float | None = None
 
     def __post_init__(self):
         if self.design not in DESIGNS:
@@ -195,6 +149,9 @@ class SizeSpec:
             raise ValueError(f"size: screen {self.screen!r} must be an integer in 1..200")
         if not (isinstance(self.margin, (int, float)) and 0.5 <= self.margin <= 1):
             raise ValueError(f"size: margin {self.margin!r} must be in [0.5, 1]")
+        if self.power_limit is not None and not (isinstance(self.power_limit, (int, float))
+                                                 and 0 < self.power_limit < math.inf):
+            raise ValueError(f"size: power limit {self.power_limit!r} W must be a positive number")
         if not (isinstance(self.points, int) and 2 <= self.points <= 20):
             raise ValueError(f"size: points {self.points!r} must be an integer in 2..20")
         if not self.vary:
@@ -237,7 +194,7 @@ class SizeSpec:
         return {"design": self.design, "vary": {k: list(v) for k, v in self.vary.items()}, "params": self.params.name,
                 "params_fields": {f.name: getattr(self.params, f.name) for f in dataclasses.fields(self.params)},
                 "supply": self.base.supply, "limits": list(self.limits), "objective": self.objective,
-                "screen": self.screen, "margin": self.margin}
+                "screen": self.screen, "margin": self.margin, "power_limit": self.power_limit}
 
     def fingerprint(self) -> str:
         import hashlib
@@ -270,11 +227,13 @@ def _choose(spec: SizeSpec, params: Parameters) -> tuple[object, dict]:
         (lim,) = ACCEPTANCE["bump"].limits
         peak = {"peak_limit": lim.bound}
     if "iso-grid" in spec.limits:
-        c = select_on_grid(linear, build, plant, grid=SELECTION_GRID, screen=spec.screen, margin=spec.margin, **peak)
+        c = select_on_grid(linear, build, plant, grid=SELECTION_GRID, screen=spec.screen, margin=spec.margin,
+                           power_limit=spec.power_limit, **peak)
     else:
         if peak:
             peak["peak_road"] = scenario_road(ACCEPTANCE["bump"].limits[0].scenario)
-        c = select(linear, build, plant, passive, screen=spec.screen, margin=spec.margin, **peak)
+        c = select(linear, build, plant, passive, screen=spec.screen, margin=spec.margin, power_limit=spec.power_limit,
+                   **peak)
     return build(c), {"limits": c["limits"], "command_limit": c["command_limit"], "feasible": bool(c["feasible"])}
 
 
@@ -305,6 +264,8 @@ def size_candidate(case: dict, spec: SizeSpec) -> dict:
             if name == "iso-grid":
                 row["grid_comfort"] = dict(verdict.values)["body_acc_rms"]
             fails += verdict.failures
+        # a run the model cannot vouch for does not meet anything: cavitation (the model has none), a travel stop
+        fails += [w.split(":")[0] + " on iso-c-60" for w in iso.warnings if w.startswith(UNPHYSICAL)]
         row.update(meets=not fails, failures=" | ".join(fails), warnings=" | ".join(iso.warnings), error="")
     except Exception as exc:                 # recorded, not lost: the run goes on
         row.update(meets=False, error=f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}",
