@@ -118,3 +118,15 @@ def test_variable_supplies_cost_a_fraction_of_the_fixed_pump():
     assert power["pressure-compensated"]["pump_power_mean"] < 0.5 * fixed
     assert power["load-sensing"]["pump_power_mean"] < 0.5 * power["pressure-compensated"]["pump_power_mean"]
     assert power["pressure-compensated"]["relief_loss_mean"] < 1e-3 * fixed
+
+
+def test_the_mpc_can_carry_a_flow_term():
+    """Power as a design objective in the MPC: a Bryson weight on the suspension velocity is one on the piston's
+    flow A v_rel, which a pressure-compensated pump delivers at its pressure: it draws less pump power."""
+    p = _params("pressure-compensated")
+    road = iso8608("C", speed=60 / 3.6, duration=3.0, seed=2)
+    w = {"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 3162.278}
+    free, held = (hasctl.evaluate(hasctl.synthesis.mpc(p, limits={**w, **extra}, command_limit=10.0), road)
+                  for extra in ({}, {"susp_vel": 0.1}))
+    assert held.metrics["pump_power_mean"] < 0.7 * free.metrics["pump_power_mean"]
+    assert held.ratios["body_acc_rms"] > free.ratios["body_acc_rms"]
