@@ -128,7 +128,7 @@ def test_version(capsys):
 def test_every_command_defaults_to_upgraded_and_says_so(capsys):
     with_params = {name for name, sub in _subparsers().items()
                    if any("--params" in a.option_strings for a in sub._actions)}
-    assert with_params == {"linearize", "simulate", "report", "sweep", "export", "params", "bound", "grid"}
+    assert with_params == {"linearize", "simulate", "report", "sweep", "size", "export", "params", "bound", "grid"}
     for name in sorted(with_params):
         opt = next(a for a in _subparsers()[name]._actions if "--params" in a.option_strings)
         assert opt.default == "upgraded" and tuple(opt.choices) == tuple(SETS), name
@@ -138,7 +138,7 @@ def test_every_command_defaults_to_upgraded_and_says_so(capsys):
     with pytest.raises(SystemExit):                 # the top-level help names the same commands
         main(["--help"])
     top = " ".join(capsys.readouterr().out.split())
-    assert "(linearize, simulate, bound, grid, report, sweep, export, params) default to the 'upgraded' set" in top
+    assert "(linearize, simulate, bound, grid, report, sweep, size, export, params) default to the 'upgraded' set" in top
     assert main(["linearize", "--plant", "passive", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["params"] == "upgraded"
     assert main(["params", "--json"]) == 0

@@ -4,6 +4,7 @@ resumable run, and the CLI's refusals."""
 import csv
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -163,3 +164,24 @@ def test_the_selection_can_limit_the_pump_power():
     assert held["nonlinear"]["body_acc"] >= free["nonlinear"]["body_acc"]
     with pytest.raises(ValueError, match="power_limit"):
         select(linear, build, plant, passive, screen=1, power_limit=-1.0)
+
+
+def test_the_low_power_set_is_the_studys_choice():
+    """``low-power`` is the pressure-compensated run's smallest candidate in hasctl/data/sizing.json
+    (tools/size_study.py), which meets iso-comfort in a clean run at under half the upgraded car's pump power;
+    every stored row that cavitated is marked as missing the limits."""
+    from hasctl.model.parameters import LOW_POWER, low_power
+
+    data = json.loads((Path(hasctl.__file__).parent / "data" / "sizing.json").read_text())
+    run = data["runs"]["pressure-compensated"]
+    best_row = next(r for r in run["rows"] if r["case"] == run["best"])
+    assert LOW_POWER[0] == {"piston_diameter": float(best_row["piston_diameter"]),
+                            "supply_pressure": float(best_row["supply_pressure"])}
+    assert best_row["meets"] == "True" and best_row["supply_pressure"] and "cavitation" not in best_row["warnings"]
+    p = low_power()
+    assert p == replace(resize(replace(upgraded(), supply="pressure-compensated"), **LOW_POWER[0]), name="low-power")
+    for r in (row for rn in data["runs"].values() for row in rn["rows"]):
+        if "cavitation" in r["warnings"]:
+            assert r["meets"] == "False" and "cavitation" in r["failures"]
+    today = hasctl.evaluate(hasctl.registry.design("lqr", upgraded()), "iso-c-60").metrics["pump_power_mean"]
+    assert float(best_row["pump_power_mean"]) < 0.5 * today

@@ -92,7 +92,7 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook")) -> dict:
         t = time.time()
         build = lambda c, name=name: with_weights(name, params, limits=c["limits"],  # noqa: E731
                                                    command_limit=c["command_limit"], dt=DT)
-        out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **designs[name])
+        out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **GRID_DESIGNS[name])
         _report(set_name, name, out[name], time.time() - t)
     if "skyhook" in designs:
         sky_sweep = skyhook_sweep(plant, passive, dt=DT)

@@ -497,7 +497,7 @@ def large_accumulator() -> Parameters:
 
 
 #: the hardware of :func:`low_power` (``hasctl size`` variables -> values) and why
-LOW_POWER = ({"piston_diameter": 0.02, "supply_pressure": 2.0e6},
+LOW_POWER = ({"piston_diameter": 0.01967607588679491, "supply_pressure": 1.5e6},
              "the least mean pump shaft power with which the LQR, its weights chosen again for the car, meets the "
              "iso-comfort limits in a clean run (no cavitation, no travel stop): tools/size_study.py's "
              "pressure-compensated sizing over bore and supply pressure")
