@@ -96,8 +96,12 @@ def test_choices_are_consistent_with_their_sweeps():
     assert (Path(__file__).parents[1] / data["generated_by"]).exists()
     drop = ("nonlinear", "feasible", "screened", "selection", "margin", "grid")
     for set_name, d in data["sets"].items():
-        keys = [(k, "lqr_sweep") for k in LQ_FAMILY] + [("skyhook", "skyhook_sweep")]
+        # the catalogue's own sets carry every design's choice; a set made for one question (low-power) some
+        need = set_name in ("thesis", "upgraded", "large-accumulator")
+        keys = [(k, "lqr_sweep") for k in LQ_FAMILY if need or k in d]
+        keys += [("skyhook", "skyhook_sweep")] if need or "skyhook" in d else []
         keys += [("lqr-class-c", "lqr_sweep")] if "lqr-class-c" in d else []
+        assert "lqr" in d, set_name
         for key, sweep_key in keys:
             c = d[key]
             assert {k: v for k, v in c.items() if k not in drop} in d[sweep_key], (set_name, key)

@@ -53,7 +53,7 @@ from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, skyhook_sweep, s
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "designs.json"
 DT = 1e-3
 #: the sets given a road-scheduled LQR, and the blend thresholds searched (RMS travel [m], hi / lo, tau [s])
-SCHEDULED_SETS = ("upgraded", "large-accumulator")
+SCHEDULED_SETS = ("upgraded", "large-accumulator", "low-power")
 SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005, 0.006, 0.007)
 SCHEDULE_RATIO = (1.5, 2.0, 2.5)
 SCHEDULE_TAU = 1.0

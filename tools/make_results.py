@@ -47,6 +47,7 @@ ACCEPTANCE_RUNS = (
     ("upgraded", registry.names()),
     ("large-accumulator", ("lqr", "lqg", "hinf-ls")),
     ("thesis", ("lqr",)),
+    ("low-power", ("lqr", "lqr-class-c", "lqr-scheduled", "lqg", "skyhook")),
 )
 #: design -> the design-specific criterion checked besides iso-comfort and bump
 OWN_CRITERION = {"hinf-ls": "hinf-ls", "mpc-preview": "preview"}
@@ -104,7 +105,12 @@ def acceptance_table() -> tuple[list[dict], list[str]]:
             if name == "passive":
                 continue
             try:
-                design = registry.design(name, params)
+                if name == "lqr-class-c":       # the LQR chosen on class C alone (lqr-scheduled's rough gain)
+                    c = registry.choices()["sets"][set_name]["lqr-class-c"]
+                    design = registry.with_weights("lqr", params, limits=c["limits"],
+                                                   command_limit=c["command_limit"]).with_(name="lqr-class-c")
+                else:
+                    design = registry.design(name, params)
             except registry.WeightsMissing as exc:
                 skipped.append(f"`{name}` on `{set_name}`: {exc}")
                 log(f"acceptance: {name} on {set_name} skipped (no weights)")
@@ -302,7 +308,15 @@ def grid_figures() -> list:
     for name in ("skyhook", "lqr", "lqr-scheduled") + FAULT_DESIGNS[2:] + ("ideal-lqr",):
         log(f"acceptance grid: {name}")
         out.append(evaluate_grid(registry.design(name, params)))
+    log("acceptance grid: lqr on low-power")
+    out.append(evaluate_grid(registry.design("lqr", hasctl.parameters.low_power())))
     return out
+
+
+def _label(ev) -> str:
+    """A grid row's design, with its car when it is not the upgraded one."""
+    p = ev.design.params.name
+    return f"`{ev.design.name}`" + ("" if p == "upgraded" else f" ({p})")
 
 
 def grid_md(evs: list) -> list[str]:
@@ -313,19 +327,21 @@ def grid_md(evs: list) -> list[str]:
            (f"Each design on ISO 8608 classes {', '.join(g.classes)} at {', '.join(f'{v:g}' for v in g.speeds_kmh)} km/h "
             f"({g.duration:g} s each, road seeds {g.seed}..{g.seed + len(g.classes) * len(g.speeds_kmh) - 1}) and "
             f"Alleyne's 5 cm bump, against the passive car (same body mass) on the same road, upgraded set "
-            f"(`hasctl grid --design NAME --params upgraded`). The limits hold in every cell: travel <= "
-            f"{GRID_LIMITS['susp_travel_rms']:g}, tyre load <= {GRID_LIMITS['tyre_load_rms_rel']:g} x passive, no "
-            f"travel stop; comfort is the mean body-acceleration ratio over the ISO cells."), "",
-           "| design | comfort | comfort (Wk) | worst travel | worst tyre load | cells within the limits | bump peak acc |",
-           "|---|---|---|---|---|---|---|"]
+            f"(`hasctl grid --design NAME --params upgraded`) unless the row names another. The limits hold in every "
+            f"cell: travel <= {GRID_LIMITS['susp_travel_rms']:g}, tyre load <= {GRID_LIMITS['tyre_load_rms_rel']:g} x "
+            f"passive, no travel stop; comfort is the mean body-acceleration ratio over the ISO cells; pump power the "
+            f"mean over them of the pump's mean shaft power."), "",
+           ("| design | comfort | comfort (Wk) | worst travel | worst tyre load | cells within the limits | bump peak acc "
+            "| pump power [kW] |"),
+           "|---|---|---|---|---|---|---|---|"]
     for ev in evs:
         (ct, t), (cf, f) = ev.worst("susp_travel_rms"), ev.worst("tyre_load_rms_rel")
         ok = ev.cells_held
-        out.append(f"| `{ev.design.name}` | {f3(ev.comfort)} | {f3(ev.comfort_wk)} | {f3(t)} ({ct}) | {f3(f)} ({cf}) | "
-                   f"{ok} of {len(ev.cells)} | {f3(ev.ratio('bump', 'body_acc_peak'))} |")
+        out.append(f"| {_label(ev)} | {f3(ev.comfort)} | {f3(ev.comfort_wk)} | {f3(t)} ({ct}) | {f3(f)} ({cf}) | "
+                   f"{ok} of {len(ev.cells)} | {f3(ev.ratio('bump', 'body_acc_peak'))} | {ev.pump_power / 1e3:.2f} |")
     cells = list(evs[0].cells)
     out += ["", "Per cell, body acceleration / travel / tyre load against passive:", "",
-            "| cell | " + " | ".join(f"`{ev.design.name}`" for ev in evs) + " |",
+            "| cell | " + " | ".join(_label(ev) for ev in evs) + " |",
             "|---|" + "---|" * len(evs)]
     for c in cells:
         out.append(f"| {c} | " + " | ".join(
@@ -339,7 +355,7 @@ def targets_md(evs: list) -> list[str]:
     from hasctl.studies.bound import bound_efficiency
     from hasctl.synthesis.hinfls import outer_loop_acts
 
-    by = {ev.design.name: ev for ev in evs}
+    by = {ev.design.name: ev for ev in evs if ev.design.params.name == "upgraded"}
     lqr = by["lqr"].comfort
     held = lambda ev: f"{ev.cells_held} of {len(ev.cells)} cells within the limits"  # noqa: E731
     rows = []
@@ -351,9 +367,13 @@ def targets_md(evs: list) -> list[str]:
     mp = by["mpc-preview"]
     eff = bound_efficiency(mp.design)
     if eff is not None:
+        from hasctl.studies.bound import stored_bounds
+
+        length = stored_bounds(mp.design.params)["bounds"][0]["road_spec"]["duration"]
         rows.append(("mpc-preview", "body acc <= 1.15 x the physical limit on the same roads, limits held",
                      (f"{eff['acc'] / eff['bound']:.2f} x the bound ({f3(eff['acc'])} / {f3(eff['bound'])} on the "
-                      f"study's {eff['roads']} roads of 1 s); {held(mp)}"), eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
+                      f"study's {eff['roads']} roads of {length:g} s); {held(mp)}"),
+                     eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
     hl = by["hinf-ls"]
     d = hl.design.details
     acts = outer_loop_acts(d, hl.design.controller.info["settings"])
