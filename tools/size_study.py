@@ -1,4 +1,4 @@
-"""The hardware behind the ``low-power`` set: python tools/size_study.py [--quick] [--workers N]
+"""The hardware behind the ``low-power`` set: python tools/size_study.py [--quick] [--workers N] [--runs A,B]
 
 Two sizing runs of the catalogue's LQR (:func:`hasctl.studies.sizing.size`, what ``hasctl size`` runs), each
 candidate's weights chosen again for its car on class C and the ``iso-comfort`` limits checked on the
@@ -52,9 +52,16 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="two candidates per run, written to --out only")
     ap.add_argument("--workers", type=int, default=None, help="local processes (default: one per CPU)")
     ap.add_argument("--out", default=str(OUT), help="the JSON to write (default hasctl/data/sizing.json)")
+    ap.add_argument("--runs", default=",".join(RUNS), help="the runs to make (default all: " + ", ".join(RUNS)
+                    + "); the others already in --out are kept")
     a = ap.parse_args(argv)
-    runs = {}
-    for name, (supply, ranges) in RUNS.items():
+    chosen = [r.strip() for r in a.runs.split(",") if r.strip()]
+    if not chosen or any(r not in RUNS for r in chosen):
+        ap.error(f"--runs: {a.runs!r}; runs: {', '.join(RUNS)}")
+    old = json.loads(Path(a.out).read_text()) if Path(a.out).is_file() else {}
+    runs = {k: v for k, v in old.get("runs", {}).items() if k not in chosen}
+    for name in chosen:
+        supply, ranges = RUNS[name]
         vary = {k: _values(*v)[:2 if a.quick else None] for k, v in ranges.items()}
         if a.quick:
             vary = dict(list(vary.items())[:1])
@@ -73,6 +80,7 @@ def main(argv=None) -> int:
                       "report": str(Path(res["report"]).relative_to(ROOT))}
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             check=False, cwd=ROOT).stdout.strip()
+    runs = {k: runs[k] for k in RUNS if k in runs}
     data = {"generated_by": "tools/size_study.py", "date": datetime.date.today().isoformat(), "commit": commit,
             "design": "lqr", "base": "upgraded", "limits": ["iso-comfort"], "objective": "pump-power",
             "screen": SCREEN, "runs": runs}

@@ -12,8 +12,9 @@ displacement, accumulator volume, valve size) around a base parameter set, on th
    catalogue's weights are chosen), otherwise on class C, with the bump's peak limit when ``bump`` is
    asked (as ``lqr-class-c``); the winner's travel and tyre load within ``margin`` (0.98) of the limits
    on the selection's road, so that they hold on the acceptance's, another seed;
-3. judged on the nonlinear plant: every criterion asked (:data:`hasctl.ACCEPTANCE`) and a clean run (no
-   cavitation, which the model does not have, and no travel stop: :data:`UNPHYSICAL`), and its power on the
+3. judged on the nonlinear plant: every criterion asked (:data:`hasctl.ACCEPTANCE`) and clean runs on the
+   ISO road and Alleyne's bump (no cavitation, which the model does not have, and no travel stop:
+   :data:`UNPHYSICAL`), and its power on the
    ``iso-comfort`` road (ISO 8608 class C at 60 km/h, 60 s, seed 2): the pump's mean shaft power (what the
    relief dumps included) and the valve's throttling loss (:mod:`hasctl.model.power`).
 
@@ -256,17 +257,21 @@ def size_candidate(case: dict, spec: SizeSpec) -> dict:
                    tyre_load_rms_rel=r["tyre_load_rms_rel"],
                    **{k: m[k] for k in ("pump_power_mean", "pump_power_peak", "valve_loss_mean", "relief_loss_mean",
                                         "relief_flow_mean")})
+        bump = evaluate(design, "bump5")
+        row["bump_peak"] = bump.ratios["body_acc_peak"]
         fails = []
         for name in spec.limits:
-            verdict = ACCEPTANCE[name].check(iso) if name == "iso-comfort" else ACCEPTANCE[name].run(design)[0]
-            if name == "bump":
-                row["bump_peak"] = dict(verdict.values)["body_acc_peak"]
+            verdict = (ACCEPTANCE[name].check(iso) if name == "iso-comfort" else ACCEPTANCE[name].check(bump)
+                       if name == "bump" else ACCEPTANCE[name].run(design)[0])
             if name == "iso-grid":
                 row["grid_comfort"] = dict(verdict.values)["body_acc_rms"]
             fails += verdict.failures
-        # a run the model cannot vouch for does not meet anything: cavitation (the model has none), a travel stop
-        fails += [w.split(":")[0] + " on iso-c-60" for w in iso.warnings if w.startswith(UNPHYSICAL)]
-        row.update(meets=not fails, failures=" | ".join(fails), warnings=" | ".join(iso.warnings), error="")
+        # a run the model cannot vouch for does not meet anything: cavitation (the model has none), a travel stop,
+        # on the ISO road or on the bump (a car meets both)
+        fails += [w.split(":")[0] + f" on {sc}" for sc, ev in (("iso-c-60", iso), ("bump5", bump))
+                  for w in ev.warnings if w.startswith(UNPHYSICAL)]
+        row.update(meets=not fails, failures=" | ".join(fails), error="",
+                   warnings=" | ".join([f"iso-c-60: {w}" for w in iso.warnings] + [f"bump5: {w}" for w in bump.warnings]))
     except Exception as exc:                 # recorded, not lost: the run goes on
         row.update(meets=False, error=f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}",
                    trace=traceback.format_exc(limit=2)[-400:])
