@@ -35,7 +35,7 @@ OUT = ROOT / "hasctl" / "data" / "sizing.json"
 RUNS = {
     "fixed-pump": ("fixed-pump", {"piston_diameter": (0.025, 0.05, 3), "supply_pressure": (2.5e6, 10.3425e6, 3),
                                   "pump_displacement": (1.9019e-6, 7.6076e-6, 3)}),
-    "pressure-compensated": ("pressure-compensated", {"piston_diameter": (0.016, 0.045, 6),
+    "pressure-compensated": ("pressure-compensated", {"piston_diameter": (0.01, 0.045, 7),
                                                       "supply_pressure": (1.5e6, 8e6, 6)}),
 }
 SCREEN = 8

@@ -497,10 +497,10 @@ def large_accumulator() -> Parameters:
 
 
 #: the hardware of :func:`low_power` (``hasctl size`` variables -> values) and why
-LOW_POWER = ({"piston_diameter": 0.01967607588679491, "supply_pressure": 1.5e6},
+LOW_POWER = ({"piston_diameter": 0.012848982934253255, "supply_pressure": 2096481.3563147392},
              "the least mean pump shaft power with which the LQR, its weights chosen again for the car, meets the "
-             "iso-comfort limits in a clean run (no cavitation, no travel stop): tools/size_study.py's "
-             "pressure-compensated sizing over bore and supply pressure")
+             "iso-comfort limits in clean runs on the ISO road and the bump (no cavitation, no travel stop): "
+             "tools/size_study.py's pressure-compensated sizing over bore and supply pressure")
 #: why each field of :func:`low_power` differs from the upgraded set's
 _LOW_POWER_FIELDS = {
     "supply": "a pressure-compensated pump: it delivers the flow the valve takes at its compensator's pressure, "
