@@ -90,11 +90,15 @@ def test_the_front_and_the_choice():
     assert best(rows, SizeSpec(vary={"piston_diameter": [0.05]}, objective="comfort"))["case"] == "4"
 
 
+#: a small grid of Bryson weights around the catalogue's choices, so that the tests' selections are quick
+SMALL = {"susp_travel": (0.01, 0.0316, 0.1), "tyre_force_dyn": (1000.0, 3162.278, 10000.0), "command": (1.0, 10.0)}
+
+
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("size")
     res = size("lqr", vary={"piston_diameter": [0.04, 0.0517]}, supply="pressure-compensated",
-               limits="iso-comfort", screen=2, out=out, workers=1)
+               limits="iso-comfort", screen=2, out=out, workers=1, weights_grid=SMALL)
     return out, res
 
 
@@ -122,11 +126,11 @@ def test_a_sizing_run_rechooses_the_controller_and_measures_power(small_run):
 def test_a_sizing_run_resumes_and_refuses_another_spec(small_run):
     out, _ = small_run
     again = size("lqr", vary={"piston_diameter": [0.04, 0.0517]}, supply="pressure-compensated",
-                 limits="iso-comfort", screen=2, out=out, workers=1, resume=True, report=False)
+                 limits="iso-comfort", screen=2, out=out, workers=1, resume=True, report=False, weights_grid=SMALL)
     assert again["ran"] == 0 and again["skipped"] == 2
     with pytest.raises(ValueError, match="another spec"):
         size("lqr", vary={"piston_diameter": [0.04, 0.0517]}, supply="pressure-compensated",
-             limits="iso-comfort", screen=3, out=out, workers=1, resume=True)
+             limits="iso-comfort", screen=3, out=out, workers=1, resume=True, weights_grid=SMALL)
     with open(out / "results.csv", newline="") as f:
         assert len(list(csv.DictReader(f))) == 2
 
@@ -155,11 +159,11 @@ def test_the_selection_can_limit_the_pump_power():
 
     p = replace(upgraded(), supply="pressure-compensated")
     plant, passive = HydraulicSuspension(p), PassiveSuspension(p)
-    linear = sweep(plant, passive, dt=1e-3)
+    linear = sweep(plant, passive, dt=1e-3, grid=SMALL)
     build = lambda c: hasctl.registry.with_weights("lqr", p, limits=c["limits"], command_limit=c["command_limit"])  # noqa: E731
-    free = select(linear, build, plant, passive, screen=12)
+    free = select(linear, build, plant, passive, screen=12, duration=5.0)
     limit = 0.9 * free["nonlinear"]["pump_power_mean"]
-    held = select(linear, build, plant, passive, screen=12, power_limit=limit)
+    held = select(linear, build, plant, passive, screen=12, duration=5.0, power_limit=limit)
     assert held["feasible"] and held["nonlinear"]["pump_power_mean"] <= limit
     assert held["nonlinear"]["body_acc"] >= free["nonlinear"]["body_acc"]
     with pytest.raises(ValueError, match="power_limit"):

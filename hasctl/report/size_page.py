@@ -77,8 +77,8 @@ def write_report(res: dict, spec: SizeSpec, out) -> str:
 
 def size(design: str = "lqr", *, vary: dict, params: Parameters | None = None, supply: str | None = None,
          limits="iso-comfort", objective: str = "pump-power", screen: int = 8, points: int = 3, margin: float = 0.98,
-         power_limit: float | None = None, out, workers: int | None = None, scheduler: str | None = None,
-         resume: bool = False, progress: bool = False, report: bool = True) -> dict:
+         power_limit: float | None = None, weights_grid: dict | None = None, out, workers: int | None = None,
+         scheduler: str | None = None, resume: bool = False, progress: bool = False, report: bool = True) -> dict:
     """Size the hardware for ``design`` (:mod:`hasctl.studies.sizing`: :class:`~hasctl.studies.sizing.SizeSpec`
     says what each argument means; ``params`` default the ``upgraded`` set); writes ``out/results.csv`` and
     (``report``) ``out/size.html``.  Returns :func:`~hasctl.studies.sizing.run_size`'s dict with ``spec``,
@@ -89,7 +89,7 @@ def size(design: str = "lqr", *, vary: dict, params: Parameters | None = None, s
     """
     spec = SizeSpec(design=design, vary=dict(vary), params=upgraded() if params is None else params, supply=supply,
                     limits=limits, objective=objective, screen=screen, points=points, margin=margin,
-                    power_limit=power_limit)
+                    power_limit=power_limit, weights_grid=weights_grid)
     res = run_size(spec, out=out, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
     res.update(spec=spec, best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
                pareto_size=pareto(res["rows"], _size_column(spec)))

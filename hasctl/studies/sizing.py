@@ -127,6 +127,8 @@ class SizeSpec:
     margin: float = 0.98
     #: the re-chosen weights' mean pump shaft power on the selection's road(s) at most this [W] (None: free)
     power_limit: float | None = None
+    #: the Bryson weights screened (:data:`hasctl.synthesis.tuning.GRID`'s keys; None: that grid, 210 designs)
+    weights_grid: dict | None = None
 
     def __post_init__(self):
         if self.design not in DESIGNS:
@@ -157,6 +159,9 @@ class SizeSpec:
             raise ValueError(f"size: points {self.points!r} must be an integer in 2..20")
         if not self.vary:
             raise ValueError(f"size: vary at least one hardware variable ({', '.join(HARDWARE)})")
+        if self.weights_grid is not None and set(self.weights_grid) != {"susp_travel", "tyre_force_dyn", "command"}:
+            raise ValueError("size: weights_grid needs the keys susp_travel, tyre_force_dyn, command "
+                             "(hasctl.synthesis.tuning.GRID)")
         vary = {}
         for k, v in self.vary.items():
             if k not in HARDWARE:
@@ -195,7 +200,8 @@ class SizeSpec:
         return {"design": self.design, "vary": {k: list(v) for k, v in self.vary.items()}, "params": self.params.name,
                 "params_fields": {f.name: getattr(self.params, f.name) for f in dataclasses.fields(self.params)},
                 "supply": self.base.supply, "limits": list(self.limits), "objective": self.objective,
-                "screen": self.screen, "margin": self.margin, "power_limit": self.power_limit}
+                "screen": self.screen, "margin": self.margin, "power_limit": self.power_limit,
+                "weights_grid": None if self.weights_grid is None else {k: list(v) for k, v in self.weights_grid.items()}}
 
     def fingerprint(self) -> str:
         import hashlib
@@ -220,7 +226,7 @@ def _choose(spec: SizeSpec, params: Parameters) -> tuple[object, dict]:
     from .selection import select, select_on_grid
 
     plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
-    linear = sweep(plant, passive, dt=1e-3)
+    linear = sweep(plant, passive, dt=1e-3, grid=spec.weights_grid)
     build = lambda c: with_weights(spec.design, params, limits=c["limits"],  # noqa: E731
                                    command_limit=c["command_limit"], dt=1e-3)
     peak = {}
