@@ -122,13 +122,17 @@ POWER_METRICS = frozenset({f"{k}_{s}" for k, _ in POWER_ACCOUNT for s in ("mean"
 
 def power_rows(metrics: dict) -> list[dict]:
     """The account of one run's ``metrics``: mean and peak [kW] and the share of the pump's mean power."""
+    def num(x: float, digits: int) -> str:          # no "-0.000" for a term that rounds to zero
+        text = f"{x:.{digits}f}"
+        return text[1:] if text.startswith("-") and float(text) == 0.0 else text
+
     pump = metrics["pump_power_mean"]
     rows = []
     for key, label in POWER_ACCOUNT:
         mean, peak = metrics[f"{key}_mean"], metrics.get(f"{key}_peak")
-        rows.append({"key": key, "label": label, "mean": f"{mean / 1e3:.3f}",
-                     "peak": DASH if peak is None else f"{peak / 1e3:.3f}",
-                     "share": f"{100 * mean / pump + 0.0:.1f} %".replace("-0.0 %", "0.0 %") if pump else DASH})
+        rows.append({"key": key, "label": label, "mean": num(mean / 1e3, 3),
+                     "peak": DASH if peak is None else num(peak / 1e3, 3),
+                     "share": f"{num(100 * mean / pump, 1)} %" if pump else DASH})
     return rows
 
 
