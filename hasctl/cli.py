@@ -423,8 +423,8 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_size(args) -> int:
     from .model.parameters import named
-    from .report.size_page import write_report
-    from .studies.sizing import SizeSpec, best, pareto, parse_ranges, run_size, _size_column
+    from .report.size_page import conclude
+    from .studies.sizing import SizeSpec, parse_ranges, run_size
 
     try:
         if not args.vary:
@@ -442,9 +442,7 @@ def _cmd_size(args) -> int:
                        progress=sys.stderr.isatty())
     except ValueError as exc:
         raise UsageError(f"hasctl size: {str(exc).removeprefix('size: ')}") from None
-    res.update(best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
-               pareto_size=pareto(res["rows"], _size_column(spec)))
-    page = write_report(res, spec, out)
+    page = conclude(res, spec, out)["report"]
     met = sum(str(r.get("meets")) == "True" for r in res["rows"])
     text = ("case", "weights", "failures", "warnings", "error")
     keep = lambda r: {k: (None if v in ("", None) else v if k in text else v == "True" if k == "meets"  # noqa: E731

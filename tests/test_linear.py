@@ -33,17 +33,22 @@ def central_differences(plant, x, u):
     return A, B
 
 
-@pytest.mark.parametrize("cmd", [0.0, 0.3])
-def test_jacobian_matches_central_differences(hydraulic, cmd):
-    op = hydraulic.equilibrium(valve_command=cmd)
-    G = hydraulic.linearize(op, states="si")
-    A, B = central_differences(hydraulic, op.x, op.u)
-    # compare column-scaled: d(xdot)/d(x_k / scale_k), relative to each row's largest entry
-    s = np.asarray(hydraulic.state_scale)
+def assert_jacobian_exact(plant, op):
+    """The linearisation at ``op`` against central differences, column-scaled (d(xdot)/d(x_k / scale_k))
+    and relative to each row's largest entry, to 1e-5; returns the model."""
+    G = plant.linearize(op, states="si")
+    A, B = central_differences(plant, op.x, op.u)
+    s = np.asarray(plant.state_scale)
     for exact, approx, col in ((G.A, A, s), (G.B, B, np.ones(2))):
         Ex, Ap = exact * col[None, :], approx * col[None, :]
         rowmax = np.maximum(np.abs(Ex).max(axis=1, keepdims=True), 1e-300)
         assert np.max(np.abs(Ex - Ap) / rowmax) < 1e-5
+    return G
+
+
+@pytest.mark.parametrize("cmd", [0.0, 0.3])
+def test_jacobian_matches_central_differences(hydraulic, cmd):
+    assert_jacobian_exact(hydraulic, hydraulic.equilibrium(valve_command=cmd))
 
 
 def test_passive_jacobian_matches_central_differences(passive):

@@ -12,7 +12,7 @@ from hasctl.model.parameters import SUPPLIES, upgraded
 from hasctl.model.supply import RAMP_SMOOTHING, nominal_supply_pressure
 from hasctl.roads import iso8608
 from hasctl.simulation.openloop import power_audit, simulate_open_loop
-from test_linear import central_differences
+from test_linear import assert_jacobian_exact
 
 
 def _params(kind):
@@ -60,14 +60,7 @@ def test_each_supply_holds_its_closed_form_pressure_at_rest(plant):
 
 @pytest.mark.parametrize("cmd", [0.0, 0.3])
 def test_each_supply_linearises_exactly(plant, cmd):
-    op = plant.equilibrium(valve_command=cmd)
-    G = plant.linearize(op, states="si")
-    A, B = central_differences(plant, op.x, op.u)
-    s = np.asarray(plant.state_scale)
-    for exact, approx, col in ((G.A, A, s), (G.B, B, np.ones(2))):
-        Ex, Ap = exact * col[None, :], approx * col[None, :]
-        rowmax = np.maximum(np.abs(Ex).max(axis=1, keepdims=True), 1e-300)
-        assert np.max(np.abs(Ex - Ap) / rowmax) < 1e-5
+    G = assert_jacobian_exact(plant, plant.equilibrium(valve_command=cmd))
     assert np.max(np.linalg.eigvals(G.A).real) < 0
 
 

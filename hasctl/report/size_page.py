@@ -15,7 +15,7 @@ from ..studies.sizing import HARDWARE, OBJECTIVES, SizeSpec, _meets, _num, _size
 from . import plots
 from .pages import ENV, stamp
 
-__all__ = ["write_report", "size"]
+__all__ = ["write_report", "size", "conclude"]
 
 #: how each column is shown: label, scale, unit
 _SHOW = {"piston_diameter": ("bore", 1e3, "mm"), "supply_pressure": ("supply", 1e-6, "MPa"),
@@ -91,6 +91,12 @@ def size(design: str = "lqr", *, vary: dict, params: Parameters | None = None, s
                     limits=limits, objective=objective, screen=screen, points=points, margin=margin,
                     power_limit=power_limit, weights_grid=weights_grid)
     res = run_size(spec, out=out, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
+    return conclude(res, spec, out, report=report)
+
+
+def conclude(res: dict, spec: SizeSpec, out, *, report: bool = True) -> dict:
+    """A finished :func:`~hasctl.studies.sizing.run_size` result with ``spec``, ``best``, the Pareto fronts
+    and (``report``) the page written: what :func:`size` and ``hasctl size`` return."""
     res.update(spec=spec, best=best(res["rows"], spec), pareto_power=pareto(res["rows"], "pump_power_mean"),
                pareto_size=pareto(res["rows"], _size_column(spec)))
     if report:
