@@ -44,6 +44,7 @@ from .studies.evaluate import SCENARIOS, Evaluation, evaluate
 from .report.sweep_page import sweep
 from .report.size_page import size
 from .report.build import report
+from .identification import Identification, experiments, identify, load_record
 from .export import export
 
 import sys as _sys
@@ -61,4 +62,4 @@ __all__ = ["parameters", "Parameters", "OperatingPoint", "EquilibriumError", "Hy
            "scale_model", "metrics", "roads", "faults", "registry", "synthesis", "simulate", "simulate_many", "SimulationResult",
            "Controller", "LinearController", "ConstantController", "ncfsyn", "ncfmargin", "Design", "evaluate",
            "Evaluation", "SCENARIOS", "ACCEPTANCE", "Acceptance", "Verdict", "report", "sweep", "size", "export",
-           "__version__"]
+           "identify", "Identification", "experiments", "load_record", "__version__"]

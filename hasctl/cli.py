@@ -257,18 +257,19 @@ def _cmd_designs(args) -> int:
     return 0
 
 
-def _parse_noise(items) -> dict:
+def _parse_noise(items, command: str = "simulate", *, positive: bool = False) -> dict:
     out = {}
     for item in items or []:
         name, sep, val = item.partition("=")
         if not sep:
-            raise UsageError(f"hasctl simulate: --noise {item!r}: expected NAME=STD, e.g. body_acc=0.05")
+            raise UsageError(f"hasctl {command}: --noise {item!r}: expected NAME=STD, e.g. body_acc=0.05")
         try:
             v = float(val)
         except ValueError:
-            raise UsageError(f"hasctl simulate: --noise {item!r}: {val!r} is not a number") from None
-        if not (math.isfinite(v) and v >= 0):
-            raise UsageError(f"hasctl simulate: --noise {item!r}: the std must be a non-negative number")
+            raise UsageError(f"hasctl {command}: --noise {item!r}: {val!r} is not a number") from None
+        if not (math.isfinite(v) and (v > 0 if positive else v >= 0)):
+            raise UsageError(f"hasctl {command}: --noise {item!r}: the std must be a "
+                             f"{'positive' if positive else 'non-negative'} number")
         out[name] = v
     return out
 
@@ -438,6 +439,81 @@ def _cmd_bound(args) -> int:
               f"{b.metrics['pump_power_mean']:10.1f} {b.replay.metrics['pump_power_mean']:10.1f}")
     for w in b.warnings:
         print(f"  warning: {w}")
+    return 0
+
+
+def _cmd_identify(args) -> int:
+    from .identification import identify, load_record
+    from .model.parameters import named
+    from .report.identify_page import write_identification
+
+    out = _out_dir(args.out)
+    params = named(args.params)
+    files = [f.strip() for f in args.data.split(",") if f.strip()]
+    if not files:
+        raise UsageError("hasctl identify: --data names no file; give FILE[,FILE] (CSV or NPZ records)")
+    noise = _parse_noise(args.noise, "identify", positive=True) if args.noise else None
+    records = [load_record(f) for f in files]
+    fit = [f.strip() for f in args.fit.split(",") if f.strip()]
+    offsets = None if args.offsets is None else tuple(o.strip() for o in args.offsets.split(",") if o.strip())
+    ident = identify(records, params, fit, noise=noise, offsets=offsets, max_iter=args.max_iter)
+    obj = ident.to_json()
+    written = write_identification(ident, out) if out is not None else []
+    if args.json:
+        _emit_json(obj)
+        return 0
+    print(f"identification of {', '.join(ident.fit)} on the {params.name} set from {len(records)} record(s) "
+          f"({', '.join(r.name for r in records)}: {', '.join(records[0].measured)} every "
+          f"{records[0].dt * 1e3:g} ms); ipopt {ident.status} after {ident.iterations} iterations, "
+          f"{ident.seconds:.1f} s; reduced chi-square {ident.chi2:.3f}")
+    print(f"  {'field':26s} {'prior':>11s} {'fitted':>11s} {'95 % interval':>25s}  unit")
+    for f in ident.fit:
+        lo, hi = ident.ci95[f]
+        iv = "not identifiable" if not math.isfinite(lo) else f"[{lo:.5g}, {hi:.5g}]"
+        print(f"  {f:26s} {getattr(params, f):11.5g} {ident.estimate[f]:11.5g} {iv:>25s}  "
+              f"{obj['units'][f]}")
+    for w in ident.warnings:
+        print(f"  warning: {w}")
+    for f in written:
+        print(f"wrote {f}")
+    return 0
+
+
+def _cmd_experiment(args) -> int:
+    from .identification import experiments
+    from .model.parameters import named
+
+    params = named(args.params)
+    kw = {"duration": args.duration, "amplitude": args.amplitude, "dt": args.dt}
+    if args.kind == "multisine":
+        ex = experiments.multisine(seed=args.seed, f_low=args.f_low, f_high=args.f_high, **kw)
+    elif args.kind == "sine-sweep":
+        ex = experiments.sine_sweep(f_low=args.f_low, f_high=args.f_high, **kw)
+    else:
+        ex = experiments.steps(amplitude=args.amplitude, hold=args.hold, repeats=args.repeats, dt=args.dt)
+    fields = [f.strip() for f in args.fit.split(",") if f.strip()]
+    peaks = experiments.check(params, ex)
+    ranks = experiments.sensitivity(params, ex, fields)
+    if args.out:
+        out = Path(args.out)
+        if out.suffix.lower() not in (".csv", ".npz"):
+            raise UsageError(f"hasctl experiment: --out {args.out!r}: the file must end in .csv or .npz")
+        _out_dir(str(out.parent) if str(out.parent) else ".")
+        experiments.write(ex, out)
+    if args.json:
+        _emit_json({"excitation": ex.name, "duration": float(ex.t[-1]), "dt": ex.dt, "check": peaks,
+                    "sensitivity": ranks, "file": args.out})
+        return 0
+    print(f"{ex.name}, {ex.t[-1]:g} s at {ex.dt * 1e3:g} ms, peak command {abs(ex.command).max():.3g}, on the "
+          f"{params.name} set: travel peak {peaks['travel_peak'] * 1e3:.2f} mm, spool peak {peaks['spool_peak']:.3f}")
+    print(f"  {'rank':>4s} {'field':26s} {'sensitivity':>12s} {'rel. stderr':>12s} {'collinearity':>13s}")
+    for r in ranks:
+        print(f"  {r['rank']:4d} {r['field']:26s} {r['sensitivity']:12.4g} {r['stderr_rel']:12.3g} "
+              f"{r['collinearity']:13.3g}")
+    print("  sensitivity: noise standard deviations per sample a 100 % change moves the recorded outputs (RMS); "
+          "collinearity above about 15: the fields up to that rank are not identifiable together")
+    if args.out:
+        print(f"wrote {args.out}")
     return 0
 
 
@@ -833,6 +909,53 @@ def _build_parser() -> argparse.ArgumentParser:
     add_json(p)
     p.add_argument("--out", metavar="DIR", help="write CSV, NPZ and JSON of the run here")
     p.set_defaults(func=_cmd_simulate)
+
+    p = add("identify", "fit the nonlinear model's parameters to rig records (grey-box identification)",
+            "hasctl identify --data rig.csv --fit valve_area_gradient,oil_bulk_modulus --params upgraded --out fit",
+            "Fit fields of a parameter set to measured records by multiple shooting on the full nonlinear plant "
+            "(ipopt): the fitted values with standard errors and 95 % intervals, their correlation, and warnings "
+            "for fields the records do not identify.  A record is a CSV (or NPZ) whose first line names its "
+            "columns 'name [unit]', e.g. 'time [s],valve_command [-],p_a [bar],susp_travel [mm],body_acc [m/s^2]'; "
+            "a signal not recorded (road_velocity) is taken as zero.  --json: one object with fitted and ci95 "
+            "(SI, [low, high]) beside stderr, correlation and warnings.  --out: identification.json, "
+            "params.json and identification.html.")
+    add_params(p)
+    p.add_argument("--data", required=True, metavar="FILE[,FILE]", help="the records (CSV or NPZ), comma-separated")
+    p.add_argument("--fit", required=True, metavar="FIELD[,FIELD]",
+                   help="the Parameters fields to fit, comma-separated (at most 8; 'hasctl params' lists them)")
+    p.add_argument("--noise", action="append", metavar="NAME=STD",
+                   help="a measured signal's noise standard deviation [SI]; repeat for each (default: estimated)")
+    p.add_argument("--offsets", metavar="NAME[,NAME]", default=None,
+                   help="measured signals whose zero is fitted (default: the deviation outputs; '' for none)")
+    p.add_argument("--max-iter", type=_positive_int, default=100, metavar="K", help="ipopt iterations (default 100)")
+    add_json(p)
+    p.add_argument("--out", metavar="DIR", help="write identification.json, params.json and identification.html here")
+    p.set_defaults(func=_cmd_identify)
+
+    p = add("experiment", "write an identification excitation for a rig and say which parameters it identifies",
+            "hasctl experiment --kind multisine --duration 2 --amplitude 0.2 --fit damping,oil_bulk_modulus "
+            "--out multisine.csv",
+            "Write the valve command a rig plays (time [s], valve_command [-]), after simulating the prior model "
+            "under it (it must keep the travel within half the distance to the stops and the spool off its "
+            "stops), and rank the fields named by --fit by how well it identifies them.")
+    add_params(p)
+    p.add_argument("--kind", choices=("multisine", "sine-sweep", "steps"), default="multisine",
+                   help="multisine (Schroeder phases, default), sine-sweep (logarithmic chirp) or steps (doublets)")
+    p.add_argument("--duration", type=_positive_float, default=2.0, metavar="T", help="length [s] (default 2)")
+    p.add_argument("--amplitude", type=_positive_float, default=0.2, metavar="A",
+                   help="peak command, a fraction of the spool stroke (default 0.2)")
+    p.add_argument("--f-low", type=_positive_float, default=0.5, metavar="HZ", help="lowest frequency (default 0.5)")
+    p.add_argument("--f-high", type=_positive_float, default=30.0, metavar="HZ", help="highest frequency (default 30)")
+    p.add_argument("--hold", type=_positive_float, default=0.1, metavar="S", help="steps: each step's hold (default 0.1)")
+    p.add_argument("--repeats", type=_positive_int, default=3, metavar="K", help="steps: doublets (default 3)")
+    p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="DT", help="sample time [s] (default 0.001)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="multisine: phase seed (default 0)")
+    p.add_argument("--fit", default="valve_area_gradient,piston_clearance,oil_bulk_modulus,damping,spool_time_constant",
+                   metavar="FIELD[,FIELD]", help="the fields to rank (default: valve, leakage, bulk modulus, damping, "
+                                                  "spool)")
+    add_json(p)
+    p.add_argument("--out", metavar="FILE", help="write the excitation here (.csv or .npz)")
+    p.set_defaults(func=_cmd_experiment)
 
     p = add("bound", "the physical limit: the least body acceleration any valve command history achieves on a road",
             "hasctl bound --params upgraded --road iso8608:C --speed-kmh 60 --duration 1 --seed 1 --json",

@@ -149,12 +149,15 @@ def _install(built: Path, target: Path) -> None:
     write_atomic(target.with_suffix(".sha256"), hashlib.sha256(data).hexdigest() + "\n")
 
 
-def compiled(fun: ca.Function, *, compiler: str = "gcc") -> ca.Function:
-    """``fun`` as a compiled, cached ``casadi.external`` (or ``fun`` itself without a compiler)."""
-    return compile_info(fun, compiler=compiler)[0]
+def compiled(fun: ca.Function, *, compiler: str = "gcc", flags: tuple = ()) -> ca.Function:
+    """``fun`` as a compiled, cached ``casadi.external`` (or ``fun`` itself without a compiler).
+
+    ``flags`` follow :data:`FLAGS` on the command line: ``("-O1",)`` compiles a very large Function (a
+    Jacobian of many integration steps) in a fifth of the time ``-O2`` takes, and runs nearly as fast."""
+    return compile_info(fun, compiler=compiler, flags=flags)[0]
 
 
-def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Function, dict]:
+def compile_info(fun: ca.Function, *, compiler: str = "gcc", flags: tuple = ()) -> tuple[ca.Function, dict]:
     """:func:`compiled` and what it did: ``{"name", "cache_hit", "compile_s", "path" or "reason"}``."""
     name = fun.name()
     if jit_disabled():
@@ -172,7 +175,7 @@ def compile_info(fun: ca.Function, *, compiler: str = "gcc") -> tuple[ca.Functio
         finally:
             os.chdir(cwd)
         code = (Path(tmp) / f"{name}.c").read_text()
-    path, info = compile_sources(name, {f"{name}.c": code}, flags=("-lm",), compiler=compiler)
+    path, info = compile_sources(name, {f"{name}.c": code}, flags=("-lm", *flags), compiler=compiler)
     if path is None:
         return fun, dict(info, reason=f"{info['reason']}: CasADi VM")
     return ca.external(name, path), info

@@ -161,7 +161,8 @@ def test_design_values_are_checked():
 
 @pytest.mark.slow
 def test_report_draws_what_each_design_carries(params, mine, gh, tmp_path):
-    files = hasctl.report([mine, gh, "lqr"], params=params, out=tmp_path, workers=2, progress=False, faults=False)
+    files = hasctl.report([mine, gh, "lqr"], params=params, out=tmp_path, workers=2, progress=False, faults=False,
+                          identification=False)
     names = sorted(Path(f).name for f in files)
     assert names == ["groundhook.html", "index.html", "lqr.html", "my-lqr.html"]
     index = (tmp_path / "index.html").read_text()

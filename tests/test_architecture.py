@@ -12,7 +12,7 @@ import hasctl.registry
 PKG = Path(hasctl.registry.__file__).parent
 #: stage of each top-level module or subpackage; imports may only point to the same or a lower stage
 STAGE = {"errors": 0, "files": 0, "jit": 0, "model": 1, "linear": 2, "synthesis": 3, "registry": 4, "simulation": 5,
-         "codegen": 4, "studies": 6, "report": 7, "export": 7, "cli": 8, "__init__": 9}
+         "codegen": 4, "studies": 6, "identification": 6, "report": 7, "export": 7, "cli": 8, "__init__": 9}
 
 
 def _module(path: Path) -> str:

@@ -97,7 +97,7 @@ def test_params_lists_sources(capsys):
 
 
 @pytest.mark.parametrize("command", ["reproduce-seed", "linearize", "designs", "simulate", "bench", "report", "sweep",
-                                     "export", "params"])
+                                     "export", "params", "identify", "experiment"])
 def test_help_has_an_example(command, capsys):
     with pytest.raises(SystemExit) as exc:
         main([command, "--help"])
@@ -128,7 +128,8 @@ def test_version(capsys):
 def test_every_command_defaults_to_upgraded_and_says_so(capsys):
     with_params = {name for name, sub in _subparsers().items()
                    if any("--params" in a.option_strings for a in sub._actions)}
-    assert with_params == {"linearize", "simulate", "report", "sweep", "size", "export", "params", "bound", "grid"}
+    assert with_params == {"linearize", "simulate", "report", "sweep", "size", "export", "params", "bound", "grid",
+                           "identify", "experiment"}
     for name in sorted(with_params):
         opt = next(a for a in _subparsers()[name]._actions if "--params" in a.option_strings)
         if any("--vehicle" in a.option_strings for a in _subparsers()[name]._actions):

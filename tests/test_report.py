@@ -335,7 +335,7 @@ def test_report_templates_fit_a_narrow_window():
 def test_report_progress_lines_in_a_log(tmp_path, capsys):
     import hasctl
 
-    hasctl.report(["passive", "skyhook"], params=upgraded(), out=tmp_path, workers=2, faults=False)
+    hasctl.report(["passive", "skyhook"], params=upgraded(), out=tmp_path, workers=2, faults=False, identification=False)
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("report: ")]
     assert sorted(ln.split(" (")[0] for ln in lines) == ["report: passive.html", "report: skyhook.html"], err

@@ -33,7 +33,8 @@ from __future__ import annotations
 import control
 import numpy as np
 
-__all__ = ["SIGNALS", "si_unit", "engineering_unit", "scale_of", "units_of", "to_engineering", "from_si", "to_si"]
+__all__ = ["SIGNALS", "si_unit", "engineering_unit", "scale_of", "units_of", "to_engineering", "from_si", "to_si",
+           "UNITS", "si_factor"]
 
 #: signal name -> (SI unit, engineering unit, SI value of one engineering unit)
 SIGNALS: dict[str, tuple[str, str, float]] = {
@@ -47,6 +48,40 @@ SIGNALS: dict[str, tuple[str, str, float]] = {
     "pump_speed": ("rad/s", "rad/s", 1.0),
     "body_acc": ("m/s^2", "m/s^2", 1.0), "tyre_force_dyn": ("N", "kN", 1e3), "actuator_force": ("N", "kN", 1e3),
 }
+
+
+#: SI unit -> the units a recorded signal of that kind may be written in, with the SI value of one of each
+UNITS: dict[str, dict[str, float]] = {
+    "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "bar": 1e5, "psi": 6894.757293168},
+    "m": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6},
+    "m/s": {"m/s": 1.0, "mm/s": 1e-3},
+    "m/s^2": {"m/s^2": 1.0, "mm/s^2": 1e-3, "g": 9.80665},
+    "N": {"N": 1.0, "kN": 1e3},
+    "-": {"-": 1.0, "1": 1.0, "%": 1e-2},
+    "s": {"s": 1.0, "ms": 1e-3},
+    "rad/s": {"rad/s": 1.0, "rpm": 2.0 * np.pi / 60.0},
+    "m^3/s": {"m^3/s": 1.0, "L/s": 1e-3, "L/min": 1e-3 / 60.0},
+}
+
+
+def si_factor(name: str, unit: str) -> float:
+    """The SI value of one ``unit`` of the signal ``name`` (a recorded column ``name [unit]``).
+
+    Examples
+    --------
+    >>> si_factor("p_a", "bar"), si_factor("susp_travel", "mm")
+    (100000.0, 0.001)
+    >>> try:
+    ...     si_factor("p_a", "mm")
+    ... except ValueError as e:
+    ...     print(e)
+    unit 'mm' of p_a is not a unit of Pa: allowed Pa, kPa, MPa, bar, psi
+    """
+    si = "s" if name == "time" else si_unit(name)
+    allowed = UNITS.get(si, {si: 1.0})
+    if unit not in allowed:
+        raise ValueError(f"unit {unit!r} of {name} is not a unit of {si}: allowed {', '.join(allowed)}")
+    return allowed[unit]
 
 
 def _lookup(name: str) -> tuple[str, str, float]:

@@ -25,7 +25,8 @@ import numpy as np
 from ..linear.frequency import frequency_responses, invariant_point
 from ..linear.modes import modal_analysis
 from ..model.parameters import Parameters, changed_fields, derived
-from ..registry import WeightsMissing, resolve
+from ..identification.study import demonstration
+from ..registry import WeightsMissing, has_weights, resolve
 from ..simulation.metrics import METRIC_UNITS
 from ..studies.acceptance import ACCEPTANCE
 from ..studies.evaluate import SCENARIOS, evaluate, passive_run, ratios, scenario_road
@@ -40,6 +41,7 @@ from ..synthesis.scheduled import ScheduledGain
 from ..synthesis.supervisor import SUPPLY_THRESHOLD
 from . import plots, tables
 from ..files import write_atomic
+from .identify_page import PAGE as IDENT_PAGE, identification_html
 from .pages import ENV, page_file, stamp
 
 __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
@@ -233,10 +235,12 @@ def _data_figures(design: Design) -> list:
 
 
 def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, progress: bool | None = None,
-           workers: int | None = None, faults: bool = True) -> list[str]:
+           workers: int | None = None, faults: bool = True, identification: bool = True) -> list[str]:
     """Write the report for ``designs`` (catalogue names built for ``params``, and Design values, mixed)
-    under ``out``: ``index.html``, a page per design and (``faults=True``, with valve designs)
-    ``faults.html``.  Returns the written paths.
+    under ``out``: ``index.html``, a page per design, (``faults=True``, with valve designs)
+    ``faults.html`` and (``identification=True``, for a set with catalogue LQR weights) ``identification.html``,
+    the worked identification example (:func:`hasctl.identification.study.demonstration`).  Returns the
+    written paths.
 
     ``progress`` None or True: on a terminal one tqdm bar on stderr, otherwise (a log) one line per
     finished task, ``report: lqr.html (3/12)``; False: nothing.  The simulations inside draw no bars
@@ -266,6 +270,9 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
     # a page per design, and the fault study split by design (its page is written at the end); the
     # designs that solve an optimisation every move take longest: they go first
     tasks = [("design", d) for d in resolved] + [("faults", d) for d in valve]
+    ident = identification and has_weights("lqr", params)
+    if ident:
+        tasks.append(("identification", params))
     order = sorted(range(len(tasks)), key=lambda i: (_cost_rank(tasks[i][1]), tasks[i][0] == "design"))
     workers = min(os.cpu_count() or 1, len(tasks)) if workers is None else max(1, int(workers))
     ok, why = picklable(resolved)
@@ -277,7 +284,8 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
     results = {}
     plotted = valve[0].name if valve else None
     args = (str(out), tuple(nav), bool(valve), plotted)
-    label = [page_file(d.name) if kind == "design" else f"faults: {d.name}" for kind, d in tasks]
+    label = [page_file(d.name) if kind == "design" else (IDENT_PAGE if kind == "identification" else
+                                                          f"faults: {d.name}") for kind, d in tasks]
     try:
         if workers == 1:
             for i in order:
@@ -299,7 +307,9 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
     rows = [results[i][0] for i in range(n)]
     pages = [results[i][1] for i in range(n)]
     if valve:
-        pages.append(_faults_page(params, valve, nav, out, [results[i] for i in range(n, len(tasks))]))
+        pages.append(_faults_page(params, valve, nav, out, [results[i] for i in range(n, n + len(valve))]))
+    if ident:
+        pages.append(results[len(tasks) - 1])
     sets = ", ".join(sorted({d.params.name for d in resolved} - {params.name}))
     lim = {lim.metric: lim.bound for a in ("iso-comfort", "bump") for lim in ACCEPTANCE[a].limits}
     iso = {lim.metric: lim.bound for lim in ACCEPTANCE["iso-comfort"].limits}
@@ -310,7 +320,8 @@ def report(designs=DEFAULT_DESIGNS, *, params: Parameters | None = None, out, pr
         tradeoff=plots.tradeoff([r for r, d in zip(rows, resolved) if d.controller is not None], box=box),
         comfort_power=plots.comfort_power([r for r in rows if r["power"]]) if any(r["power"] for r in rows) else None,
         derived=derived(params), nav=nav, generated=stamp(), changed=changed_fields(params), has_faults=bool(valve),
-        lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "")
+        lim=lim, skipped=skipped, sets=f"designs also on {sets}" if sets else "",
+        identification=IDENT_PAGE if ident else None)
     write_atomic(out / "index.html", index)
     return [str(out / "index.html")] + pages
 
@@ -373,8 +384,10 @@ def _no_terminal_bars():
         sys.stderr = saved
 
 
-def _cost_rank(design: Design) -> int:
-    """0 for designs that optimise every move (slow pages), 1 for the rest."""
+def _cost_rank(design) -> int:
+    """0 for designs that optimise every move (slow pages) and the identification example, 1 for the rest."""
+    if not isinstance(design, Design):
+        return 0
     c = design.controller
     return 0 if c is not None and (getattr(c, "info", None) or {}).get("solves") is not None else 1
 
@@ -388,6 +401,13 @@ def _task(task, out, nav, has_faults, plotted):
     kind, design = task
     if kind == "design":
         return _design_page(design, Path(out), list(nav), has_faults)
+    if kind == "identification":
+        ident, check = demonstration(design)
+        path = Path(out) / IDENT_PAGE
+        write_atomic(path, identification_html(ident, design_check=check, title=(
+            f"Identification: the {design.name} model fitted to a rig whose valve, leakage, bulk modulus and damping "
+            f"differ from it")))
+        return str(path)
     study = fault_study([design], duration=FAULT_RUN[0], seed=FAULT_RUN[1], tail=FAULT_RUN[2])
     keep = design.name == plotted
     return {"rows": study["rows"], "runs": study["runs"] if keep else None,

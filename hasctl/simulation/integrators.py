@@ -28,7 +28,7 @@ import casadi as ca
 
 from ..model.plant import Plant
 
-__all__ = ["GAMMA", "rosenbrock_step", "rosenbrock_step_parametric", "cvodes_step", "sparse_lu_solver"]
+__all__ = ["GAMMA", "rosenbrock_step", "rosenbrock_step_parametric", "cvodes_step", "sparse_lu_solver", "ros2"]
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
@@ -43,7 +43,7 @@ def rosenbrock_step(plant: Plant, *, dt: float, substeps: int = 4, jacobian_ever
     n, m = len(plant.state_names), len(plant.input_names)
     scale = ca.DM(plant.state_scale)
     z, u = ca.SX.sym("z", n), ca.SX.sym("u", m)
-    zk = _ros2(lambda zz: plant.rhs(scale * zz, u) / scale, z, [u], dt=dt, substeps=substeps,
+    zk = ros2(lambda zz: plant.rhs(scale * zz, u) / scale, z, [u], dt=dt, substeps=substeps,
                jacobian_every=jacobian_every)
     return ca.Function("plant_step", [z, u], [zk], ["z", "u"], ["z_next"])
 
@@ -61,7 +61,7 @@ def rosenbrock_step_parametric(plant: Plant, *, dt: float, substeps: int = 4, ja
     nt = SAFE_INDEX + 1
     z, u, p = ca.SX.sym("z", n), ca.SX.sym("u", m), ca.SX.sym("p", nt + n)
     theta, scale = p[:nt], p[nt:]
-    zk = _ros2(lambda zz: rhs(scale * zz, u, theta) / scale, z, [u, p], dt=dt, substeps=substeps,
+    zk = ros2(lambda zz: rhs(scale * zz, u, theta) / scale, z, [u, p], dt=dt, substeps=substeps,
                jacobian_every=jacobian_every)
     return ca.Function("plant_step_p", [z, u, p], [zk], ["z", "u", "p"], ["z_next"])
 
@@ -73,7 +73,7 @@ def _check(dt, substeps):
         raise ValueError(f"dt: {dt!r} s must be positive and finite")
 
 
-def _ros2(f, z, held, *, dt, substeps, jacobian_every):
+def ros2(f, z, held, *, dt, substeps, jacobian_every):
     """``substeps`` ROS2 steps of ``z' = f(z)`` from the symbol ``z``, the symbols ``held`` constant
     (module docstring)."""
     n = z.shape[0]
