@@ -57,6 +57,12 @@ def demo_md(prior) -> list[str]:
         tv = getattr(true, f)
         out.append(f"| `{f}` | {getattr(prior, f):.5g} | {tv:.5g} | {ident.estimate[f]:.5g} | {lo:.5g} … {hi:.5g} | "
                    f"{'yes' if lo <= tv <= hi else 'no'} |")
+    c = np.array(ident.correlation, float)
+    np.fill_diagonal(c, 0.0)
+    i, j = np.unravel_index(np.nanargmax(np.abs(c)), c.shape)
+    out += ["", f"Each is a 95 % interval: over many records it misses the truth about once in twenty (the next "
+                f"section counts it). The most correlated pair, `{ident.fit[i]}` and `{ident.fit[j]}` "
+                f"(r = {c[i, j]:+.2f}), misses together when it misses.", ""]
     out += ["", f"The `lqr` design (the catalogue's weights) made on each set and run on the true car, "
                 f"{chk['road']}, ratios to the passive true car:", "",
             "| designed on | body acc | travel | tyre load | deviation from the true set's design |", "|---|---|---|---|---|"]
