@@ -447,7 +447,6 @@ def _cmd_identify(args) -> int:
     from .model.parameters import named
     from .report.identify_page import write_identification
 
-    out = _out_dir(args.out)
     params = named(args.params)
     files = [f.strip() for f in args.data.split(",") if f.strip()]
     if not files:
@@ -455,6 +454,7 @@ def _cmd_identify(args) -> int:
     noise = _parse_noise(args.noise, "identify", positive=True) if args.noise else None
     records = [load_record(f) for f in files]
     fit = [f.strip() for f in args.fit.split(",") if f.strip()]
+    out = _out_dir(args.out)
     offsets = None if args.offsets is None else tuple(o.strip() for o in args.offsets.split(",") if o.strip())
     ident = identify(records, params, fit, noise=noise, offsets=offsets, max_iter=args.max_iter)
     obj = ident.to_json()
@@ -484,6 +484,8 @@ def _cmd_experiment(args) -> int:
     from .model.parameters import named
 
     params = named(args.params)
+    if args.out and Path(args.out).suffix.lower() not in (".csv", ".npz"):
+        raise UsageError(f"hasctl experiment: --out {args.out!r}: the file must end in .csv or .npz")
     kw = {"duration": args.duration, "amplitude": args.amplitude, "dt": args.dt}
     if args.kind == "multisine":
         ex = experiments.multisine(seed=args.seed, f_low=args.f_low, f_high=args.f_high, **kw)
@@ -496,8 +498,6 @@ def _cmd_experiment(args) -> int:
     ranks = experiments.sensitivity(params, ex, fields)
     if args.out:
         out = Path(args.out)
-        if out.suffix.lower() not in (".csv", ".npz"):
-            raise UsageError(f"hasctl experiment: --out {args.out!r}: the file must end in .csv or .npz")
         _out_dir(str(out.parent) if str(out.parent) else ".")
         experiments.write(ex, out)
     if args.json:
@@ -600,7 +600,7 @@ def _cmd_report(args) -> int:
     designs = _designs_arg(args.designs, params) if args.designs else list(DEFAULT_DESIGNS)
     if args.designs and "passive" not in designs:
         designs = ["passive"] + designs
-    files = report(designs, params=params, out=out, workers=args.jobs)
+    files = report(designs, params=params, out=out, workers=args.jobs, identification=not args.no_identification)
     print(f"wrote {len(files)} pages; open {files[0]}")
     return 0
 
@@ -1017,7 +1017,8 @@ def _build_parser() -> argparse.ArgumentParser:
     add_json(p)
     p.set_defaults(func=_cmd_bench)
 
-    p = add("report", "HTML report: a page per design against passive, an index comparing them, the fault page",
+    p = add("report", "HTML report: a page per design against passive, an index comparing them, the fault page and "
+                      "the identification example",
             "hasctl report --designs lqr,hinf-ls --out reports/")
     p.add_argument("--designs", metavar="A,B", help="comma-separated designs: catalogue names and script.py:function "
                                                     "(a function returning designs); passive is always added; "
@@ -1027,6 +1028,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="reports", help="output folder (default reports/)")
     p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
                    help="worker processes building the pages (default: the CPU count)")
+    p.add_argument("--no-identification", action="store_true",
+                   help="leave out identification.html, the worked identification example (about 15 s of work)")
     p.set_defaults(func=_cmd_report)
 
     p = add("sweep", "robustness sweep: many nonlinear closed-loop runs over parameter spread x designs x roads",

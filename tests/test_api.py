@@ -227,7 +227,8 @@ def test_cli_simulates_a_design_from_a_script(tmp_path):
 def test_cli_report_takes_designs_from_a_script(tmp_path):
     script = tmp_path / "mine.py"
     script.write_text(SCRIPT)
-    out = _cli("report", "--designs", f"passive,{script}:make_designs", "--params", "upgraded", "--out",
+    out = _cli("report", "--no-identification", "--designs", f"passive,{script}:make_designs", "--params", "upgraded",
+               "--out",
                str(tmp_path / "r"), "--jobs", "2", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "r" / "held.html").exists() and "held" in (tmp_path / "r" / "index.html").read_text()

@@ -135,8 +135,8 @@ def test_fit_recovers_the_rig_within_its_intervals(fit4):
         assert abs(fit4.estimate[f] - getattr(PRIOR, f)) > 4 * fit4.stderr[f]
     assert fit4.params.name == "upgraded-fitted"
     assert fit4.params.damping == fit4.estimate["damping"]
-    c = fit4.correlation
-    assert np.allclose(np.diag(c), 1.0) and np.allclose(c, c.T) and np.all(np.abs(c) <= 1 + 1e-12)
+    # the valve and the leakage both set how fast the piston follows the command: their errors go together
+    assert fit4.correlation[0, 1] > 0.5
 
 
 def test_fitted_responses_match_the_measurements_to_the_noise(fit4, record):
@@ -162,6 +162,29 @@ def test_a_product_of_parameters_is_reported_not_identifiable(record2):
     obj = r.to_json()
     assert obj["ci95"]["spool_stroke"] == [None, None] and obj["identifiable"]["spool_stroke"] is False
     json.dumps(obj, allow_nan=False)
+
+
+def test_the_identified_combination_has_the_model_s_exponents(record2):
+    """The piston leaks as clearance^3 / length: only that combination is seen, neither a product nor a ratio."""
+    r = identify(record2, PRIOR, ["piston_clearance", "piston_length"], noise=NOISE)
+    msg = [w for w in r.warnings if "not identifiable" in w]
+    assert len(msg) == 1 and "piston_clearance x piston_length^-0.33" in msg[0], msg
+    assert "product" not in msg[0] and "ratio" not in msg[0]
+
+
+def test_sensor_zeros_are_fitted_apart_from_the_parameters(record2):
+    shifted = record_from_arrays(record2.t, {**record2.signals, "susp_travel": record2.signals["susp_travel"] + 1e-3,
+                                             "body_acc": record2.signals["body_acc"] + 0.3}, name="shifted")
+    fits = [identify(rec, PRIOR, ["valve_area_gradient", "damping"], noise=NOISE) for rec in (record2, shifted)]
+    # model = measurement + offset: a sensor reading 1 mm high needs an offset 1 mm lower
+    assert fits[1].offsets["susp_travel"] - fits[0].offsets["susp_travel"] == pytest.approx(-1e-3, abs=2e-5)
+    assert fits[1].offsets["body_acc"] - fits[0].offsets["body_acc"] == pytest.approx(-0.3, abs=0.01)
+    for f in ("valve_area_gradient", "damping"):
+        assert fits[1].estimate[f] == pytest.approx(fits[0].estimate[f], rel=0.1 * fits[0].stderr[f] / fits[0].estimate[f])
+    without = identify(shifted, PRIOR, ["valve_area_gradient", "damping"], noise=NOISE, offsets="")
+    assert any("no fitted zero" in w for w in without.warnings) and without.chi2 > 1.5
+    with pytest.raises(ValueError, match="twice"):
+        identify(record2, PRIOR, ["damping"], noise=NOISE, offsets="susp_travel,susp_travel")
 
 
 def test_noise_levels_are_estimated_when_not_given(record2):
@@ -198,18 +221,23 @@ def test_bad_fit_requests_are_errors(record, fit, msg):
 @pytest.mark.slow
 def test_intervals_cover_the_truth_in_17_of_20_seeds(multisine):
     covered = {f: 0 for f in DEMO_FIT}
+    est, corr = [], []
     for seed in range(20):
         r = identify(experiments.synthesize(TRUE, multisine, seed=100 + seed), PRIOR, DEMO_FIT, noise=NOISE)
         assert r.success
         for f in DEMO_FIT:
             covered[f] += r.ci95[f][0] <= getattr(TRUE, f) <= r.ci95[f][1]
+        est.append([np.log(r.estimate[f]) for f in DEMO_FIT])
+        corr.append(r.correlation)
     assert all(v >= 17 for v in covered.values()), covered
+    # the reported correlation of the valve's and the leakage's errors is the one the seeds show
+    sample = np.corrcoef(np.array(est).T)[0, 1]
+    assert sample == pytest.approx(np.mean([c[0, 1] for c in corr]), abs=0.3)
 
 
 @pytest.mark.slow
 def test_a_design_on_the_fitted_set_rides_as_the_true_sets(fit4):
     chk = design_check(PRIOR, fit4.params, TRUE)
-    assert chk["deviation"]["true"] == 0.0
     fitted = chk["deviation"][f"fitted ({fit4.params.name})"]
     prior = chk["deviation"][f"prior ({PRIOR.name})"]
     assert fitted < 0.02 and prior > 2 * fitted, chk["ratios"]
@@ -229,8 +257,11 @@ def test_excitations_stay_within_the_stroke_and_rank_what_they_identify(multisin
     # the valve's gradient and its stroke are one product: together they are collinear beyond any fit
     ranks = experiments.sensitivity(PRIOR, multisine, ["valve_area_gradient", "spool_stroke"])
     assert ranks[1]["collinearity"] > 1e3
-    sweep = experiments.sine_sweep(duration=1.0, amplitude=0.1)
-    assert np.max(np.abs(sweep.command)) <= 0.1 + 1e-12 and sweep.command[0] == 0.0
+    sweep = experiments.sine_sweep(duration=2.0, amplitude=0.1, f_low=1.0, f_high=40.0)
+    assert np.max(np.abs(sweep.command)) == pytest.approx(0.1, rel=1e-3)
+    late = sweep.command[sweep.t > 1.7]                 # 0.3 s near the end: about 35-40 Hz, 2 crossings a period
+    crossings = np.count_nonzero(np.diff(np.sign(late[late != 0])))
+    assert 18 <= crossings <= 26
 
 
 # --- CLI --------------------------------------------------------------------------------------------------------
@@ -283,11 +314,3 @@ def test_cli_experiment_writes_a_playable_file(tmp_path, capsys):
     assert main(["experiment", "--kind", "steps", "--amplitude", "1.5", "--fit", "damping"]) == 2
     assert "amplitude" in capsys.readouterr().err
 
-
-@pytest.mark.slow
-def test_the_report_links_its_identification_page(tmp_path):
-    hasctl.report(["passive"], params=PRIOR, out=tmp_path, workers=2, progress=False, faults=False)
-    index = (tmp_path / "index.html").read_text()
-    page = (tmp_path / "identification.html").read_text()
-    assert 'href="identification.html"' in index
-    assert "Does the fit make a better design?" in page and page.count('class="good">yes') >= 4

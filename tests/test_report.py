@@ -27,7 +27,8 @@ from hasctl.synthesis.design import LoopShapes
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--designs", "lqr,hinf-ls", "--params", "upgraded", "--out", str(out)]) == 0
+    assert main(["report", "--designs", "lqr,hinf-ls", "--params", "upgraded", "--out", str(out),
+                 "--no-identification"]) == 0
     return out
 
 
@@ -324,7 +325,7 @@ def test_progress_is_a_line_per_page_in_a_log_and_one_bar_on_a_terminal():
 
 
 def test_report_templates_fit_a_narrow_window():
-    for name in ("design.html.j2", "index.html.j2", "faults.html.j2"):
+    for name in ("design.html.j2", "index.html.j2", "faults.html.j2", "identification.html.j2"):
         text = (Path(build.__file__).with_name("templates") / name).read_text()
         assert text.count("<table") == text.count('<div class="scroll"><table'), name
     base = (Path(build.__file__).with_name("templates") / "base.html.j2").read_text()

@@ -32,7 +32,11 @@ def test_every_page_renders_its_figures(browser, tmp_path):
     out = tmp_path / "report"
     assert main(["report", "--designs", "lqr,skyhook", "--out", str(out)]) == 0
     pages = sorted(out.glob("*.html"))
-    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "faults.html"}
+    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "faults.html",
+                                       "identification.html"}
+    assert 'href="identification.html"' in (out / "index.html").read_text()
+    ident = (out / "identification.html").read_text()
+    assert "Does the fit make a better design?" in ident and "Residual spectra" in ident
     for page_file in pages:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         errors = []

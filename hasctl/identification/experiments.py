@@ -19,10 +19,10 @@ integrator and sensor noise: the test data a fit must recover.
 Examples
 --------
 >>> ex = multisine(duration=1.0, amplitude=0.2, seed=3)
->>> round(float(abs(ex.command).max()), 6), ex.t[1] - ex.t[0], ex.name
+>>> round(float(abs(ex.command).max()), 6), ex.dt, ex.name
 (0.2, 0.001, 'multisine')
 >>> d = steps(amplitude=0.1, hold=0.05, repeats=2)
->>> float(d.command.sum()) == 0.0                       # doublets: the travel comes back
+>>> abs(float(d.command.sum())) < 1e-12                 # doublets: the travel comes back
 True
 """
 
@@ -38,7 +38,9 @@ from ..model.hydraulic import HydraulicSuspension
 from ..model.parameters import Parameters
 from ..simulation.openloop import simulate_open_loop
 from ..synthesis.kalman import SENSORS
-from .record import Record, record_from_arrays, write_record
+from .record import SIGNALS_OUT, Record, record_from_arrays, write_record
+
+_DEVIATION = {name: dev for name, _, dev in HydraulicSuspension._outputs}
 
 __all__ = ["Excitation", "multisine", "sine_sweep", "steps", "write", "check", "sensitivity", "synthesize",
            "SENSOR_NOISE", "DEFAULT_SIGNALS"]
@@ -111,7 +113,8 @@ def steps(*, amplitude: float = 0.1, hold: float = 0.1, repeats: int = 3, rest: 
     ``repeats`` times (the travel comes back after each).  Each step is a raised-cosine ramp of ``ramp``
     seconds (0: ideal steps), which keeps the excitation below about ``1 / ramp`` Hz: an ideal step
     excites the 610 Hz line mode, which a 1 kHz record aliases and the fit's fixed-step integration damps,
-    and the bulk modulus comes out biased by several standard errors (``tests/test_identify.py``)."""
+    and the bulk modulus comes out biased by several standard errors (``tools/identification_study.py``
+    measures it: docs/identification_results.md)."""
     a = _amplitude(amplitude)
     if not (isinstance(repeats, int) and repeats >= 1):
         raise ValueError(f"steps: repeats {repeats!r} must be a positive integer")
@@ -168,7 +171,7 @@ def _open_loop(plant, excitation: Excitation, *, rtol: float = 1e-8):
 
 def synthesize(params: Parameters, excitation: Excitation, *, signals=DEFAULT_SIGNALS, noise: dict | None = None,
                seed: int = 0, name: str | None = None) -> Record:
-    """A record of ``signals`` from the car ``params`` under ``excitation`` (CVODES, rtol 1e-8) with white
+    """A record of ``signals`` from the car ``params`` under ``excitation`` (CVODES, rtol 1e-9) with white
     sensor noise (``noise``: signal -> standard deviation SI; default :data:`SENSOR_NOISE`).  Deviation
     outputs are about the car's own static equilibrium, as a rig zeroes its sensors at rest."""
     noise = dict(SENSOR_NOISE if noise is None else noise)
@@ -192,16 +195,21 @@ def sensitivity(params: Parameters, excitation: Excitation, fields, *, signals=D
     would reach on this excitation alone) and ``collinearity`` (of the fields ranked up to this one).
     """
     from .fit import _check_fit                      # the same field checks as the fit
-    from .shooting import MAX_FIT, Problem, sensitivities, shooting_model, simulate
+    from .shooting import WIDTHS, Problem, sensitivities, shooting_model, simulate
     from ..model.parametric import SAFE_INDEX, THETA_NAMES, theta_of
     fields = _check_fit(fields, params)
     noise = dict(SENSOR_NOISE if noise is None else noise)
+    signals = tuple(signals)
+    for s in signals:
+        if s not in SIGNALS_OUT:
+            raise ValueError(f"sensitivity: {s!r} is not an output of the plant; allowed: {', '.join(SIGNALS_OUT)}")
+        if not (noise.get(s, 0) > 0):
+            raise ValueError(f"sensitivity: no positive noise level for {s!r}; give noise={{{s!r}: std, ...}}")
     plant = HydraulicSuspension(params)
-    model = shooting_model(plant, dt=excitation.dt)
-    E = np.zeros((SAFE_INDEX + 1, MAX_FIT))
+    model = shooting_model(plant, dt=excitation.dt, nfit=len(fields))
+    E = np.zeros((SAFE_INDEX + 1, next(w for w in WIDTHS if w >= len(fields))))
     for j, f in enumerate(fields):
         E[THETA_NAMES.index(f), j] = 1.0
-    signals = tuple(signals)
     rows = np.array([plant.output_names.index(s) for s in signals])
     U = np.column_stack([excitation.command, np.zeros_like(excitation.command)])
     prob = Problem(model=model, theta0=theta_of(params), E=E, nfit=len(fields), lower=np.zeros(len(fields)),
@@ -211,14 +219,22 @@ def sensitivity(params: Parameters, excitation: Excitation, fields, *, signals=D
     z0 = np.asarray(plant.reference.x, float) / model.scale
     Z = simulate(prob, np.zeros(len(fields)), [z0])
     J, _ = sensitivities(prob, np.zeros(len(fields)), np.zeros(0), Z)
-    n = model.n
-    Js = J[:, n:n + len(fields)]                     # the parameters' columns (the start is known: at rest)
+    n, p = model.n, len(fields)
+    Js = J[:, n:n + p]                               # the parameters' columns
     sens = np.sqrt(np.mean(Js ** 2, axis=0))
+    # the standard errors as identify() forms them: the initial state and the deviation sensors' zeros are
+    # nuisances (a column of ones per offset signal, in noise units)
+    dev = [j for j, s in enumerate(signals) if _DEVIATION[s]]
+    ny = len(signals)
+    Jo = np.zeros((J.shape[0], len(dev)))
+    for c, j in enumerate(dev):
+        Jo[j::ny, c] = 1.0
+    Jn = np.hstack([J[:, :n], Jo])
+    F = Js.T @ Js - Js.T @ Jn @ np.linalg.pinv(Jn.T @ Jn, rcond=1e-13, hermitian=True) @ Jn.T @ Js
     try:
-        cov = np.linalg.inv(Js.T @ Js)
-        se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        se = np.sqrt(np.maximum(np.diag(np.linalg.inv(F)), 0.0))
     except np.linalg.LinAlgError:
-        se = np.full(len(fields), np.inf)
+        se = np.full(p, np.inf)
     order = np.argsort(-sens)
     unit = Js / np.maximum(np.linalg.norm(Js, axis=0), 1e-300)
     out = []

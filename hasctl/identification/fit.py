@@ -19,7 +19,9 @@ first-order SI value ``theta se``.
 **Identifiability.**  The information matrix scaled to unit diagonal is decomposed: an eigenvalue below
 :data:`RANK_TOLERANCE` of the largest is a direction the records do not see (two parameters that enter only
 as a product, e.g. ``valve_area_gradient`` and ``spool_stroke``); its parameters are reported not
-identifiable, with the combination that *is* identified, their ``stderr`` infinite and no interval.  A
+identifiable, with the combination that *is* identified (from the unseen direction in log-parameters), their
+``stderr`` infinite and no interval.  The other fields' intervals are then conditional on the unidentifiable
+ones (held at their fitted values).  A
 parameter whose interval spans more than a factor :data:`PRACTICAL_SPAN` is reported as poorly determined;
 pairs correlated beyond :data:`CORRELATION_WARNING` are named.
 
@@ -33,9 +35,8 @@ Examples
 >>> from hasctl.identification import experiments
 >>> prior = hasctl.parameters.upgraded()
 >>> true = dataclasses.replace(prior, damping=1.2 * prior.damping)
->>> rec = experiments.synthesize(true, experiments.multisine(duration=0.5, amplitude=0.2, seed=1),
-...                              noise={"susp_travel": 2e-4, "body_acc": 0.05}, seed=1)
->>> fit = identify(rec, prior, ["damping"], noise={"susp_travel": 2e-4, "body_acc": 0.05})
+>>> rec = experiments.synthesize(true, experiments.multisine(duration=0.5, amplitude=0.2, seed=1), seed=1)
+>>> fit = identify(rec, prior, ["damping"], noise=experiments.SENSOR_NOISE)
 >>> lo, hi = fit.ci95["damping"]
 >>> bool(lo < true.damping < hi), fit.identifiable["damping"]
 (True, True)
@@ -54,7 +55,7 @@ from ..model.parameters import Parameters, field_info
 from ..model.parametric import SAFE_INDEX, THETA_NAMES, output_offsets, theta_of
 from ..model.units import si_unit
 from .record import Record
-from .shooting import MAX_FIT, Problem, sensitivities, shooting_model, simulate, solve
+from .shooting import MAX_FIT, WIDTHS, Problem, sensitivities, shooting_model, simulate, solve
 
 __all__ = ["identify", "Identification", "RANK_TOLERANCE", "PRACTICAL_SPAN", "CORRELATION_WARNING", "FITTABLE"]
 
@@ -97,7 +98,9 @@ class Identification:
     residuals : tuple of dict
         Per record: signal -> measurement minus fitted model [SI], on the record's grid.
     fitted, prior_response : tuple of dict
-        Per record: signal -> the fitted model's and the prior's response to the record's inputs [SI].
+        Per record: signal -> the fitted model's response (the shooting trajectory's outputs with the fitted
+        sensor zeros; continuous when the fit converged) and the prior's (simulated from its rest state, no
+        sensor zeros) to the record's inputs [SI].
     warnings : tuple of str
     status : str
         ipopt's return status; ``iterations`` its iterations (the last fit's), ``seconds`` all fits' time.
@@ -215,15 +218,16 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
         if abs(r.dt - dt) > 1e-9 * dt:
             raise ValueError(f"identify: record {r.name} is sampled every {r.dt * 1e3:g} ms, record {records[0].name} "
                              f"every {dt * 1e3:g} ms; resample them to one rate")
-    offsets = tuple(m for m in measured if _DEVIATION[m]) if offsets is None else tuple(offsets)
+    if isinstance(offsets, str):
+        offsets = [o for o in offsets.split(",") if o.strip()]
+    offsets = tuple(m for m in measured if _DEVIATION[m]) if offsets is None else tuple(o.strip() for o in offsets)
     for o in offsets:
         if o not in measured:
             raise ValueError(f"identify: offset signal {o!r} is not measured; measured: {', '.join(measured)}")
-    plant = HydraulicSuspension(params)
-    model = shooting_model(plant, dt=dt)
-    rows = np.array([plant.output_names.index(m) for m in measured])
+    if len(set(offsets)) != len(offsets):
+        raise ValueError(f"identify: offsets names a signal twice: {', '.join(offsets)}")
     nt = SAFE_INDEX + 1
-    E = np.zeros((nt, MAX_FIT))
+    E = np.zeros((nt, next(w for w in WIDTHS if w >= len(fit))))
     lower, upper = np.empty(len(fit)), np.empty(len(fit))
     for j, f in enumerate(fit):
         E[THETA_NAMES.index(f), j] = 1.0
@@ -243,10 +247,14 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
             if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
                 raise ValueError(f"identify: noise[{k!r}] = {v!r} must be a positive standard deviation [SI]")
         sigma = np.array([float(noise[m]) for m in measured])
+        floor = sigma
     else:
         sigma = np.array([np.median([_noise_from_differences(r.signals[m]) for r in records]) for m in measured])
-        floor = 1e-6 * np.array([max(np.std(r.signals[m]) for r in records) for m in measured])
-        sigma = np.maximum(sigma, np.maximum(floor, 1e-300))
+        floor = np.maximum(1e-6 * np.array([max(np.std(r.signals[m]) for r in records) for m in measured]), 1e-300)
+        sigma = np.maximum(sigma, floor)
+    plant = HydraulicSuspension(params)
+    model = shooting_model(plant, dt=dt, nfit=len(fit))
+    rows = np.array([plant.output_names.index(m) for m in measured])
     theta0 = theta_of(params)
 
     def problem(sig):
@@ -263,7 +271,7 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
     if noise is None:                                    # weights from the first fit's residuals, then refit
         _, res = sensitivities(prob, sol["s"], sol["b"], sol["Z"])
         resid = np.vstack(res) * sigma[None, :]
-        sigma = np.sqrt(np.mean(resid ** 2, axis=0))
+        sigma = np.maximum(np.sqrt(np.mean(resid ** 2, axis=0)), floor)
         prob = problem(sigma)
         sol = solve(prob, sol["Z"], s0=sol["s"], max_iter=max_iter, verbose=verbose)
         seconds += sol["seconds"]
@@ -302,10 +310,19 @@ def _result(prob, sol, records, params, fit, measured, offsets, sigma, estimated
     warnings = []
     blind = np.zeros(p, bool)
     for k in np.nonzero(lam < RANK_TOLERANCE * lam.max())[0]:
-        v = V[:, k]
-        involved = np.nonzero(np.abs(v) > 0.2)[0]
+        v = V[:, k] / d                           # the unseen direction in log-parameters
+        v = v / np.linalg.norm(v)
+        involved = np.nonzero(np.abs(v) > 0.05 * np.abs(v).max())[0]
         blind[involved] = True
         warnings.append(_blind_message([fit[i] for i in involved], v[involved]))
+    if nb:                                        # the sensor zeros, with the initial states as nuisances
+        ib, iz = np.arange(n * nrec + p, n * nrec + p + nb), np.arange(n * nrec)
+        Fb = F[np.ix_(ib, ib)] - F[np.ix_(ib, iz)] @ np.linalg.pinv(F[np.ix_(iz, iz)], rcond=1e-13,
+                                                                  hermitian=True) @ F[np.ix_(iz, ib)]
+        for j in np.nonzero(np.diag(Fb) < 1e-8 * np.diag(F[np.ix_(ib, ib)]))[0]:
+            warnings.append(f"the zero of {offsets[j]} is not seen apart from the initial state in these records; "
+                            f"its fitted offset is arbitrary (record a signal that fixes the rest state, or give "
+                            f"offsets without it)")
     zero_info = np.diag(Fred) <= 1e-12 * max(np.diag(Fss).max(), 1e-300)
     for i in np.nonzero(zero_info & ~blind)[0]:
         blind[i] = True
@@ -343,6 +360,10 @@ def _result(prob, sol, records, params, fit, measured, offsets, sigma, estimated
                                 f"{corr[i, j]:+.3f}): their sum or ratio is better known than either")
     if not sol["success"]:
         warnings.insert(0, f"the fit did not converge (ipopt: {sol['status']}); its figures are not an optimum")
+    bare = [m for m in measured if _DEVIATION[m] and m not in offsets]
+    if bare:
+        warnings.append(f"{', '.join(bare)} compared about the prior's rest state with no fitted zero: a fitted field "
+                        f"that moves the static equilibrium (masses, spring) is pulled towards the prior's")
     if estimated:
         warnings.append("noise levels estimated from the fit's residuals: " + ", ".join(
             f"{m} {s:.3g} {si_unit(m)}" for m, s in zip(measured, sigma)))

@@ -34,6 +34,7 @@ import csv
 import io
 import math
 import re
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -180,14 +181,21 @@ def load_record(path) -> Record:
         raise ValueError(f"record {path}: no such file")
     if path.suffix.lower() == ".npz":
         try:
-            with np.load(path, allow_pickle=False) as z:
+            z = np.load(path, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise ValueError("one array, not an archive of named columns")
+            with z:
                 raw = {k: np.asarray(z[k], float).ravel() for k in z.files}
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"record {path}: not a readable NPZ of numeric arrays ({exc})") from None
+        except (OSError, ValueError, EOFError, TypeError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"record {path}: not a readable NPZ of numeric arrays ({str(exc).splitlines()[0]})") \
+                from None
         cols = _columns(list(raw), name)
         data = {c: raw[k] for (c, _), k in zip(cols, raw)}
     elif path.suffix.lower() == ".csv":
-        text = path.read_text(errors="replace")
+        try:
+            text = path.read_text(encoding="utf-8-sig", errors="replace")
+        except OSError as exc:
+            raise ValueError(f"record {path}: cannot read it ({exc.strerror or exc})") from None
         rows = list(csv.reader(io.StringIO(text)))
         rows = [r for r in rows if r and any(cell.strip() for cell in r)]
         if len(rows) < 2:
@@ -218,6 +226,10 @@ def write_record(path, t, signals: dict, *, units: dict | None = None) -> None:
     """
     path = Path(path)
     units = dict(units or {})
+    unknown = [k for k in signals if k not in SIGNALS_IN + SIGNALS_OUT]
+    if unknown:
+        raise ValueError(f"write_record: {unknown[0]!r} is not a signal of the plant; allowed: "
+                         f"{', '.join(SIGNALS_IN + SIGNALS_OUT)}")
     names = ["time", *signals]
     cols = [np.asarray(t, float)] + [np.asarray(v, float) for v in signals.values()]
     unit = [units.get(n, "s" if n == "time" else si_unit(n)) for n in names]

@@ -7,10 +7,11 @@ are the shooting nodes: each interval is the simulator's own integration, ``subs
 of :func:`hasctl.simulation.integrators.rosenbrock_step_parametric` with the recorded inputs held, so the
 stiff supply node and the 610 Hz line modes are damped as in every simulation.  The NLP
 
-    min 1/2 sum_k sum_j ((y_j(z_k, u_k, theta) - y_meas,jk) / sigma_j + b_j)^2
+    min 1/2 sum_k sum_j ((y_j(z_k, u_k, theta) - y0_j - y_meas,jk) / sigma_j + b_j)^2
     s.t. z_k+1 = Phi(z_k, u_k, theta)    for every interval of every record
 
-is solved by ipopt with the constrained Gauss-Newton Hessian ``J_r' J_r`` (the residuals' Jacobian; the
+(``y0``: the prior's rest value of a deviation output, as the plant subtracts it) is solved by ipopt with
+the constrained Gauss-Newton Hessian ``J_r' J_r`` (the residuals' Jacobian; the
 constraints' curvature left out, as Bock's multiple shooting does), which converges in about ten
 iterations where the exact Hessian's ten-fold cost per iteration buys nothing.  The constraints' Jacobian
 is assembled from one compiled function that returns each interval's ``Phi`` with its Jacobians in the
@@ -23,6 +24,7 @@ for the Fisher information of the parameters with the initial states and the off
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -36,8 +38,10 @@ from ..simulation.integrators import ros2
 
 __all__ = ["MAX_FIT", "SUBSTEP", "ShootingModel", "shooting_model", "solve", "sensitivities", "simulate"]
 
-#: the most parameters one fit estimates at once (the width of the compiled Jacobian)
-MAX_FIT = 8
+#: the widths of the compiled Jacobians (parameters per interval function); a fit takes the narrowest that holds
+#: its fields, and the widest is the most one fit estimates at once
+WIDTHS = (4, 8)
+MAX_FIT = WIDTHS[-1]
 #: the longest integration substep [s]: the closed-loop simulator's (8 substeps of a 1 ms sample)
 SUBSTEP = 0.125e-3
 _CACHE: dict = {}
@@ -48,12 +52,13 @@ class ShootingModel:
     """One plant model's compiled interval functions (module docstring).
 
     ``step(z, u, s, t0, E, dt) -> z+`` and ``step_jac(...) -> (z+, dz+/dz, dz+/ds)`` with ``theta =
-    t0 * exp(E s)`` (``E``: ``len(t0) x MAX_FIT`` selection); ``observe(z, u, s, t0, E) -> (y, dy/dz,
+    t0 * exp(E s)`` (``E``: ``len(t0) x width`` selection); ``observe(z, u, s, t0, E) -> (y, dy/dz,
     dy/ds)``: the plant's raw outputs (before the reference offsets) and their Jacobians.
     """
 
     plant: object
     substeps: int
+    width: int
     step: ca.Function
     step_jac: ca.Function
     observe: ca.Function
@@ -67,27 +72,28 @@ class ShootingModel:
         return len(self.plant.state_names)
 
 
-def shooting_model(plant, *, dt: float) -> ShootingModel:
-    """The compiled interval functions for ``plant``'s model at the sample time ``dt`` (cached)."""
+def shooting_model(plant, *, dt: float, nfit: int = MAX_FIT) -> ShootingModel:
+    """The compiled interval functions for ``plant``'s model at the sample time ``dt``, for ``nfit`` fitted
+    parameters (cached)."""
     substeps = max(1, math.ceil(dt / SUBSTEP - 1e-9))
-    key = (model_key(plant), substeps, tuple(plant.state_scale))
+    width = next(w for w in WIDTHS if w >= nfit)
+    key = (model_key(plant), substeps, width, tuple(plant.state_scale))
     if key in _CACHE:
-        m = _CACHE[key]
-        return ShootingModel(plant=plant, substeps=m.substeps, step=m.step, step_jac=m.step_jac, observe=m.observe)
+        return dataclasses.replace(_CACHE[key], plant=plant)
     pm = parametric_model(plant)
     n, nu, nt = len(plant.state_names), len(plant.input_names), SAFE_INDEX + 1
     scale = ca.DM(plant.state_scale)
-    z, u, s = ca.SX.sym("z", n), ca.SX.sym("u", nu), ca.SX.sym("s", MAX_FIT)
-    t0, E, h = ca.SX.sym("t0", nt), ca.SX.sym("E", nt, MAX_FIT), ca.SX.sym("dt")
+    z, u, s = ca.SX.sym("z", n), ca.SX.sym("u", nu), ca.SX.sym("s", width)
+    t0, E, h = ca.SX.sym("t0", nt), ca.SX.sym("E", nt, width), ca.SX.sym("dt")
     theta = t0 * ca.exp(ca.mtimes(E, s))
     zn = ros2(lambda zz: pm.rhs(scale * zz, u, theta) / scale, z, [u, s, t0, E], dt=h, substeps=substeps,
                jacobian_every=1)
-    tag = f"{plant.name}_{substeps}"
+    tag = f"{plant.name}_{substeps}" + ("" if width == MAX_FIT else f"_w{width}")
     step = ca.Function(f"id_step_{tag}", [z, u, s, t0, E, h], [zn])
     step_jac = ca.Function(f"id_step_jac_{tag}", [z, u, s, t0, E, h], [zn, ca.jacobian(zn, z), ca.jacobian(zn, s)])
     y = pm.outputs(scale * z, u, theta)[: len(plant.output_names)]
-    observe = ca.Function(f"id_observe_{plant.name}", [z, u, s, t0, E], [y, ca.jacobian(y, z), ca.jacobian(y, s)])
-    m = ShootingModel(plant=plant, substeps=substeps, step=compiled(step, flags=("-O1",)),
+    observe = ca.Function(f"id_observe_{plant.name}_w{width}", [z, u, s, t0, E], [y, ca.jacobian(y, z), ca.jacobian(y, s)])
+    m = ShootingModel(plant=plant, substeps=substeps, width=width, step=compiled(step, flags=("-O1",)),
                       step_jac=compiled(step_jac, flags=("-O1",)), observe=observe)
     _CACHE[key] = m
     return m
@@ -99,7 +105,7 @@ class Problem:
 
     model: ShootingModel
     theta0: np.ndarray            # the prior car's run-time vector
-    E: np.ndarray                 # nt x MAX_FIT selection of the fitted fields
+    E: np.ndarray                 # nt x model.width selection of the fitted fields
     nfit: int
     lower: np.ndarray             # bounds on s
     upper: np.ndarray
@@ -115,7 +121,7 @@ class Problem:
         return self.offset_rows.shape[1]
 
     def pad(self, s) -> np.ndarray:
-        out = np.zeros(MAX_FIT)
+        out = np.zeros(self.model.width)
         out[: self.nfit] = s
         return out
 
@@ -150,7 +156,8 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
     w = ca.MX.sym("w", nw)
     s = w[:p]
     b = w[p: p + nb]
-    s_full = ca.vertcat(s, ca.DM.zeros(MAX_FIT - p)) if p < MAX_FIT else s
+    W = m.width
+    s_full = ca.vertcat(s, ca.DM.zeros(W - p)) if p < W else s
     t0, E, dt = ca.DM(problem.theta0), ca.DM(problem.E), problem.dt
     sig, P = ca.DM(problem.sigma), ca.DM(problem.offset_rows)
     off = _offsets_model(problem)
@@ -175,7 +182,7 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
                layout=(n, n, N - 1))
         if p:
             rr, cc = np.meshgrid(np.arange(n), np.arange(p), indexing="ij")
-            _block(jg_trip, jg_vals, _cols(B, N - 1, p),
+            _block(jg_trip, jg_vals, _cols(B, N - 1, p, W),
                    rows=g_row + k[:, None, None] * n + rr, cols=0 * k[:, None, None] + cc, layout=(n, p, N - 1))
         ident = g_row + np.arange(n * (N - 1))
         jg_trip[0].append(ident), jg_trip[1].append(col + n + np.arange(n * (N - 1)))
@@ -188,7 +195,7 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
                cols=col + k[:, None, None] * n + cc, layout=(ny, n, N))
         if p:
             rr, cc = np.meshgrid(np.arange(ny), np.arange(p), indexing="ij")
-            _block(jr_trip, jr_vals, _cols(Cs[rows, :], N, p) / ca.repmat(sig, 1, p * N),
+            _block(jr_trip, jr_vals, _cols(Cs[rows, :], N, p, W) / ca.repmat(sig, 1, p * N),
                    rows=r_row + k[:, None, None] * ny + rr, cols=0 * k[:, None, None] + cc, layout=(ny, p, N))
         if nb:
             ii, jj = np.nonzero(problem.offset_rows)
@@ -228,9 +235,9 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
             "seconds": time.perf_counter() - t_start}
 
 
-def _cols(C, N, p):
-    """The first ``p`` of every ``MAX_FIT`` columns of a mapped ``(rows, MAX_FIT N)`` output, as ``(rows, p N)``."""
-    return C[:, [j for kk in range(N) for j in range(kk * MAX_FIT, kk * MAX_FIT + p)]]
+def _cols(C, N, p, width):
+    """The first ``p`` of every ``width`` columns of a mapped ``(rows, width N)`` output, as ``(rows, p N)``."""
+    return C[:, [j for kk in range(N) for j in range(kk * width, kk * width + p)]]
 
 
 def _block(trip, vals, M, *, rows, cols, layout):
@@ -277,14 +284,14 @@ def sensitivities(problem: Problem, s, b, Zs) -> tuple[np.ndarray, list[np.ndarr
         J = np.zeros((N, len(problem.rows), ncol))
         for k in range(N):
             Czk = Cz[problem.rows, k * n:(k + 1) * n]
-            Csk = Cs[problem.rows, k * MAX_FIT: k * MAX_FIT + p]
+            Csk = Cs[problem.rows, k * m.width: k * m.width + p]
             Jk = Czk @ S
             Jk[:, n:] += Csk
             J[k][:, e * n:(e + 1) * n] = Jk[:, :n]
             J[k][:, n * nrec: n * nrec + p] = Jk[:, n:]
             if k < N - 1:
                 Ak = A[:, k * n:(k + 1) * n]
-                Bk = B[:, k * MAX_FIT: k * MAX_FIT + p]
+                Bk = B[:, k * m.width: k * m.width + p]
                 S = Ak @ S
                 S[:, n:] += Bk
         J /= problem.sigma[None, :, None]
