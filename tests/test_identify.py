@@ -222,8 +222,11 @@ def test_bad_fit_requests_are_errors(record, fit, msg):
 def test_intervals_cover_the_truth_in_17_of_20_seeds(multisine):
     covered = {f: 0 for f in DEMO_FIT}
     est, corr = [], []
+    start = None                       # each fit after the first starts from the one before (not the optimum)
     for seed in range(20):
-        r = identify(experiments.synthesize(TRUE, multisine, seed=100 + seed), PRIOR, DEMO_FIT, noise=NOISE)
+        r = identify(experiments.synthesize(TRUE, multisine, seed=100 + seed), PRIOR, DEMO_FIT, noise=NOISE,
+                     start=start)
+        start = r.estimate
         assert r.success
         for f in DEMO_FIT:
             covered[f] += r.ci95[f][0] <= getattr(TRUE, f) <= r.ci95[f][1]

@@ -179,7 +179,7 @@ def _noise_from_differences(y: np.ndarray) -> float:
 
 
 def identify(data, params: Parameters, fit, *, noise: dict | None = None, offsets=None, name: str | None = None,
-             max_iter: int = 100, verbose: bool = False) -> Identification:
+             start: dict | None = None, max_iter: int = 100, verbose: bool = False) -> Identification:
     """Fit the fields ``fit`` of ``params`` to the records ``data`` (module docstring).
 
     Parameters
@@ -198,6 +198,10 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
         accelerations, velocities, forces).  ``()`` fits none.
     name : str, optional
         The fitted set's name (default ``"<prior>-fitted"``).
+    start : dict, optional
+        Field -> SI value to start the fit from (e.g. an earlier fit's ``estimate`` on similar records);
+        default the prior's values.  The start moves where ipopt begins, not the optimum, nor the prior the
+        fields are scaled by and that every unfitted field keeps.
 
     Raises
     ------
@@ -265,8 +269,19 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
     prob = problem(sigma)
     z_ref = np.asarray(plant.reference.x, float) / model.scale
     prior_Z = simulate(prob, np.zeros(len(fit)), [z_ref] * len(records))
-    guess = [_with_measured_states(Z, r, plant, model.scale) for Z, r in zip(prior_Z, records)]
-    sol = solve(prob, guess, max_iter=max_iter, verbose=verbose)
+    s0 = np.zeros(len(fit))
+    if start is not None:
+        unknown = [k for k in start if k not in fit]
+        if unknown:
+            raise ValueError(f"identify: start gives {unknown[0]!r}, which is not fitted; fitted: {', '.join(fit)}")
+        for j, f in enumerate(fit):
+            v = float(start.get(f, getattr(params, f)))
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"identify: start[{f!r}] = {v!r} must be positive and finite")
+            s0[j] = min(max(math.log(v / getattr(params, f)), lower[j]), upper[j])
+    start_Z = prior_Z if start is None else simulate(prob, s0, [z_ref] * len(records))
+    guess = [_with_measured_states(Z, r, plant, model.scale) for Z, r in zip(start_Z, records)]
+    sol = solve(prob, guess, s0=s0, max_iter=max_iter, verbose=verbose)
     seconds = sol["seconds"]
     if noise is None:                                    # weights from the first fit's residuals, then refit
         _, res = sensitivities(prob, sol["s"], sol["b"], sol["Z"])

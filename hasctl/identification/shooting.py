@@ -25,6 +25,7 @@ for the Fisher information of the parameters with the initial states and the off
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -44,6 +45,10 @@ WIDTHS = (4, 8)
 MAX_FIT = WIDTHS[-1]
 #: the longest integration substep [s]: the closed-loop simulator's (8 substeps of a 1 ms sample)
 SUBSTEP = 0.125e-3
+#: substeps that share one Rosenbrock Jacobian: all of an interval's (ROS2 is a W-method, second order for any
+#: Jacobian).  The interval's Jacobian in the state then costs half as much, and the fits are the simulator's
+#: (one Jacobian per substep) to two decimals of their standardised errors (tools/identification_study.py)
+JACOBIAN_EVERY = 8
 _CACHE: dict = {}
 
 
@@ -77,7 +82,7 @@ def shooting_model(plant, *, dt: float, nfit: int = MAX_FIT) -> ShootingModel:
     parameters (cached)."""
     substeps = max(1, math.ceil(dt / SUBSTEP - 1e-9))
     width = next(w for w in WIDTHS if w >= nfit)
-    key = (model_key(plant), substeps, width, tuple(plant.state_scale))
+    key = (model_key(plant), substeps, width, JACOBIAN_EVERY, tuple(plant.state_scale))
     if key in _CACHE:
         return dataclasses.replace(_CACHE[key], plant=plant)
     pm = parametric_model(plant)
@@ -87,8 +92,9 @@ def shooting_model(plant, *, dt: float, nfit: int = MAX_FIT) -> ShootingModel:
     t0, E, h = ca.SX.sym("t0", nt), ca.SX.sym("E", nt, width), ca.SX.sym("dt")
     theta = t0 * ca.exp(ca.mtimes(E, s))
     zn = ros2(lambda zz: pm.rhs(scale * zz, u, theta) / scale, z, [u, s, t0, E], dt=h, substeps=substeps,
-               jacobian_every=1)
-    tag = f"{plant.name}_{substeps}" + ("" if width == MAX_FIT else f"_w{width}")
+               jacobian_every=JACOBIAN_EVERY)
+    tag = f"{plant.name}_{substeps}" + ("" if width == MAX_FIT else f"_w{width}") + (
+        "" if JACOBIAN_EVERY == 1 else f"_j{JACOBIAN_EVERY}")
     step = ca.Function(f"id_step_{tag}", [z, u, s, t0, E, h], [zn])
     step_jac = ca.Function(f"id_step_jac_{tag}", [z, u, s, t0, E, h], [zn, ca.jacobian(zn, z), ca.jacobian(zn, s)])
     y = pm.outputs(scale * z, u, theta)[: len(plant.output_names)]
@@ -133,17 +139,22 @@ def simulate(problem: Problem, s, z0_list) -> list[np.ndarray]:
     for U, z0 in zip(problem.inputs, z0_list):
         Z = np.empty((len(U), m.n))
         Z[0] = z0
-        F = m.step.mapaccum(len(U) - 1)
+        F = _accumulated(m.step, len(U) - 1)
         Z[1:] = np.asarray(F(z0, U[:-1].T, sp, problem.theta0, problem.E, problem.dt)).T
         out.append(Z)
     return out
+
+
+@functools.lru_cache(maxsize=16)
+def _accumulated(step: ca.Function, n: int) -> ca.Function:
+    return step.mapaccum(n)
 
 
 def _offsets_model(problem: Problem) -> np.ndarray:
     return output_offsets(problem.model.plant)[problem.rows]
 
 
-def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int = 100, tol: float = 1e-8,
+def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int = 100, tol: float = 1e-6,
           verbose: bool = False) -> dict:
     """Solve the NLP (module docstring) from the state guesses ``Z_init`` (each ``(N, n)``, scaled).
 
@@ -169,9 +180,9 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
     for U, Y, N in zip(problem.inputs, problem.measured, Ns):
         Z = ca.reshape(w[col: col + n * N], n, N)
         Uk = ca.DM(U[:-1].T)
-        zn, A, B = m.step_jac.map(N - 1, "thread", 2)(Z[:, :-1], Uk, s_full, t0, E, dt)
-        g_parts.append(ca.vec(m.step.map(N - 1, "thread", 2)(Z[:, :-1], Uk, s_full, t0, E, dt) - Z[:, 1:]))
-        y, Cz, Cs = m.observe.map(N, "thread", 2)(Z, ca.DM(U.T), s_full, t0, E)
+        zn, A, B = m.step_jac.map(N - 1)(Z[:, :-1], Uk, s_full, t0, E, dt)
+        g_parts.append(ca.vec(m.step.map(N - 1)(Z[:, :-1], Uk, s_full, t0, E, dt) - Z[:, 1:]))
+        y, Cz, Cs = m.observe.map(N)(Z, ca.DM(U.T), s_full, t0, E)
         y = y[problem.rows.tolist(), :]
         r = (y - ca.repmat(ca.DM(off), 1, N) - ca.DM(Y.T)) / ca.repmat(sig, 1, N) + ca.repmat(ca.mtimes(P, b), 1, N)
         r_parts.append(ca.vec(r))
