@@ -290,7 +290,8 @@ def test_cli_identify_json_and_files(tmp_path, record2, capsys):
     params = json.loads((out / "params.json").read_text())
     assert params["name"] == "upgraded-fitted" and params["damping"] == pytest.approx(
         json.loads((out / "identification.json").read_text())["fitted"]["damping"])
-    assert "Residual spectra" in (out / "identification.html").read_text()
+    page = (out / "identification.html").read_text()
+    assert "Residual spectra" in page and 'href="index.html"' not in page      # no report beside it
 
 
 def test_cli_identify_bad_input_writes_nothing(tmp_path, capsys):

@@ -37,6 +37,7 @@ def test_every_page_renders_its_figures(browser, tmp_path):
     assert 'href="identification.html"' in (out / "index.html").read_text()
     ident = (out / "identification.html").read_text()
     assert "Does the fit make a better design?" in ident and "Residual spectra" in ident
+    assert 'href="index.html"' in ident
     for page_file in pages:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         errors = []

@@ -404,7 +404,7 @@ def _task(task, out, nav, has_faults, plotted):
     if kind == "identification":
         ident, check = demonstration(design)
         path = Path(out) / IDENT_PAGE
-        write_atomic(path, identification_html(ident, design_check=check, title=(
+        write_atomic(path, identification_html(ident, design_check=check, index=True, title=(
             f"Identification: the {design.name} model fitted to a rig whose valve, leakage, bulk modulus and damping "
             f"differ from it")))
         return str(path)

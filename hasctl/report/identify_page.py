@@ -67,10 +67,12 @@ def _residual_figure(ident):
     return fig
 
 
-def identification_html(ident, *, design_check: dict | None = None, title: str | None = None) -> str:
+def identification_html(ident, *, design_check: dict | None = None, title: str | None = None,
+                        index: bool = False) -> str:
     """The page for an :class:`~hasctl.identification.fit.Identification` (module docstring).
 
-    ``design_check``: the :func:`hasctl.identification.study.design_check` of the same fit, or None.
+    ``design_check``: the :func:`hasctl.identification.study.design_check` of the same fit, or None;
+    ``index``: the page sits beside a report's ``index.html`` and links back to it.
     """
     rows = []
     for f in ident.fit:
@@ -97,7 +99,7 @@ def identification_html(ident, *, design_check: dict | None = None, title: str |
                           for lab in design_check["ratios"]],
                  "heads": design_check["keys"]}
     html = ENV.get_template("identification.html.j2").render(
-        title=title or f"Identification: {ident.params.name}", ident=ident, rows=rows, corr=corr,
+        title=title or f"Identification: {ident.params.name}", ident=ident, index=index, rows=rows, corr=corr,
         fit=list(ident.fit), figs=figs, resid=resid, check=check, generated=stamp(),
         records=[{"name": r.name, "n": len(r.t), "duration": f"{r.t[-1] - r.t[0]:.3g}", "dt": f"{r.dt * 1e3:g}",
                   "signals": ", ".join(r.measured)} for r in ident.records],
