@@ -298,8 +298,9 @@ def vehicle_md(figs: dict) -> list[str]:
         n = len(choice.get("candidates", []))
         feas = sum(1 for c in choice.get("candidates", []) if c["feasible"])
         out += ["", (f"`lqr-vehicle`'s weights: `python tools/vehicle_lqr.py` (`hasctl/data/vehicle.json`) ran {n} "
-                     f"candidates on the two-track class C road (20 s, seed 1), {feas} within 0.98 × the limits; the "
-                     f"choice has seat acceleration {f3(choice['ratios']['seat_acc_rms'])} × passive there, the "
+                     f"candidates on the two-track class C road ({choice['road'].split('60 km/h, ')[-1]}), {feas} within "
+                     f"0.98 × the limits on every seed; the choice has seat acceleration "
+                     f"{f3(choice['ratios']['seat_acc_rms'])} × passive there (mean over the seeds), the "
                      f"decentralised LQR "
                      f"{f3(registry.vehicle_choices()['sets'][v.name]['lqr-decentralised']['ratios']['seat_acc_rms'])}.")]
     sz = registry.vehicle_choices()["sets"].get(v.name, {}).get("sizing")

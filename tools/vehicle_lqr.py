@@ -8,10 +8,12 @@ corner, the quarter car's weighting four times; or ``modes``, 1 m/s^2 at the sea
 and roll 1 m/s^2 over the half wheelbase and the half track; or ``modes-pitch-roll``, the same with pitch and
 roll three times tighter), the LQR is synthesised on the
 full vehicle's linear model (:func:`hasctl.synthesis.vehicle.centralised_lqr`) and run on the nonlinear
-full vehicle over the two-track ISO 8608 class C road at 60 km/h (seed 1; the report judges on seed 2)
-against the passive full vehicle on the same road.  The choice is the lowest RMS seat acceleration (the
-quarter car's choices minimise the RMS body acceleration) with every corner's RMS travel and tyre load within 0.98 x the ISO comfort limits (1.0 and 1.2 x passive)
-and a clean run (no cavitation, no travel stop).  Every candidate's ratios are kept in the file, with the
+full vehicle over two-track ISO 8608 class C roads at 60 km/h (``--seeds``, default 1 and 3; the report judges
+on seed 2, which the choice never sees) against the passive full vehicle on the same roads.  The choice is the
+lowest RMS seat acceleration, averaged over the seeds (the quarter car's choices minimise the RMS body
+acceleration), with every corner's RMS travel and tyre load within 0.98 x the ISO comfort limits (1.0 and
+1.2 x passive) on *every* seed and clean runs (no cavitation, no travel stop): a margin chosen on one road
+did not hold on another (tyre load 1.105 on seed 1, 1.211 on seed 2).  Every candidate's ratios are kept in the file, with the
 decentralised LQR's (each corner its quarter car's) on the same road for comparison.
 """
 
@@ -55,36 +57,41 @@ def main(argv=None):
     ap.add_argument("--params", default=",".join(VEHICLE_SETS))
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--seeds", default="1,3", help="road seeds the choice must hold on (default 1,3)")
     args = ap.parse_args(argv)
+    seeds = [int(x) for x in args.seeds.split(",")]
     out = Path(args.out)
     data = json.loads(out.read_text()) if out.exists() else {"sets": {}}
     for name in args.params.split(","):
         v = named_vehicle(name)
-        road = two_track("C", speed=60 / 3.6, duration=args.duration, seed=1, track=v.track_front,
-                         wheelbase=v.wheelbase)
-        pas = passive_run(v, road)
+        roads = [two_track("C", speed=60 / 3.6, duration=args.duration, seed=sd, track=v.track_front,
+                           wheelbase=v.wheelbase) for sd in seeds]
+        passives = [passive_run(v, road) for road in roads]
         rows, t0 = [], time.time()
         for body, travel, tyre, cmd in itertools.product(BODY, TRAVEL, TYRE, COMMAND):
             d = vehicle_lqr(v, limits=limits_of(v, travel, tyre, body), command_limit=cmd)
-            ev = evaluate(d, road, passive=pas)
-            r = {k: ev.ratios[k] for k in KEYS}
-            clean = not any(w.startswith(("cavitation", "travel stop")) for w in ev.warnings)
-            ok = clean and all(r[k] <= MARGIN * lim for k, lim in LIMITS.items())
+            evs = [evaluate(d, road, passive=pas) for road, pas in zip(roads, passives)]
+            per_seed = [{k: ev.ratios[k] for k in KEYS} for ev in evs]
+            r = {k: sum(p[k] for p in per_seed) / len(per_seed) for k in KEYS}
+            worst = {k: max(p[k] for p in per_seed) for k in LIMITS}
+            clean = not any(w.startswith(("cavitation", "travel stop")) for ev in evs for w in ev.warnings)
+            ok = clean and all(worst[k] <= MARGIN * lim for k, lim in LIMITS.items())
             rows.append({"body": body, "susp_travel": travel, "tyre_force_dyn": tyre, "command_limit": cmd, "ratios": r,
-                         "clean": clean, "feasible": ok, "pump_power_mean": ev.metrics["pump_power_mean"]})
+                         "worst": worst, "per_seed": per_seed, "clean": clean, "feasible": ok,
+                         "pump_power_mean": sum(ev.metrics["pump_power_mean"] for ev in evs) / len(evs)})
             print(f"{name}: {body} travel {travel:g} tyre {tyre:g} command {cmd:g}: seat {r['seat_acc_rms']:.3f}, "
-                  f"travel {r['susp_travel_rms']:.3f}, tyre {r['tyre_load_rms_rel']:.3f}"
+                  f"worst travel {worst['susp_travel_rms']:.3f}, worst tyre {worst['tyre_load_rms_rel']:.3f}"
                   f"{'' if clean else ' (not clean)'}{' *' if ok else ''}", file=sys.stderr)
-        dec = evaluate(vehicle_design("lqr-decentralised", v), road, passive=pas)
+        decs = [evaluate(vehicle_design("lqr-decentralised", v), road, passive=pas) for road, pas in zip(roads, passives)]
         feasible = [r for r in rows if r["feasible"]]
         best = min(feasible or rows, key=lambda r: r["ratios"]["seat_acc_rms"])
         data["sets"].setdefault(name, {}).update({"lqr-vehicle": {
             "limits": limits_of(v, best["susp_travel"], best["tyre_force_dyn"], best["body"]),
             "command_limit": best["command_limit"],
-            "ratios": best["ratios"], "feasible": bool(feasible), "road": f"two-track iso8608:C, 60 km/h, "
-                                                                       f"{args.duration:g} s, seed 1",
+            "ratios": best["ratios"], "worst": best["worst"], "feasible": bool(feasible),
+            "road": f"two-track iso8608:C, 60 km/h, {args.duration:g} s, seeds {', '.join(map(str, seeds))}",
             "candidates": rows, "seconds": round(time.time() - t0, 1)},
-            "lqr-decentralised": {"ratios": {k: dec.ratios[k] for k in KEYS}}})
+            "lqr-decentralised": {"ratios": {k: sum(e.ratios[k] for e in decs) / len(decs) for k in KEYS}}})
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     data.update(generated_by="tools/vehicle_lqr.py", date=datetime.date.today().isoformat(), commit=commit)
     out.write_text(json.dumps(data, indent=1) + "\n")
