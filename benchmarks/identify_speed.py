@@ -26,7 +26,7 @@ warnings.filterwarnings("ignore", category=RuntimeWarning)
 
 import hasctl  # noqa: E402
 from hasctl.identification import experiments  # noqa: E402
-from hasctl.identification.study import DEMO_FIT, DEMO_TRUTH  # noqa: E402
+from hasctl.identification.study import DEMO_FIT, rig  # noqa: E402
 
 
 def peer_fit(record, prior, fields, noise):
@@ -54,7 +54,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     prior = hasctl.parameters.upgraded()
-    true = dataclasses.replace(prior, **{k: getattr(prior, k) * m for k, m in DEMO_TRUTH.items()})
+    true = rig(prior)
     record = experiments.synthesize(true, experiments.multisine(duration=1.0, amplitude=0.2, seed=0), seed=3)
     noise = experiments.SENSOR_NOISE
     hasctl.identify(record, prior, DEMO_FIT, noise=noise)              # warm-up: load the compiled functions

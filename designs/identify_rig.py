@@ -13,16 +13,16 @@ noise; with a real rig, ``hasctl.load_record("rig.csv")`` reads its recording in
 """
 
 import argparse
-import dataclasses
 
 import hasctl
 from hasctl.identification import experiments
-from hasctl.identification.study import DEMO_FIT, DEMO_TRUTH, design_check
+from hasctl.identification.study import DEMO_FIT, design_check
+from hasctl.identification.study import rig as demo_rig
 
 
 def main(out=None):
     prior = hasctl.parameters.upgraded()
-    rig = dataclasses.replace(prior, name="rig", **{k: getattr(prior, k) * m for k, m in DEMO_TRUTH.items()})
+    rig = demo_rig(prior)
     excitations = [experiments.multisine(duration=1.0, amplitude=0.2, seed=1),
                    experiments.steps(amplitude=0.1, hold=0.1, repeats=3)]
     for ex in excitations:

@@ -15,10 +15,10 @@ import pytest
 import hasctl
 from hasctl.cli import main
 from hasctl.identification import experiments, identify, load_record, record_from_arrays, write_record
-from hasctl.identification.study import DEMO_FIT, DEMO_TRUTH, design_check
+from hasctl.identification.study import DEMO_FIT, design_check, rig
 
 PRIOR = hasctl.parameters.upgraded()
-TRUE = dataclasses.replace(PRIOR, name="rig", **{k: getattr(PRIOR, k) * m for k, m in DEMO_TRUTH.items()})
+TRUE = rig(PRIOR)
 NOISE = experiments.SENSOR_NOISE
 #: a rig whose valve and damper only differ from the prior (for fits of those two)
 TRUE2 = dataclasses.replace(PRIOR, name="rig2", valve_area_gradient=0.8 * PRIOR.valve_area_gradient,

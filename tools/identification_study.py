@@ -18,7 +18,6 @@ Run from the repository root (about three minutes)::
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import statistics
 import sys
 import time
@@ -28,7 +27,7 @@ import numpy as np
 
 import hasctl
 from hasctl.identification import experiments, identify
-from hasctl.identification.study import DEMO_FIT, DEMO_TRUTH, demonstration
+from hasctl.identification.study import DEMO_FIT, DEMO_TRUTH, demonstration, rig
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,8 +36,7 @@ def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _true(prior):
-    return dataclasses.replace(prior, name="rig", **{k: getattr(prior, k) * m for k, m in DEMO_TRUTH.items()})
+_true = rig
 
 
 def demo_md(prior) -> list[str]:

@@ -38,9 +38,7 @@ from ..model.hydraulic import HydraulicSuspension
 from ..model.parameters import Parameters
 from ..simulation.openloop import simulate_open_loop
 from ..synthesis.kalman import SENSORS
-from .record import SIGNALS_OUT, Record, record_from_arrays, write_record
-
-_DEVIATION = {name: dev for name, _, dev in HydraulicSuspension._outputs}
+from .record import DEVIATION as _DEVIATION, SIGNALS_OUT, Record, record_from_arrays, write_record
 
 __all__ = ["Excitation", "multisine", "sine_sweep", "steps", "write", "check", "sensitivity", "synthesize",
            "SENSOR_NOISE", "DEFAULT_SIGNALS"]
@@ -195,8 +193,8 @@ def sensitivity(params: Parameters, excitation: Excitation, fields, *, signals=D
     would reach on this excitation alone) and ``collinearity`` (of the fields ranked up to this one).
     """
     from .fit import _check_fit                      # the same field checks as the fit
-    from .shooting import WIDTHS, Problem, sensitivities, shooting_model, simulate
-    from ..model.parametric import SAFE_INDEX, THETA_NAMES, theta_of
+    from .shooting import Problem, selection, sensitivities, shooting_model, simulate
+    from ..model.parametric import theta_of
     fields = _check_fit(fields, params)
     noise = dict(SENSOR_NOISE if noise is None else noise)
     signals = tuple(signals)
@@ -207,9 +205,7 @@ def sensitivity(params: Parameters, excitation: Excitation, fields, *, signals=D
             raise ValueError(f"sensitivity: no positive noise level for {s!r}; give noise={{{s!r}: std, ...}}")
     plant = HydraulicSuspension(params)
     model = shooting_model(plant, dt=excitation.dt, nfit=len(fields))
-    E = np.zeros((SAFE_INDEX + 1, next(w for w in WIDTHS if w >= len(fields))))
-    for j, f in enumerate(fields):
-        E[THETA_NAMES.index(f), j] = 1.0
+    E = selection(fields)
     rows = np.array([plant.output_names.index(s) for s in signals])
     U = np.column_stack([excitation.command, np.zeros_like(excitation.command)])
     prob = Problem(model=model, theta0=theta_of(params), E=E, nfit=len(fields), lower=np.zeros(len(fields)),

@@ -52,10 +52,10 @@ import numpy as np
 
 from ..model.hydraulic import HydraulicSuspension
 from ..model.parameters import Parameters, field_info
-from ..model.parametric import SAFE_INDEX, THETA_NAMES, output_offsets, theta_of
+from ..model.parametric import THETA_NAMES, output_offsets, theta_of
 from ..model.units import si_unit
-from .record import Record
-from .shooting import MAX_FIT, WIDTHS, Problem, sensitivities, shooting_model, simulate, solve
+from .record import DEVIATION as _DEVIATION, Record
+from .shooting import MAX_FIT, Problem, selection, sensitivities, shooting_model, simulate, solve
 
 __all__ = ["identify", "Identification", "RANK_TOLERANCE", "PRACTICAL_SPAN", "CORRELATION_WARNING", "FITTABLE"]
 
@@ -65,7 +65,6 @@ RANK_TOLERANCE = 1e-8
 PRACTICAL_SPAN = 4.0
 #: pairs correlated beyond this are named in the warnings
 CORRELATION_WARNING = 0.95
-_DEVIATION = {name: dev for name, _, dev in HydraulicSuspension._outputs}
 #: the fields a fit may estimate: the numeric fields of Parameters (SI, positive)
 FITTABLE: tuple[str, ...] = THETA_NAMES
 
@@ -230,11 +229,9 @@ def identify(data, params: Parameters, fit, *, noise: dict | None = None, offset
             raise ValueError(f"identify: offset signal {o!r} is not measured; measured: {', '.join(measured)}")
     if len(set(offsets)) != len(offsets):
         raise ValueError(f"identify: offsets names a signal twice: {', '.join(offsets)}")
-    nt = SAFE_INDEX + 1
-    E = np.zeros((nt, next(w for w in WIDTHS if w >= len(fit))))
+    E = selection(fit)
     lower, upper = np.empty(len(fit)), np.empty(len(fit))
     for j, f in enumerate(fit):
-        E[THETA_NAMES.index(f), j] = 1.0
         lo, hi, _ = field_info(f)["bounds"]
         v = getattr(params, f)
         lower[j] = max(math.log(lo / v) if lo > 0 else -math.inf, -math.log(100.0))

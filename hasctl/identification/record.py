@@ -44,12 +44,14 @@ from ..files import write_atomic, write_atomic_with
 from ..model.hydraulic import HydraulicSuspension
 from ..model.units import si_factor, si_unit
 
-__all__ = ["Record", "load_record", "write_record", "record_from_arrays", "SIGNALS_IN", "SIGNALS_OUT"]
+__all__ = ["Record", "load_record", "write_record", "record_from_arrays", "SIGNALS_IN", "SIGNALS_OUT", "DEVIATION"]
 
 #: the inputs a record may carry (``valve_command`` is required)
 SIGNALS_IN: tuple[str, ...] = HydraulicSuspension.input_names
 #: the outputs a record may carry (each a plant output)
 SIGNALS_OUT: tuple[str, ...] = tuple(name for name, _, _ in HydraulicSuspension._outputs)
+#: output -> whether the plant gives it as a deviation from its rest value (a sensor whose zero a rig sets)
+DEVIATION: dict[str, bool] = {name: dev for name, _, dev in HydraulicSuspension._outputs}
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*\[\s*([^\]]*?)\s*\]\s*$")
 
 

@@ -34,10 +34,11 @@ import casadi as ca
 import numpy as np
 
 from ..jit import compiled
-from ..model.parametric import SAFE_INDEX, model_key, output_offsets, parametric_model
+from ..model.parametric import SAFE_INDEX, THETA_NAMES, model_key, output_offsets, parametric_model
 from ..simulation.integrators import ros2
 
-__all__ = ["MAX_FIT", "SUBSTEP", "ShootingModel", "shooting_model", "solve", "sensitivities", "simulate"]
+__all__ = ["MAX_FIT", "SUBSTEP", "ShootingModel", "shooting_model", "solve", "sensitivities", "simulate", "width_for",
+           "selection"]
 
 #: the widths of the compiled Jacobians (parameters per interval function); a fit takes the narrowest that holds
 #: its fields, and the widest is the most one fit estimates at once
@@ -50,6 +51,19 @@ SUBSTEP = 0.125e-3
 #: (one Jacobian per substep) to two decimals of their standardised errors (tools/identification_study.py)
 JACOBIAN_EVERY = 8
 _CACHE: dict = {}
+
+
+def width_for(nfit: int) -> int:
+    """The narrowest compiled width (:data:`WIDTHS`) that holds ``nfit`` parameters."""
+    return next(w for w in WIDTHS if w >= nfit)
+
+
+def selection(fields) -> np.ndarray:
+    """``E``: the run-time vector's rows of ``fields`` (numeric fields of Parameters), ``len(theta) x width``."""
+    E = np.zeros((SAFE_INDEX + 1, width_for(len(fields))))
+    for j, f in enumerate(fields):
+        E[THETA_NAMES.index(f), j] = 1.0
+    return E
 
 
 @dataclass(frozen=True)
@@ -81,7 +95,7 @@ def shooting_model(plant, *, dt: float, nfit: int = MAX_FIT) -> ShootingModel:
     """The compiled interval functions for ``plant``'s model at the sample time ``dt``, for ``nfit`` fitted
     parameters (cached)."""
     substeps = max(1, math.ceil(dt / SUBSTEP - 1e-9))
-    width = next(w for w in WIDTHS if w >= nfit)
+    width = width_for(nfit)
     key = (model_key(plant), substeps, width, JACOBIAN_EVERY, tuple(plant.state_scale))
     if key in _CACHE:
         return dataclasses.replace(_CACHE[key], plant=plant)
@@ -173,14 +187,14 @@ def solve(problem: Problem, Z_init: list[np.ndarray], *, s0=None, max_iter: int 
     sig, P = ca.DM(problem.sigma), ca.DM(problem.offset_rows)
     off = _offsets_model(problem)
     g_parts, r_parts = [], []
-    jg_trip, jr_trip = ([], [], []), ([], [], [])       # (row, col, MX nonzero source) per block
+    jg_trip, jr_trip = ([], []), ([], [])               # (rows, cols) per block; the values in jg_vals, jr_vals
     jg_vals, jr_vals = [], []
     g_row = r_row = 0
     col = p + nb
     for U, Y, N in zip(problem.inputs, problem.measured, Ns):
         Z = ca.reshape(w[col: col + n * N], n, N)
         Uk = ca.DM(U[:-1].T)
-        zn, A, B = m.step_jac.map(N - 1)(Z[:, :-1], Uk, s_full, t0, E, dt)
+        _, A, B = m.step_jac.map(N - 1)(Z[:, :-1], Uk, s_full, t0, E, dt)
         g_parts.append(ca.vec(m.step.map(N - 1)(Z[:, :-1], Uk, s_full, t0, E, dt) - Z[:, 1:]))
         y, Cz, Cs = m.observe.map(N)(Z, ca.DM(U.T), s_full, t0, E)
         y = y[problem.rows.tolist(), :]

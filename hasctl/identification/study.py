@@ -18,11 +18,12 @@ import dataclasses
 from ..model.parameters import Parameters
 from ..registry import design as catalogue_design
 from ..studies.evaluate import evaluate, scenario_road
+from ..studies.robustness import perturbed
 from ..synthesis.designs import lqr
 from . import experiments
 from .fit import Identification, identify
 
-__all__ = ["design_check", "demonstration", "DEMO_TRUTH", "DEMO_FIT", "CHECK_KEYS"]
+__all__ = ["design_check", "demonstration", "rig", "DEMO_TRUTH", "DEMO_FIT", "CHECK_KEYS"]
 
 #: the ratios a design check compares
 CHECK_KEYS = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")
@@ -32,6 +33,11 @@ DEMO_TRUTH = {"valve_area_gradient": 0.8, "piston_clearance": 1.5 ** (1.0 / 3.0)
               "damping": 1.2}
 #: the fields the demonstration fits
 DEMO_FIT = tuple(DEMO_TRUTH)
+
+
+def rig(prior: Parameters) -> Parameters:
+    """The demonstration's "true" car: ``prior`` with :data:`DEMO_TRUTH`'s multipliers, named ``<prior>-rig``."""
+    return dataclasses.replace(perturbed(prior, DEMO_TRUTH), name=f"{prior.name}-rig")
 
 
 def design_check(prior: Parameters, fitted: Parameters, true: Parameters, *, scenario: str = "iso-c-60-short",
@@ -58,8 +64,7 @@ def design_check(prior: Parameters, fitted: Parameters, true: Parameters, *, sce
 
 def demonstration(prior: Parameters, *, seed: int = 1, duration: float = 1.0) -> tuple[Identification, dict]:
     """The report's worked example (module docstring): ``(identification, design_check)``."""
-    true = dataclasses.replace(prior, name=f"{prior.name}-rig",
-                               **{k: getattr(prior, k) * m for k, m in DEMO_TRUTH.items()})
+    true = rig(prior)
     records = [experiments.synthesize(true, experiments.multisine(duration=duration, amplitude=0.2, seed=seed),
                                       seed=seed, name="multisine"),
                experiments.synthesize(true, experiments.steps(amplitude=0.1, hold=0.1, repeats=3), seed=seed + 1,

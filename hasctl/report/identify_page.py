@@ -109,17 +109,12 @@ def identification_html(ident, *, design_check: dict | None = None, title: str |
     return html
 
 
-def _params_json(params) -> dict:
-    return {"name": params.name, **{f.name: getattr(params, f.name) for f in dataclasses.fields(params)
-                                    if f.name != "name"}}
-
-
 def write_identification(ident, out, *, design_check: dict | None = None) -> list[str]:
     """Write ``identification.json`` (:meth:`Identification.to_json`), ``params.json`` (the fitted set, every
     field) and :data:`PAGE` into the folder ``out``; every file is built before the first is written."""
     out = Path(out)
     texts = {"identification.json": json.dumps(ident.to_json(), indent=1) + "\n",
-             "params.json": json.dumps(_params_json(ident.params), indent=1) + "\n",
+             "params.json": json.dumps(dataclasses.asdict(ident.params), indent=1) + "\n",
              PAGE: identification_html(ident, design_check=design_check)}
     for name, text in texts.items():
         write_atomic(out / name, text)
