@@ -10,6 +10,7 @@ from hasctl import registry
 from hasctl.model.parameters import upgraded
 from hasctl.model.roads import bump
 from hasctl.simulation.closedloop import simulate
+from hasctl.studies.evaluate import scenario_road
 from hasctl.synthesis import bryson_lqr
 from hasctl.synthesis.linear_mpc import LinearMPC, MPCSettings, kkt_residual
 
@@ -47,15 +48,32 @@ def test_kkt_residual_on_a_known_qp():
 
 
 def test_mpc_keeps_the_travel_budget_where_the_lqr_does_not(setup):
-    """On bump:0.08:2 at 30 km/h the LQR uses more than 40 mm; the MPC at most 42 mm."""
+    """On bump:0.08:2 at 30 km/h the LQR uses more than 40 mm; the MPC with a 40 mm budget at most 42 mm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)
     lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
-    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                    settings=MPCSettings(travel_budget=0.04))
     assert simulate(plant, lqr, road).metrics["susp_travel_peak"] > 0.040
     res = simulate(plant, mpc, road)
     assert res.metrics["susp_travel_peak"] <= 0.042
     assert mpc.info["solves"] == 600 and mpc.info["kkt_max"] < 1e-6
+
+
+def test_the_default_budget_keeps_the_car_off_its_stops(setup):
+    """The default budget is 80 % of the half stroke (140 mm of Table 10's 0.35 m); on a 15 cm bump over
+    1 m at 30 km/h the LQR runs into the stop at 175 mm, the MPC of the same weights stays within 142 mm."""
+    plant, c = setup
+    p = plant.params
+    mpc = LinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"],
+                    settings=MPCSettings(ts=2e-3))
+    assert mpc.problem.travel_budget == mpc.settings.travel_budget == pytest.approx(0.4 * p.stroke) == 0.14
+    road = scenario_road("bump15-30")
+    lqr = bryson_lqr(plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"])
+    assert simulate(plant, lqr, road).metrics["susp_travel_peak"] > 0.5 * p.stroke - 0.01
+    res = simulate(plant, mpc, road)
+    assert 0.13 < res.metrics["susp_travel_peak"] <= 0.142
+    assert res.info["mpc_fallbacks"] == 0
 
 
 def test_fallback_to_lqr_is_counted(setup):

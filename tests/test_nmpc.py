@@ -68,11 +68,13 @@ def test_small_signal_move_is_its_lqr_move(setup, kick, solver):
 
 @pytest.mark.parametrize("solver", ["rti", pytest.param("ipopt", marks=pytest.mark.slow)])
 def test_nmpc_keeps_the_travel_budget(setup, solver):
-    """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC at most 42 mm, no fallback storm."""
+    """bump:0.08:2 at 30 km/h: the LQR uses more than 40 mm; the NMPC with a 40 mm budget at most 42 mm, no
+    fallback storm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0)
     # ipopt (tens of ms a solve) at 5 ms moves, to keep the run short; the RTI at its default 2 ms
-    settings = NMPCSettings(solver=solver) if solver == "rti" else NMPCSettings(solver=solver, ts=5e-3, substeps=4)
+    settings = NMPCSettings(solver=solver, travel_budget=0.04) if solver == "rti" else \
+        NMPCSettings(solver=solver, ts=5e-3, substeps=4, travel_budget=0.04)
     K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], settings=settings)
     res = simulate(plant, K, road)
     moves = -(-(len(road.t) - 1) // K.every)

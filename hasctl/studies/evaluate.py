@@ -59,6 +59,8 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
              lambda: bump(0.05, speed=V60, duration=2.0)),
     Scenario("bump8-30", "8 cm bump over 2 m at 30 km/h",
              lambda: bump(0.08, speed=30 / 3.6, length=2.0, duration=3.0)),
+    Scenario("bump15-30", "15 cm bump over 1 m at 30 km/h",
+             lambda: bump(0.15, speed=30 / 3.6, length=1.0, duration=3.0)),
     Scenario("step5", "the seed's road step, 5 cm at 60 km/h", lambda: step(0.05, speed=V60, duration=2.0)),
 )}
 

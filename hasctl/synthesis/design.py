@@ -79,7 +79,7 @@ class ConstraintUse(DesignData):
 
     travel_budget: float
     reference: "Design"
-    scenario: str = "bump8-30"
+    scenario: str = "bump15-30"
 
 
 @dataclass(frozen=True)

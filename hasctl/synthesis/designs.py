@@ -174,7 +174,7 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
                      name=name, preview=bool(preview))
     reference = lqr(params, limits=limits, command_limit=command_limit, name="LQR of the same weights", dt=dt)
     return _finish(name, ctrl, params, monitor=monitor, linear=ctrl.linear_equivalent(),
-                   data=[ConstraintUse(travel_budget=settings.travel_budget, reference=reference)],
+                   data=[ConstraintUse(travel_budget=ctrl.problem.travel_budget, reference=reference)],
                    summary=summary or f"linear MPC ({settings.ts * 1e3:g} ms, horizon {settings.horizon})"
                    + (f" with {preview:g} s of road preview" if preview else ""),
                    details={"limits": limits, "command_limit": command_limit, "ts": settings.ts,

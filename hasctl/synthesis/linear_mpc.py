@@ -7,9 +7,10 @@ cross term) plus the terminal cost ``x_N' P x_N`` with P from the DARE, so that 
 constraints the first move *is* the discrete LQR move (``tests/test_mpc.py`` holds it to 1e-6).
 
 Constraints: ``|u| <= 1`` (hard, the spool stroke); suspension travel within ``+-travel_budget``
-(default 40 mm), dynamic tyre load above ``-(1 - margin)`` of the static load (no lift-off) and the
-chamber pressures between the vapour pressure and the relief setting — all soft, with slacks priced
-by an exact (L1) penalty plus a small quadratic term, so the QP is always feasible.
+(default 80 % of the half stroke, :func:`~hasctl.synthesis.mpc_qp.travel_budget`), dynamic tyre load
+above ``-(1 - margin)`` of the static load (no lift-off) and the chamber pressures between the vapour
+pressure and the relief setting — all soft, with slacks priced by an exact (L1) penalty plus a small
+quadratic term, so the QP is always feasible.
 
 Every solution is checked by its KKT residual (stationarity, primal feasibility, complementarity);
 a solver failure, a residual above ``kkt_tol`` or an exceeded time budget falls back to the LQR move,
@@ -56,6 +57,7 @@ class LinearMPC:
         self.problem = MPCProblem(self.plant, dt=self.dt, limits=self.limits, command_limit=self.command_limit,
                                   settings=s, preview=self.preview, name=self.name)
         q = self.problem
+        self.settings = s = q.settings                      # the travel budget resolved
         self.every, self.measurements, self.commands = q.every, q.measurements, q.commands
         H, A = q.qp_constants["h"], q.qp_constants["a"]
         self._qp_sparsity = {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}

@@ -11,6 +11,7 @@ the C export (:mod:`hasctl.export.mpc`) and the solver benchmark all use it.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from dataclasses import dataclass
 import os
 import sys
@@ -23,7 +24,24 @@ from ..model.plant import Plant
 from .lq import lq_design
 
 __all__ = ["MPCProblem", "MPCSettings", "samples_per_move", "checked_preview_road", "previewed_road",
-           "kkt_residual", "quiet_stdout"]
+           "kkt_residual", "quiet_stdout", "travel_budget", "TRAVEL_BUDGET_FRACTION"]
+
+#: the default travel budget of the MPCs, as a fraction of the half stroke (the travel from the reference
+#: extension to a stop): 140 mm on Table 10's 0.35 m stroke.  The budget keeps the car off its stops; a
+#: budget well inside the stroke (40 mm was tried) is met on class D roads by hard corrections that make
+#: the ride worse than the passive car's (``docs/designs.md``)
+TRAVEL_BUDGET_FRACTION = 0.8
+
+
+def travel_budget(budget: float | None, params) -> float:
+    """The MPC's travel budget [m]: ``budget`` when given, else :data:`TRAVEL_BUDGET_FRACTION` of the half
+    stroke of ``params``.
+
+    >>> import hasctl
+    >>> round(travel_budget(None, hasctl.parameters.upgraded()), 6), travel_budget(0.04, None)
+    (0.14, 0.04)
+    """
+    return float(budget) if budget is not None else TRAVEL_BUDGET_FRACTION * 0.5 * params.stroke
 
 
 def samples_per_move(ts: float, dt: float, what: str) -> int:
@@ -56,7 +74,8 @@ class MPCSettings:
 
     ts: float = 5e-3
     horizon: int = 20
-    travel_budget: float = 0.04
+    #: suspension travel kept within +-travel_budget [m] (soft); None: :func:`travel_budget` of the car
+    travel_budget: float | None = None
     tyre_margin: float = 0.1
     penalty: float = 1e3            # exact-penalty price of a unit slack (scaled units)
     slack_quadratic: float = 1.0
@@ -72,7 +91,7 @@ class MPCSettings:
     def __post_init__(self):
         for name in ("ts", "travel_budget", "penalty", "kkt_tol", "time_budget"):
             v = getattr(self, name)
-            if v is None and name == "time_budget":
+            if v is None and name in ("time_budget", "travel_budget"):
                 continue
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"MPCSettings.{name}: {v!r} must be positive")
@@ -149,7 +168,10 @@ class MPCProblem:
     def __init__(self, plant: Plant, *, dt: float, limits: dict, command_limit: float = 1.0,
                  settings: MPCSettings | None = None, preview: bool = False, name: str = "mpc"):
         self.plant, self.dt, self.limits, self.command_limit = plant, dt, dict(limits), command_limit
-        self.settings = s = MPCSettings() if settings is None else settings
+        s = MPCSettings() if settings is None else settings
+        #: the settings with the travel budget in force [m] (:func:`travel_budget`)
+        self.settings = s = dataclasses.replace(s, travel_budget=travel_budget(s.travel_budget, plant.params))
+        self.travel_budget = s.travel_budget
         self.preview, self.name = bool(preview), name
         self.every = samples_per_move(s.ts, dt, "MPC")
         op = plant.reference
@@ -215,7 +237,7 @@ class MPCProblem:
         self._vrows = {"travel": blk(Ct) @ Sv, "tyre": blk(Cf) @ Sv, "pa": blk(Cpa) @ Sv, "pb": blk(Cpb) @ Sv}
         p = plant.params
         static_tyre = -p.tyre_stiffness * op.state("tyre_ext")
-        self._bounds = {"travel": float(s.travel_budget / sy_of["susp_travel"]),       # floats: CasADi takes them too
+        self._bounds = {"travel": float(self.travel_budget / sy_of["susp_travel"]),       # floats: CasADi takes them too
                         "tyre_low": float(-(1 - s.tyre_margin) * static_tyre / sy_of["tyre_force_dyn"]),
                         "p_low": float((p.vapour_pressure - op.output("p_a")) / sy_of["p_a"]),
                         "p_high": float((p.return_pressure + p.relief_cracking_pressure - op.output("p_a"))

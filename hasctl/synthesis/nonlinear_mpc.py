@@ -13,7 +13,7 @@ NLP (multiple shooting, stage-wise ordered ``x0, u0, s0, x1, ...`` for structure
 with ``substeps`` steps per interval ``ts``; stage cost the LQR's Bryson cost on body acceleration,
 travel and dynamic tyre load and the command; terminal cost ``x_N' P x_N`` with P from the DARE of
 the reduced model linearised and discretised at ``ts`` (so small-signal NMPC is the LQR); ``|u| <= 1``
-hard; travel within ``travel_budget`` soft (slack in mm with an exact penalty): always feasible.
+hard; travel within ``travel_budget`` (default 80 % of the half stroke) soft (slack in mm with an exact penalty): always feasible.
 Solved, by default, by one real-time iteration per move (``solver="rti"``, :mod:`hasctl.synthesis.rti`:
 a Gauss-Newton SQP step at the shifted previous plan, condensed, qpOASES), or to convergence by
 ``ipopt`` or ``fatrop``, warm-started with the previous plan's moves shifted by one interval and the
@@ -35,7 +35,7 @@ solvers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -44,7 +44,7 @@ from ..model.elements import laminar_flow, metering_edges, node_pressure_rate
 from ..model.hydraulic import HydraulicSuspension
 from ..model.quarter_car import QuarterCar
 from .lq import dlqr
-from .mpc_qp import checked_preview_road, previewed_road, quiet_stdout, samples_per_move
+from .mpc_qp import checked_preview_road, previewed_road, quiet_stdout, samples_per_move, travel_budget
 from .rti import RTISolver
 
 __all__ = ["NMPCSettings", "NonlinearMPC", "reduced_model", "REDUCED_STATES"]
@@ -66,7 +66,9 @@ class NMPCSettings:
     ts: float = 2e-3
     horizon: int = 20
     substeps: int = 2
-    travel_budget: float = 0.04
+    #: suspension travel kept within +-travel_budget [m] (soft); None: the linear MPC's default, 80 % of the
+    #: half stroke (:func:`hasctl.synthesis.mpc_qp.travel_budget`)
+    travel_budget: float | None = None
     penalty: float = 1e3
     #: "rti" (default: one real-time iteration per move, :mod:`hasctl.synthesis.rti`), or "ipopt" /
     #: "fatrop" to convergence (``max_iter``, ``tol``)
@@ -79,6 +81,8 @@ class NMPCSettings:
     def __post_init__(self):
         for k in ("ts", "travel_budget", "penalty", "tol"):
             v = getattr(self, k)
+            if v is None and k == "travel_budget":
+                continue
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"NMPCSettings.{k}: {v!r} must be positive")
         for k in ("horizon", "substeps", "max_iter"):
@@ -156,7 +160,10 @@ class NonlinearMPC:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        s = self.settings
+        # the travel budget in force [m] (:func:`hasctl.synthesis.mpc_qp.travel_budget`)
+        self.settings = s = replace(self.settings, travel_budget=travel_budget(self.settings.travel_budget,
+                                                                                self.plant.params))
+        self.travel_budget = s.travel_budget
         self.every = samples_per_move(s.ts, self.dt, "NMPC")
         plant, op = self.plant, self.plant.reference
         for k in self.limits:
@@ -202,7 +209,7 @@ class NonlinearMPC:
         U = [ca.MX.sym(f"u{k}") for k in range(N)]
         S = [ca.MX.sym(f"s{k}") for k in range(N)]
         x0p, vp = ca.MX.sym("x0", 7), ca.MX.sym("v", N)
-        budget = 1e3 * s.travel_budget                  # slack and budget in mm, as LinearMPC's scaled units
+        budget = 1e3 * self.travel_budget               # slack and budget in mm, as LinearMPC's scaled units
         J, g, lbg, ubg, w_all, lbw, ubw = 0, [], [], [], [], [], []
         for k in range(N):      # per stage: the gap to the next stage, then its path constraints
             w_all += [X[k], U[k], S[k]]
