@@ -91,11 +91,15 @@ def has_weights(name: str, params: Parameters) -> bool:
 #: hasctl/data/hinf_ls.json, the others are keys of hasctl/data/designs.json's sets (each LQ-family design has
 #: Bryson weights of its own, chosen on the acceptance grid with its own closed loop)
 _SOURCES = {**{k: ("tools/lqr_pareto.py", f"hasctl.synthesis.{fn}(params, limits={{...}}) and weights of your own")
-               for k, fn in (("lqr", "lqr"), ("lqg", "lqg"), ("mpc", "mpc"), ("mpc-preview", "mpc"), ("nmpc", "nmpc"))},
+               for k, fn in (("lqr", "lqr"), ("lqg", "lqg"), ("mpc", "mpc"), ("mpc-preview", "mpc"), ("nmpc", "nmpc"),
+                             ("nmpc-preview", "nmpc"))},
             "skyhook": ("tools/lqr_pareto.py", "hasctl.synthesis.skyhook(params, c_sky=..., force_gain=...)"),
             "lqr-scheduled": ("tools/lqr_pareto.py",
                               ("hasctl.synthesis.scheduled_lqr(params, smooth={...}, rough={...}, travel_lo=..., "
                                "travel_hi=...)")),
+            "nmpc-scheduled": ("tools/lqr_pareto.py --designs nmpc-scheduled",
+                               ("hasctl.synthesis.nmpc(params, limits={...}, schedule=CostSchedule(limits={...}, "
+                                "command_limit=..., travel_lo=..., travel_hi=...))")),
             "hinf": ("tools/hinf_ls.py", "hasctl.synthesis.hinf_ls(params, settings=HinfLSSettings(...))")}
 
 
@@ -307,17 +311,52 @@ def _nmpc(params, dt, w, data):
     return syn.nmpc(params, dt=dt, **w, name="nmpc", summary=CATALOGUE["nmpc"].summary)
 
 
+@register("nmpc-scheduled", summary="the NMPC with its cost scheduled on the measured RMS suspension travel: the "
+                                    "catalogue NMPC's cost on smooth roads, the class C LQR's on rough ones, blended "
+                                    "as lqr-scheduled's gains; thresholds chosen on the acceptance grid",
+          weights="nmpc-scheduled")
+def _nmpc_scheduled(params, dt):
+    from .synthesis.nonlinear_mpc import CostSchedule
+
+    c = _weights(params, "nmpc-scheduled")
+    sc = CostSchedule(**c["rough"], travel_lo=c["travel_lo"], travel_hi=c["travel_hi"], tau=c["tau"],
+                      attack=c.get("attack"))
+    return syn.nmpc(params, dt=dt, **c["smooth"], schedule=sc, name="nmpc-scheduled",
+                    summary=CATALOGUE["nmpc-scheduled"].summary)
+
+
 @_lq_entry("mpc", summary="linear MPC (2 ms, horizon 20, qpOASES) with an LQ cost, a DARE terminal cost, the valve "
                           "stroke hard and travel, tyre contact and pressures soft; no road preview; " + _SELECTED)
 def _mpc(params, dt, w, data):
     return syn.mpc(params, dt=dt, **w, name="mpc", summary=CATALOGUE["mpc"].summary)
 
 
+#: the preview MPCs' travel budget [m]: with the road ahead known they would spend more travel than the
+#: passive car on class D at 100 km/h (RMS 1.09 x passive with the default 140 mm, ``docs/designs.md``);
+#: 40 mm keeps them within the grid's travel limit there
+PREVIEW_TRAVEL_BUDGET = 0.04
+
+
 @_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
-                                  "the terminal cost (LQ preview); " + _SELECTED)
+                                  "the terminal cost (LQ preview); a 40 mm travel budget; " + _SELECTED)
 def _mpc_preview(params, dt, w, data):
-    return syn.mpc(params, dt=dt, **w, preview=0.5, name="mpc-preview", summary=CATALOGUE["mpc-preview"].summary)
+    from .synthesis.linear_mpc import MPCSettings
+
+    s = MPCSettings(ts=syn.MPC_TS, preview_tail=0.5 - 20 * syn.MPC_TS, travel_budget=PREVIEW_TRAVEL_BUDGET)
+    return syn.mpc(params, dt=dt, **w, preview=0.5, settings=s, name="mpc-preview",
+                   summary=CATALOGUE["mpc-preview"].summary)
+
+
+@_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "
+                                   "20 moves (0.04 s) in the nonlinear prediction, 0.46 s more in the terminal "
+                                   "cost (LQ preview of the reduced model); a 40 mm travel budget; " + _SELECTED)
+def _nmpc_preview(params, dt, w, data):
+    from .synthesis.nonlinear_mpc import NMPCSettings
+
+    s = NMPCSettings(preview_tail=0.5 - 20 * NMPCSettings().ts, travel_budget=PREVIEW_TRAVEL_BUDGET)
+    return syn.nmpc(params, dt=dt, **w, preview=True, settings=s, name="nmpc-preview",
+                    summary=CATALOGUE["nmpc-preview"].summary)
 
 
 # --- designs from a user's script -----------------------------------------------------------------

@@ -136,7 +136,8 @@ def test_has_weights_answers_without_building(params):
     assert not hasctl.registry.has_weights("lqr", dataclasses.replace(params, sprung_mass=300.0))
     assert hasctl.registry.has_weights("passive", dataclasses.replace(params, name="x"))   # needs no weights
     assert {e.weights for e in hasctl.registry.CATALOGUE.values()} == {None, "lqr", "lqg", "mpc", "mpc-preview", "nmpc",
-                                                                     "lqr-scheduled", "skyhook", "hinf"}
+                                                                     "nmpc-preview", "nmpc-scheduled", "lqr-scheduled", "skyhook",
+                                                                     "hinf"}
 
 
 def test_export_refuses_a_non_lti_design_in_one_line(gh, mine, tmp_path):

@@ -19,7 +19,7 @@ from hasctl.studies.evaluate import scenario_road
 
 @pytest.fixture(scope="module")
 def designs():
-    out = {n: registry.design(n, upgraded()) for n in ("mpc", "mpc-preview", "nmpc")}
+    out = {n: registry.design(n, upgraded()) for n in ("mpc", "mpc-preview", "nmpc", "nmpc-preview", "nmpc-scheduled")}
     if native_controller(out["mpc"].controller)[0] is None:
         pytest.skip("no C compiler: the compiled loop is not available")
     return out
@@ -33,9 +33,11 @@ def _both(design, road, **kw):
     return a, b, info_py, dict(design.controller.info)
 
 
-@pytest.mark.parametrize("name, road", [("mpc", scenario_road("bump8-30")),
+@pytest.mark.parametrize("name, road", [("mpc", scenario_road("bump15-30")),
                                         ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)),
-                                        ("nmpc", scenario_road("bump8-30"))])
+                                        ("nmpc", scenario_road("bump15-30")),
+                                        ("nmpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)),
+                                        ("nmpc-scheduled", iso8608("D", speed=60 / 3.6, duration=2.0, seed=3))])
 def test_compiled_mpc_loop_reproduces_the_python_loop(designs, name, road):
     d = designs[name]
     a, b, ia, ib = _both(d, road, noise=d.sensor_noise, seed=4)

@@ -110,7 +110,7 @@ def test_choices_are_consistent_with_their_sweeps():
                 assert c["selection"] == "grid" and c["grid"]["seed"] == SELECTION_GRID.seed, (set_name, key)
 
 
-LQ_FAMILY = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc")
+LQ_FAMILY = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc", "nmpc-preview")
 
 
 def _class_c_lqr(params):

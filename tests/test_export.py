@@ -95,7 +95,7 @@ def _build_mpc(tmp_path, design):
     return exe
 
 
-@pytest.mark.parametrize("design, road", [("mpc", scenario_road("bump8-30")),
+@pytest.mark.parametrize("design, road", [("mpc", scenario_road("bump15-30")),
                                           ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3))])
 def test_c_mpc_reproduces_python(tmp_path, design, road):
     """The generated MPC (DAQP) against the Python one (qpOASES) on recorded closed-loop measurements:
@@ -148,7 +148,7 @@ def test_a_failed_sensor_latches_the_safe_state_in_python_and_c(tmp_path, design
 
 
 def test_a_failed_sensor_latches_the_mpc_safe_state_in_python_and_c(tmp_path):
-    R, _, _, mpc = _mpc_records("mpc", scenario_road("bump8-30"))
+    R, _, _, mpc = _mpc_records("mpc", scenario_road("bump15-30"))
     d = registry.design("mpc", upgraded())
     ctrl = d.controller
     nm = len(ctrl.measurements)

@@ -173,7 +173,7 @@ def test_the_scheduled_lqr_holds_every_cell_where_the_class_c_lqr_does_not():
 
 
 #: the catalogue designs chosen on the grid (their weights' selection found a candidate within the limits)
-ON_GRID = ("lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc")
+ON_GRID = ("lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc", "nmpc-preview")
 
 
 @pytest.mark.slow

@@ -13,7 +13,7 @@ from hasctl.model.parameters import upgraded
 from hasctl.model.roads import bump
 from hasctl.simulation.closedloop import simulate
 from hasctl.synthesis import bryson_lqr
-from hasctl.synthesis.nonlinear_mpc import REDUCED_STATES, NMPCSettings, NonlinearMPC, reduced_model
+from hasctl.synthesis.nonlinear_mpc import REDUCED_STATES, CostSchedule, NMPCSettings, NonlinearMPC, reduced_model
 
 
 @pytest.fixture(scope="module")
@@ -155,3 +155,58 @@ def test_preview_enters_the_prediction(setup):
     assert st["success"] and abs(u1 - u0) > 1e-3
     with pytest.raises(ValueError, match="sample time"):
         K.set_road(bump(0.05, speed=10.0, duration=0.5, dt=2e-3))
+
+
+@pytest.mark.parametrize("solver", ["rti", pytest.param("ipopt", marks=pytest.mark.slow)])
+def test_preview_tail_is_the_lq_preview_of_the_longer_horizon(setup, solver):
+    """With nothing active (a small previewed road), 20 moves and a tail of 10 in the terminal cost (the LQ
+    preview term ``2 s' z_N``) move as 30 moves of nonlinear prediction with the same road: both are the
+    LQ optimum with the road known for 30 moves (Tomizuka's preview law).  A road met only beyond the
+    first 20 moves reaches the move through the tail alone."""
+    plant, c = setup
+    kw = dict(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], preview=True)
+    solver_kw = {} if solver == "rti" else {"solver": "ipopt", "tol": 1e-12}
+    tail = NonlinearMPC(**kw, settings=NMPCSettings(horizon=20, preview_tail=0.02, **solver_kw))
+    long = NonlinearMPC(**kw, settings=NMPCSettings(horizon=30, **solver_kw))
+    short = NonlinearMPC(**kw, settings=NMPCSettings(horizon=20, **solver_kw))
+    assert tail.preview_moves == long.preview_moves == 30 and short.preview_moves == 20
+    z0 = tail._z0(plant.reference.x)
+    for v in (1e-3 * np.random.default_rng(1).standard_normal(30), np.r_[np.zeros(20), 1e-3 * np.ones(10)]):
+        (u_tail, a), (u_long, b), (u_short, _) = tail.solve(z0, v), long.solve(z0, v), short.solve(z0, v[:20])
+        assert a["success"] and b["success"]
+        assert u_tail == pytest.approx(u_long, rel=1e-5)
+    u_rest, _ = short.solve(z0, np.zeros(20))
+    assert abs(u_short - u_rest) < 1e-9 < 0.01 * abs(u_long - u_rest)
+    with pytest.raises(ValueError, match="preview_tail"):
+        NMPCSettings(preview_tail=-0.1)
+
+
+def test_cost_schedule_moves_as_the_smooth_and_the_rough_nmpc_at_its_ends(setup):
+    """A scheduled NMPC moves as the NMPC of its gentle cost at blend 0 and as the NMPC of its rough-road
+    cost at blend 1 (stage weights, terminal weight and fallback gain blended alike); on a rough road the
+    blend rises; a schedule needs the real-time iteration and the same weighted outputs."""
+    plant, c = setup
+    rough = {"limits": {"body_acc": 1.0, "susp_travel": 0.0316, "tyre_force_dyn": 3162.0}, "command_limit": 1.0}
+    sc = CostSchedule(**rough, travel_lo=0.006, travel_hi=0.015, attack=0.05)
+    kw = dict(plant=plant, dt=1e-3)
+    K = NonlinearMPC(**kw, limits=c["limits"], command_limit=c["command_limit"], schedule=sc)
+    smooth = NonlinearMPC(**kw, limits=c["limits"], command_limit=c["command_limit"])
+    hard = NonlinearMPC(**kw, **rough)
+    x = plant.reference.x.copy()
+    x[plant.state_index("v_body")] += 0.05
+    x[plant.state_index("spring_ext")] += 0.01
+    z0 = K._z0(x)
+    for blend, ref in ((0.0, smooth), (1.0, hard)):
+        K.reset()                               # no plan from the last solve: both start from the same guess
+        K._blend = blend
+        u, st = K.solve(z0)
+        assert st["success"] and u == pytest.approx(ref.solve(z0)[0], rel=1e-9)
+        assert np.allclose((1 - blend) * K._K + blend * K._K_rough, ref._K, rtol=1e-12)
+    res = simulate(plant, K, bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0), engine="python")
+    assert 0.2 < K.info["blend_mean"] <= 1.0 and res.info["mpc_fallbacks"] == 0
+    with pytest.raises(ValueError, match="real-time iteration"):
+        NonlinearMPC(**kw, limits=c["limits"], schedule=sc, settings=NMPCSettings(solver="ipopt"))
+    with pytest.raises(ValueError, match="same outputs"):
+        NonlinearMPC(**kw, limits={"body_acc": 1.0, "susp_travel": 0.01}, schedule=sc)
+    with pytest.raises(ValueError, match="preview beyond the horizon"):
+        NonlinearMPC(**kw, limits=c["limits"], schedule=sc, preview=True, settings=NMPCSettings(preview_tail=0.1))

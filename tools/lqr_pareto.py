@@ -11,7 +11,7 @@ file).
 
 For each set: the Pareto sweeps of :mod:`hasctl.synthesis.tuning` on the linear closed loop (ISO 8608
 class C at 60 km/h, spectral), then, for each design of ``GRID_DESIGNS`` (``lqr``, ``lqg``, ``mpc``,
-``mpc-preview``, ``nmpc``) and ``skyhook``, :func:`hasctl.studies.selection.select_on_grid` with that
+``mpc-preview``, ``nmpc``, ``nmpc-preview``) and ``skyhook``, :func:`hasctl.studies.selection.select_on_grid` with that
 design's own closed loop on the nonlinear plant: the acceptance grid (ISO 8608 classes A-D at 30, 60 and
 100 km/h, 20 s each, and the bump) on road seeds of its own (``SELECTION_GRID``, seeds 1..12, where the
 report and the tests judge on 101..112), the lowest mean body acceleration with travel and tyre load
@@ -22,8 +22,10 @@ B, where the hydraulics do not soften it.
 For the sets in ``SCHEDULED_SETS``, the road-scheduled LQR (:mod:`hasctl.synthesis.scheduled`): the
 catalogue's LQR is the smooth-road gain, the class C choice (:func:`hasctl.studies.selection.select`, 20 s,
 seed 1, kept as ``lqr-class-c``) the rough-road gain, and the blend's travel thresholds are searched on
-the same grid.  The large-accumulator set exists to meet the bump criterion (``ACCEPTANCE["bump"]``: peak
-body acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its class C LQR and its schedule are
+the same grid; ``nmpc-scheduled`` is the NMPC's cost scheduled the same way (its gentle cost the catalogue
+NMPC's, the rough-road cost the class C LQR's weights, the thresholds searched on the grid; only with
+``--designs nmpc-scheduled`` named, after the NMPC's choice).  The large-accumulator set exists to meet
+the bump criterion (``ACCEPTANCE["bump"]``: peak body acceleration on Alleyne's 5 cm bump at most 0.6 x passive), so its class C LQR and its schedule are
 selected with that limit too (no fixed LQR on it holds the grid and the bump limit together: the grid
 choices hold the grid).  The ideal-force bound is the sweep's best on the seed 5.3 car within the ISO travel and
 tyre-load limits (it is linear, so the spectral ratios are exact).  The catalogue (:mod:`hasctl.registry`)
@@ -58,12 +60,15 @@ SCHEDULE_LO = (0.0025, 0.003, 0.0035, 0.004, 0.005, 0.006, 0.007)
 SCHEDULE_RATIO = (1.5, 2.0, 2.5)
 SCHEDULE_TAU = 1.0
 SCHEDULE_ATTACK = (None, 0.05)
+#: the NMPC's cost schedule: the thresholds searched (attack, travel_lo, hi / lo), fewer than the LQR's (each
+#: NMPC grid costs about 40 s): the attack the LQR's schedule chose on the upgraded set
+NMPC_SCHEDULE = tuple(itertools.product((0.05,), SCHEDULE_LO, (2.0, 2.5)))
 #: the LQ-family designs whose Bryson weights are chosen on the grid, each with its own closed loop: how many
 #: of the sweep's linear-best candidates each screens (fewer where runs cost more) and how far beyond the
 #: limits the candidates' linear LQR ratios may be (the preview MPC is far from its LQR: wider)
 GRID_DESIGNS = {"lqr": {"screen": 24, "relax": 0.05}, "lqg": {"screen": 24, "relax": 0.05},
                 "mpc": {"screen": 16, "relax": 0.05}, "mpc-preview": {"screen": 16, "relax": 0.3},
-                "nmpc": {"screen": 12, "relax": 0.05}}
+                "nmpc": {"screen": 12, "relax": 0.05}, "nmpc-preview": {"screen": 12, "relax": 0.3}}
 SKYHOOK_SCREEN = 24
 #: the sets whose designs must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
 BUMP_SELECTED = ("large-accumulator",)
@@ -108,6 +113,15 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook")) -> dict:
         rough = select(lqr_sweep, build, plant, passive, **bump)
         out["lqr-class-c"] = rough
         out["lqr-scheduled"] = schedule_set(set_name, plant, out["lqr"], rough, bump.get("peak_limit"))
+    if "nmpc-scheduled" in designs:
+        from hasctl.registry import choices
+
+        prev = choices()["sets"].get(set_name, {})
+        smooth, rough = out.get("nmpc", prev.get("nmpc")), out.get("lqr-class-c", prev.get("lqr-class-c"))
+        if smooth is None or rough is None:
+            raise SystemExit(f"{set_name}: nmpc-scheduled needs the set's nmpc and lqr-class-c choices first")
+        out["nmpc-scheduled"] = schedule_set(set_name, plant, smooth, rough, None, design="nmpc-scheduled",
+                                             candidates=NMPC_SCHEDULE)
     return out
 
 
@@ -119,18 +133,28 @@ def _report(set_name, name, c, seconds):
           f"screened, {seconds:.0f} s)", flush=True)
 
 
-def schedule_set(set_name, plant, smooth, rough, peak_limit) -> dict:
+def schedule_set(set_name, plant, smooth, rough, peak_limit, *, design="lqr-scheduled", candidates=None) -> dict:
     """The road-scheduled LQR of a set: the gentle gain is the catalogue's LQR (the best fixed LQR on the
     acceptance grid), the rough-road gain the class C choice; the travel thresholds of the blend searched
-    on the grid (lowest comfort with every cell within 0.98 x the limits)."""
+    on the grid (lowest comfort with every cell within 0.98 x the limits).  ``design="nmpc-scheduled"``: the
+    same search for the NMPC's cost schedule (:class:`hasctl.synthesis.nonlinear_mpc.CostSchedule`), the
+    gentle cost the catalogue NMPC's; ``candidates`` the ``(attack, travel_lo, ratio)`` to try."""
     from hasctl.studies.grid import GRID_LIMITS, evaluate_grid
-    from hasctl.synthesis import scheduled_lqr
+    from hasctl.synthesis import nmpc, scheduled_lqr
+    from hasctl.synthesis.nonlinear_mpc import CostSchedule
 
     pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
+
+    def build(lo, hi, attack):
+        if design == "nmpc-scheduled":
+            sc = CostSchedule(**pick(rough), travel_lo=lo, travel_hi=hi, tau=SCHEDULE_TAU, attack=attack)
+            return nmpc(plant.params, **pick(smooth), schedule=sc, dt=DT)
+        return scheduled_lqr(plant.params, smooth=pick(smooth), rough=pick(rough), travel_lo=lo, travel_hi=hi,
+                             tau=SCHEDULE_TAU, attack=attack, dt=DT)
+
     tried = []
-    for attack, lo, ratio in itertools.product(SCHEDULE_ATTACK, SCHEDULE_LO, SCHEDULE_RATIO):
-        d = scheduled_lqr(plant.params, smooth=pick(smooth), rough=pick(rough), travel_lo=lo, travel_hi=lo * ratio,
-                          tau=SCHEDULE_TAU, attack=attack, dt=DT)
+    for attack, lo, ratio in candidates or itertools.product(SCHEDULE_ATTACK, SCHEDULE_LO, SCHEDULE_RATIO):
+        d = build(lo, lo * ratio, attack)
         g = evaluate_grid(d, SELECTION_GRID)
         worst = max(g.ratio(c, m) / b for c in g.cells for m, b in GRID_LIMITS.items())
         ok = worst <= 0.98 and not any("stop" in f for f in g.failures) and (
@@ -141,7 +165,7 @@ def schedule_set(set_name, plant, smooth, rough, peak_limit) -> dict:
               f"{g.comfort:.3f}, worst limit use {worst:.3f}, bump peak {tried[-1]['bump_peak']:.3f}", flush=True)
     feasible = [t for t in tried if t["ok"]]
     best = min(feasible, key=lambda t: t["comfort"]) if feasible else min(tried, key=lambda t: t["worst"])
-    print(f"{set_name}: lqr-scheduled {best['travel_lo'] * 1e3:.1f}..{best['travel_hi'] * 1e3:.1f} mm, grid comfort "
+    print(f"{set_name}: {design} {best['travel_lo'] * 1e3:.1f}..{best['travel_hi'] * 1e3:.1f} mm, grid comfort "
           f"{best['comfort']:.3f} (fixed on the grid {smooth['nonlinear']['body_acc']:.3f}); feasible {bool(feasible)}",
           flush=True)
     return {"smooth": pick(smooth), "rough": pick(rough), "travel_lo": best["travel_lo"], "travel_hi": best["travel_hi"],
@@ -165,14 +189,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default=",".join(SETS), help=f"sets to regenerate, comma-separated ({', '.join(SETS)})")
     ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default hasctl/data/designs.json)")
-    ap.add_argument("--designs", default=",".join((*GRID_DESIGNS, "skyhook")),
-                    help="the designs to choose, comma-separated (default all: " + ", ".join((*GRID_DESIGNS, "skyhook"))
-                         + "); a set's other choices are kept")
+    ap.add_argument("--designs", default=",".join((*GRID_DESIGNS, "skyhook", "nmpc-scheduled")),
+                    help="the designs to choose, comma-separated (default all: "
+                         + ", ".join((*GRID_DESIGNS, "skyhook", "nmpc-scheduled")) + "); a set's other choices are kept")
     a = ap.parse_args(argv)
     designs = tuple(d.strip() for d in a.designs.split(",") if d.strip())
-    bad = [d for d in designs if d not in (*GRID_DESIGNS, "skyhook")]
+    known = (*GRID_DESIGNS, "skyhook", "nmpc-scheduled")
+    bad = [d for d in designs if d not in known]
     if bad or not designs:
-        ap.error(f"--designs: {', '.join(bad) or repr(a.designs)} not among {', '.join((*GRID_DESIGNS, 'skyhook'))}")
+        ap.error(f"--designs: {', '.join(bad) or repr(a.designs)} not among {', '.join(known)}")
     try:
         sets = parse_sets(a.params)
     except ValueError as exc:

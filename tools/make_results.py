@@ -50,7 +50,7 @@ ACCEPTANCE_RUNS = (
     ("low-power", ("lqr", "lqr-class-c", "lqr-scheduled", "lqg", "skyhook")),
 )
 #: design -> the design-specific criterion checked besides iso-comfort and bump
-OWN_CRITERION = {"hinf-ls": "hinf-ls", "mpc-preview": "preview"}
+OWN_CRITERION = {"hinf-ls": "hinf-ls", "mpc-preview": "preview", "nmpc-preview": "preview"}
 SCENARIO_NAMES = ("iso-c-60", "bump5")
 FAULT_DESIGNS = ("skyhook", "lqr", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc")
 LINEAR_SETS = ("thesis", "upgraded")
@@ -406,7 +406,7 @@ def grid_figures() -> list:
 
     params = hasctl.parameters.upgraded()
     out = []
-    for name in ("skyhook", "lqr", "lqr-scheduled") + FAULT_DESIGNS[2:] + ("ideal-lqr",):
+    for name in ("skyhook", "lqr", "lqr-scheduled") + FAULT_DESIGNS[2:] + ("nmpc-scheduled", "nmpc-preview", "ideal-lqr"):
         log(f"acceptance grid: {name}")
         out.append(evaluate_grid(registry.design(name, params)))
     log("acceptance grid: lqr on low-power")
@@ -461,17 +461,20 @@ def targets_md(evs: list) -> list[str]:
     held = lambda ev: f"{ev.cells_held} of {len(ev.cells)} cells within the limits"  # noqa: E731
     rows = []
     for name, target, factor in (("nmpc", "grid comfort <= 0.95 x `lqr`'s, limits held in every cell", 0.95),
+                                 ("nmpc-scheduled", "grid comfort <= 0.95 x `lqr`'s, limits held in every cell", 0.95),
                                  ("lqg", "grid comfort <= 1.05 x `lqr`'s, limits held in every cell", 1.05)):
         ev = by[name]
         rows.append((name, target, f"{ev.comfort / lqr:.3f} x `lqr` ({f3(ev.comfort)} / {f3(lqr)}); {held(ev)}",
                      ev.comfort <= factor * lqr and ev.passed))
-    mp = by["mpc-preview"]
-    eff = bound_efficiency(mp.design)
-    if eff is not None:
+    for name in ("mpc-preview", "nmpc-preview"):
+        mp = by[name]
+        eff = bound_efficiency(mp.design)
+        if eff is None:
+            continue
         from hasctl.studies.bound import stored_bounds
 
         length = stored_bounds(mp.design.params)["bounds"][0]["road_spec"]["duration"]
-        rows.append(("mpc-preview", "body acc <= 1.15 x the physical limit on the same roads, limits held",
+        rows.append((name, "body acc <= 1.15 x the physical limit on the same roads, limits held",
                      (f"{eff['acc'] / eff['bound']:.2f} x the bound ({f3(eff['acc'])} / {f3(eff['bound'])} on the "
                       f"study's {eff['roads']} roads of {length:g} s); {held(mp)}"),
                      eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
@@ -484,7 +487,7 @@ def targets_md(evs: list) -> list[str]:
                  f"{held(hl)}; eps {d['eps']:.3f}; crossover {fc} (shaped plant {fs})",
                  hl.passed and d["eps"] >= 0.25 and acts))
     out = ["### The model-based designs against their targets", "",
-           "From the grid runs above (and, for `mpc-preview`, the stored physical-limit study, as on the report's index).", "",
+           "From the grid runs above (and, for the preview designs, the stored physical-limit study, as on the report's index).", "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
     return out + [""]

@@ -39,10 +39,22 @@ def nmpc_sources(ctrl, *, name: str) -> MPCSources:
     nm_mpc = len(mpc.measurements)
     rti = mpc._rti
     prep, post = rti.step_functions(nm=nm_mpc, xref=mpc._xref, sx=mpc._sx, idx=mpc._idx, K=mpc._K, name=name)
+    est = mpc.estimate            # the cost schedule's roughness estimate (None without one)
+    if est is None:
+        blend_c, update_c, r0 = "    double blend = 0.0;\n", "", 0.0
+    else:                         # RoughnessEstimate's arithmetic, sample for sample
+        i, m0 = mpc.schedule_index, float(mpc.schedule_m0)
+        lo, hi = float(est.travel_lo), float(est.travel_hi)
+        blend_c = (f"    double blend = (sqrt(s->r) - {lo!r}) / ({hi!r} - {lo!r});\n"
+                   f"    blend = blend < 0.0 ? 0.0 : (blend > 1.0 ? 1.0 : blend);\n")
+        update_c = (f"    {{ double e = m[{i}] - {m0!r}, e2 = e * e;     /* the roughness estimate */\n"
+                    f"      s->r += (e2 > s->r ? {float(est.rise)!r} : {float(est.alpha)!r}) * (e2 - s->r); }}\n")
+        r0 = float(est.travel_lo) ** 2
     qpname = f"{name}_qp"
     qp_c, qp_h = generate_pair(qpname, prep, post)
     work = _generated_work(qp_c, (prep.name(), post.name()))
     N, n = rti.N, rti.n
+    nv = N + rti.tail.shape[1]                  # the previewed road: the horizon's moves and the tail's
     nz, na = 2 * N - 1, 2 * (N - 1)
     S = name.upper()
     sup = ctrl.supervision if ctrl is not mpc else None       # the supervisor, as in Supervised.step
@@ -56,13 +68,13 @@ def nmpc_sources(ctrl, *, name: str) -> MPCSources:
 #include <daqp/api.h>
 #include "{qpname}.h"
 #define {S}_NM {nm}
-#define {S}_NV {N}
+#define {S}_NV {nv}
 #define {S}_NU 1
 #define {S}_EVERY {mpc.every}
 #define {S}_HORIZON {N}
 typedef struct {{
     long k, fallbacks;
-    double u, kkt;
+    double u, kkt, r;
     int tripped, has_plan, exitflag, failed;
 {sup_fields or _U_LAST}
     double plan_u[{N}], plan_z[{n * (N + 1)}], z0[{n}], ug[{N}], zg[{n * (N + 1)}];
@@ -86,6 +98,7 @@ int {name}_init({name}_state *s) {{
     casadi_int a, r, iw, w, k;
     memset(s, 0, sizeof *s);
     s->u_last = {float(mpc.u0[0])!r};
+    s->r = {r0!r};
 {sup_reset}    for (k = 0; k < 2; ++k) {{
         if (k == 0) {prep.name()}_work(&a, &r, &iw, &w); else {post.name()}_work(&a, &r, &iw, &w);
         if (a > {work["arg"]} || r > {work["res"]} || iw > {max(work["iw"], 1)} || w > {max(work["w"], 1)}) return -100;
@@ -96,13 +109,14 @@ int {name}_init({name}_state *s) {{
 void {name}_free({name}_state *s) {{ (void)s; }}
 
 int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_NV], double u[{S}_NU]) {{
-{_entry_c(name, sup, nm)}    if (s->k % {S}_EVERY == 0) {{
+{_entry_c(name, sup, nm)}{blend_c}    if (s->k % {S}_EVERY == 0) {{
         int i, j;
         double has = s->has_plan, solved, ok;
         DAQPProblem qp;
         DAQPSettings settings;
         DAQPResult res;
         s->arg[0] = m; s->arg[1] = road; s->arg[2] = s->plan_u; s->arg[3] = s->plan_z; s->arg[4] = &has;
+        s->arg[5] = &blend;
         s->res_[0] = s->z0; s->res_[1] = s->ug; s->res_[2] = s->zg; s->res_[3] = s->H; s->res_[4] = s->g;
         s->res_[5] = s->A; s->res_[6] = s->uba; s->res_[7] = s->lbx; s->res_[8] = s->ubx; s->res_[9] = s->Z;
         s->res_[10] = s->q;
@@ -128,7 +142,7 @@ int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_N
         s->arg[0] = s->z0; s->arg[1] = s->ug; s->arg[2] = s->zg; s->arg[3] = s->Z; s->arg[4] = s->q;
         s->arg[5] = s->H; s->arg[6] = s->g; s->arg[7] = s->A; s->arg[8] = s->uba; s->arg[9] = s->lbx;
         s->arg[10] = s->ubx; s->arg[11] = s->x; s->arg[12] = s->lam; s->arg[13] = s->lam + {nz};
-        s->arg[14] = &solved;
+        s->arg[14] = &solved; s->arg[15] = &blend;
         s->res_[0] = &s->u; s->res_[1] = &ok; s->res_[2] = &s->kkt; s->res_[3] = s->plan_u_new;
         s->res_[4] = s->plan_z_new;
         {post.name()}(s->arg, s->res_, s->iw, s->w, 0);
@@ -141,12 +155,12 @@ int {name}_step({name}_state *s, const double m[{S}_NM], const double road[{S}_N
             s->fallbacks++;
         }}
     }}
-    s->k++;
+{update_c}    s->k++;
     u[0] = s->u;
     s->u_last = u[0];
     return 0;
 }}
 """
     files = {f"{name}.h": header, f"{name}.c": body, f"{qpname}.h": qp_h, f"{qpname}.c": qp_c}
-    return MPCSources(name=name, files=files, nm=nm, nv=N, every=mpc.every, horizon=N, nz=nz, na=na,
+    return MPCSources(name=name, files=files, nm=nm, nv=nv, every=mpc.every, horizon=N, nz=nz, na=na,
                       monitor=sup is not None)

@@ -47,7 +47,7 @@ from .pages import ENV, page_file, stamp
 __all__ = ["build_report", "report", "DEFAULT_DESIGNS"]
 
 DEFAULT_DESIGNS = ("passive", "valve-closed", "skyhook", "lqr", "lqr-scheduled", "lqg", "hinf-ls", "mpc", "mpc-preview", "nmpc",
-                   "ideal-lqr")
+                   "nmpc-scheduled", "nmpc-preview", "ideal-lqr")
 _SCEN = ("iso-c-60", "bump5", "step5")
 #: column headers of the metrics table (the full descriptions are the headers' titles)
 _SHORT = {"iso-c-60": "ISO C, 60 km/h", "bump5": "5 cm bump", "step5": "5 cm step"}

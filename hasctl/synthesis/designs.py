@@ -183,17 +183,36 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 
 @_rebuildable
 def nmpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "nmpc", dt: float = 1e-3,
-         settings=None, preview: bool = False, monitor: bool = True, summary: str = "") -> Design:
-    """Nonlinear MPC on the reduced orifice model (:class:`hasctl.synthesis.nonlinear_mpc.NonlinearMPC`)."""
+         settings=None, preview: bool | float = False, schedule=None, monitor: bool = True,
+         summary: str = "") -> Design:
+    """Nonlinear MPC on the reduced orifice model (:class:`hasctl.synthesis.nonlinear_mpc.NonlinearMPC`).
+
+    ``preview``: ``False`` (none), ``True`` (the road over the horizon) or the seconds of road ahead: the
+    first ``horizon * ts`` enter the nonlinear prediction, the rest the terminal cost's LQ preview term
+    (``NMPCSettings.preview_tail``, which ``settings`` gives otherwise).  ``schedule``: a
+    :class:`~hasctl.synthesis.nonlinear_mpc.CostSchedule` (a rough-road cost blended in on the measured
+    travel's RMS), or None.
+    """
     from .nonlinear_mpc import NMPCSettings, NonlinearMPC
 
     limits = _check_limits(limits, name)
+    if not isinstance(preview, bool) and not (isinstance(preview, (int, float)) and np.isfinite(preview)
+                                              and preview >= 0):
+        raise ValueError(f"{name}: preview {preview!r} must be True, False or a non-negative number of seconds")
+    if settings is None:
+        settings = NMPCSettings()
+        if not isinstance(preview, bool):
+            settings = NMPCSettings(preview_tail=max(0.0, float(preview) - settings.horizon * settings.ts))
     ctrl = NonlinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit,
-                        settings=NMPCSettings() if settings is None else settings, name=name, preview=preview)
+                        settings=settings, name=name, preview=bool(preview), schedule=schedule)
+    s = ctrl.settings
+    seen = (s.horizon * s.ts + s.preview_tail) if ctrl.preview else 0.0
     return _finish(name, ctrl, params, monitor=monitor, linear=ctrl.linear_equivalent(),
                    summary=summary or "nonlinear MPC on a reduced model keeping the orifice law, one real-time "
-                                      "iteration per move",
-                   details={"limits": limits, "command_limit": command_limit, "ts": ctrl.settings.ts})
+                                      "iteration per move" + (f", {seen:g} s of road preview" if seen else "")
+                                      + (", its cost scheduled on the road's roughness" if schedule else ""),
+                   details={"limits": limits, "command_limit": command_limit, "ts": s.ts, "preview_s": seen,
+                            **({"schedule": dataclasses.asdict(schedule)} if schedule else {})})
 
 
 @_rebuildable

@@ -47,7 +47,7 @@ from .lq import dlqr
 from .mpc_qp import checked_preview_road, previewed_road, quiet_stdout, samples_per_move, travel_budget
 from .rti import RTISolver
 
-__all__ = ["NMPCSettings", "NonlinearMPC", "reduced_model", "REDUCED_STATES"]
+__all__ = ["NMPCSettings", "NonlinearMPC", "CostSchedule", "reduced_model", "REDUCED_STATES"]
 
 REDUCED_STATES = ("spring_ext", "tyre_ext", "v_body", "v_wheel", "spool", "p_a", "p_b")
 
@@ -77,8 +77,13 @@ class NMPCSettings:
     tol: float = 1e-6
     #: wall-clock budget per solve [s]; None (default) checks no time, so runs stay deterministic
     time_budget: float | None = None
+    #: road preview beyond the horizon [s] (with ``preview``): the road there enters the terminal cost's
+    #: linear term, the LQ preview of the reduced model linearised at the reference (as the linear MPC's)
+    preview_tail: float = 0.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.preview_tail) and self.preview_tail >= 0):
+            raise ValueError(f"NMPCSettings.preview_tail: {self.preview_tail!r} s must be non-negative")
         for k in ("ts", "travel_budget", "penalty", "tol"):
             v = getattr(self, k)
             if v is None and k == "travel_budget":
@@ -146,9 +151,37 @@ def reduced_model(plant: HydraulicSuspension, *, edge_smoothing: float | None = 
     return ca.Function("reduced", [x, u, v], [xdot, y], ["x", "u", "v"], ["xdot", "y"])
 
 
+@dataclass(frozen=True)
+class CostSchedule:
+    """A second, rough-road LQ cost for the NMPC and how it is blended in: the Bryson ``limits`` and
+    ``command_limit`` of the rough road, and the roughness estimate's thresholds ``travel_lo`` /
+    ``travel_hi`` [m] (RMS suspension travel), ``tau`` and ``attack`` [s]
+    (:class:`hasctl.synthesis.scheduled.RoughnessEstimate`, as the road-scheduled LQR's).  Each move
+    weighs the stage cost ``(1 - a) J_smooth + a J_rough`` with the estimate's blend ``a``, and the
+    terminal weight and the LQR fallback are blended alike (:mod:`hasctl.synthesis.rti`)."""
+
+    limits: dict
+    command_limit: float
+    travel_lo: float
+    travel_hi: float
+    tau: float = 1.0
+    attack: float | None = None
+
+
+def _weights(limits: dict, command_limit: float) -> np.ndarray:
+    """The stage cost's weights on body acceleration, travel, dynamic tyre load and the command."""
+    keys = ("body_acc", "susp_travel", "tyre_force_dyn")
+    for k in limits:
+        if k not in keys:
+            raise ValueError(f"nmpc: a limit on {k!r}; the NMPC weighs body_acc, susp_travel, tyre_force_dyn")
+    return np.array([1.0 / limits[k] ** 2 if k in limits else 0.0 for k in keys] + [1.0 / command_limit ** 2])
+
+
 @dataclass
 class NonlinearMPC:
-    """The NMPC in the loop's protocol (measures the plant's full state; uses its 7 reduced states)."""
+    """The NMPC in the loop's protocol (measures the plant's full state; uses its 7 reduced states).
+    With ``schedule`` (a :class:`CostSchedule`, ``solver="rti"`` only) its cost is blended with a rough-road
+    cost on the measured travel's RMS."""
 
     plant: HydraulicSuspension
     dt: float
@@ -157,6 +190,7 @@ class NonlinearMPC:
     settings: NMPCSettings = field(default_factory=NMPCSettings)
     name: str = "nmpc"
     preview: bool = False
+    schedule: CostSchedule | None = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -166,9 +200,7 @@ class NonlinearMPC:
         self.travel_budget = s.travel_budget
         self.every = samples_per_move(s.ts, self.dt, "NMPC")
         plant, op = self.plant, self.plant.reference
-        for k in self.limits:
-            if k not in ("body_acc", "susp_travel", "tyre_force_dyn"):
-                raise ValueError(f"nmpc: a limit on {k!r}; the NMPC weighs body_acc, susp_travel, tyre_force_dyn")
+        wts = _weights(self.limits, self.command_limit)
         self.measurements = plant.state_names
         self.commands = ("valve_command",)
         self.u0 = op.u[[0]]
@@ -191,24 +223,59 @@ class NonlinearMPC:
         F = ca.Function("F", [z, uu, vv], [zk])
         self._F = F
         y = f(xs, uu, vv)[1]
-        keys = ("body_acc", "susp_travel", "tyre_force_dyn")
-        w = np.array([1.0 / self.limits[k] ** 2 if k in self.limits else 0.0 for k in keys])
+        w = wts[:3]
         stage = ca.Function("stage", [z, uu, vv], [ca.sum1(w * y ** 2) + (uu / self.command_limit) ** 2])
         travel = ca.Function("travel", [z], [1e3 * (xs[0] - op.state("spring_ext"))])   # [mm]
         # terminal cost: DARE of the linearised, discretised reduced model with the same stage cost
         A = np.asarray(ca.Function("A", [z, uu, vv], [ca.jacobian(zk, z)])(0, 0, 0))
         B = np.asarray(ca.Function("B", [z, uu, vv], [ca.jacobian(zk, uu)])(0, 0, 0))
-        Hs = ca.hessian(stage(z, uu, vv), ca.vertcat(z, uu))[0]
-        Hn = np.asarray(ca.Function("H", [z, uu, vv], [Hs])(0, 0, 0)) / 2
-        Q, R, Nx = Hn[:7, :7], Hn[7:, 7:], Hn[:7, 7:]
-        Q = 0.5 * (Q + Q.T) + 1e-9 * np.trace(Q) * np.eye(7)
-        K, P, _ = dlqr(A, B, Q, R, Nx)
-        self._K = np.asarray(K)
+        yz = np.asarray(ca.Function("C", [z, uu, vv], [ca.jacobian(y, z)])(0, 0, 0))
+        yu = np.asarray(ca.Function("D", [z, uu, vv], [ca.jacobian(y, uu)])(0, 0, 0))
+
+        def terminal(wv):
+            """The DARE's gain and weight for the stage cost of weights ``wv`` (outputs, command)."""
+            Q = yz.T @ (wv[:3, None] * yz)
+            R = yu.T @ (wv[:3, None] * yu) + wv[3]
+            Nx = yz.T @ (wv[:3, None] * yu)
+            Q = 0.5 * (Q + Q.T) + 1e-9 * np.trace(Q) * np.eye(7)
+            K, P, _ = dlqr(A, B, Q, R, Nx)
+            return np.asarray(K), np.asarray(P)
+
+        K, P = terminal(wts)
+        self._K = K
+        # the cost schedule: its rough-road weights, terminal weight and gain, and the roughness estimate
+        self.estimate = self._K_rough = None
+        rough = None
+        if self.schedule is not None:
+            from .scheduled import SCHEDULE_SIGNAL, RoughnessEstimate
+
+            sc = self.schedule
+            if s.solver != "rti":
+                raise ValueError(f"nmpc: a cost schedule needs the real-time iteration, not {s.solver!r}")
+            w_r = _weights(sc.limits, sc.command_limit)
+            if not np.array_equal(w_r > 0, wts > 0):
+                raise ValueError("nmpc: the schedule's rough-road cost must weigh the same outputs as the smooth one")
+            self._K_rough, P_r = terminal(w_r)
+            q2 = np.divide(w_r, wts, out=np.ones(4), where=wts > 0)
+            rough = {"q2": np.r_[q2[:3], q2[3]], "P": P_r, "K": self._K_rough}
+            self.estimate = RoughnessEstimate(travel_lo=sc.travel_lo, travel_hi=sc.travel_hi, dt=self.dt,
+                                              tau=sc.tau, attack=sc.attack)
+            self.schedule_index = plant.state_names.index(SCHEDULE_SIGNAL)
+            self.schedule_m0 = float(op.x[self.schedule_index])
+        # LQ preview beyond the horizon: with the road w known there, the cost-to-go at z_N is
+        # z'Pz + 2 z's_N, s_N = sum_j (Ac')^(j+1) P E w_(N+j), Ac = A - B K (Tomizuka 1975)
+        E = np.asarray(ca.Function("E", [z, uu, vv], [ca.jacobian(zk, vv)])(0, 0, 0))
+        L = int(round(s.preview_tail / s.ts)) if self.preview else 0
+        cols, Mt = [], (A - B @ self._K).T @ P @ E
+        for _ in range(L):
+            cols.append(Mt)
+            Mt = (A - B @ self._K).T @ Mt
+        self._tail = np.hstack(cols) if cols else np.zeros((7, 0))         # 7 x L, the road in m/s
         # the NLP, stage-wise ordered: x0, u0, s0, x1, u1, s1, ..., xN
         X = [ca.MX.sym(f"x{k}", 7) for k in range(N + 1)]
         U = [ca.MX.sym(f"u{k}") for k in range(N)]
         S = [ca.MX.sym(f"s{k}") for k in range(N)]
-        x0p, vp = ca.MX.sym("x0", 7), ca.MX.sym("v", N)
+        x0p, vp = ca.MX.sym("x0", 7), ca.MX.sym("v", N + L)
         budget = 1e3 * self.travel_budget               # slack and budget in mm, as LinearMPC's scaled units
         J, g, lbg, ubg, w_all, lbw, ubw = 0, [], [], [], [], [], []
         for k in range(N):      # per stage: the gap to the next stage, then its path constraints
@@ -228,6 +295,8 @@ class NonlinearMPC:
         lbw += [-np.inf] * 7
         ubw += [np.inf] * 7
         J += ca.bilin(ca.DM(P), X[N], X[N])
+        if L:
+            J += 2 * ca.dot(ca.mtimes(ca.DM(self._tail), vp[N:]), X[N])
         nlp = {"x": ca.vertcat(*w_all), "f": J, "g": ca.vertcat(*g), "p": ca.vertcat(x0p, vp)}
         if s.solver == "fatrop":
             opts = {"structure_detection": "auto", "print_time": False, "expand": True,
@@ -242,7 +311,7 @@ class NonlinearMPC:
             row = np.zeros(7)
             row[0] = 1e3 * self._sx[0]                                       # travel [mm] of the scaled state
             self._rti = RTISolver(F=F, resid=ca.Function("resid", [z, uu, vv], [r]), P=P, travel=row,
-                                  budget=budget, penalty=s.penalty, horizon=N)
+                                  budget=budget, penalty=s.penalty, horizon=N, tail=self._tail, rough=rough)
         else:
             with quiet_stdout():
                 self._solver = ca.nlpsol("nmpc", s.solver, nlp, opts)
@@ -271,7 +340,11 @@ class NonlinearMPC:
         self._u = self.u0.copy()
         self._w0 = None
         self._plan = None
-        self.info.update(fallbacks=0, solves=0, solve_times=[], iterations=[])
+        self._blend = 0.0
+        self._blend_sum = 0.0
+        if self.estimate is not None:
+            self.estimate.reset()
+        self.info.update(fallbacks=0, solves=0, solve_times=[], iterations=[], blend_mean=None)
 
     wants_road = property(lambda self: self.preview)
 
@@ -279,18 +352,23 @@ class NonlinearMPC:
         """The road a preview sensor sees (``preview=True``); the engine calls it before the run."""
         self._road = checked_preview_road(road, self.dt, "NMPC")
 
+    @property
+    def preview_moves(self) -> int:
+        """Previewed road values a move takes: the horizon's and its tail's (one per move interval)."""
+        return self.settings.horizon + self._tail.shape[1]
+
     def _preview(self, t: float) -> np.ndarray:
         road = getattr(self, "_road", None) if self.preview else None
-        return previewed_road(road, t, self.dt, self.settings.horizon, self.every)
+        return previewed_road(road, t, self.dt, self.preview_moves, self.every)
 
     def _z0(self, m):
         return (np.asarray(m, float)[self._idx] - self._xref) / self._sx
 
     def solve(self, z0: np.ndarray, v: np.ndarray | None = None) -> tuple[float, dict]:
         """First move and solver data from the scaled reduced state ``z0`` and the previewed road
-        velocities ``v`` [m/s] over the horizon (default none)."""
+        velocities ``v`` [m/s] over the horizon and its tail (default none)."""
         N = self.settings.horizon
-        v = np.zeros(N) if v is None else np.asarray(v, float)
+        v = np.zeros(self.preview_moves) if v is None else np.asarray(v, float)
         if self.settings.solver == "rti":
             return self._solve_rti(np.asarray(z0, float), v)
         args = dict(self._bounds, p=np.r_[z0, v])
@@ -328,13 +406,16 @@ class NonlinearMPC:
             zg = self._rollout(z0, ug, v)
         else:
             ug = np.r_[plan["u"][1:], plan["u"][-1]]
-            zg = np.vstack([plan["z"][1:], np.asarray(self._F(plan["z"][-1], ug[-1], v[-1])).ravel()])
-        out = self._rti.solve(z0, zg, ug, v)
+            zg = np.vstack([plan["z"][1:], np.asarray(self._F(plan["z"][-1], ug[-1], v[N - 1])).ravel()])
+        out = self._rti.solve(z0, zg, ug, v, blend=self._blend)
         self._plan = out if out["success"] else None
         return float(out["u"][0]), {"time": out["time"], "success": out["success"], "w": None, "iter": 1,
                                     "status": f"RTI step, KKT {out['kkt']:.1e}"}
 
     def step(self, t: float, m: np.ndarray) -> np.ndarray:
+        est = self.estimate
+        if est is not None:                 # the schedule's blend now (the estimate is updated after the move)
+            self._blend = est.blend
         if self._k % self.every == 0:
             z0 = self._z0(m)
             u, st = self.solve(z0, self._preview(t))
@@ -345,9 +426,15 @@ class NonlinearMPC:
             if st["success"] and (tb is None or st["time"] <= tb):
                 self._w0 = st["w"]
             else:
-                u = float(-(self._K @ z0)[0])
+                a = self._blend
+                K = self._K if est is None else (1.0 - a) * self._K + a * self._K_rough
+                u = float(-(K @ z0)[0])
                 self.info["fallbacks"] += 1
                 self._w0 = None
             self._u = np.array([np.clip(u, -1.0, 1.0)])
+        if est is not None:
+            est.update(float(m[self.schedule_index] - self.schedule_m0))
+            self._blend_sum += self._blend
+            self.info["blend_mean"] = self._blend_sum / (self._k + 1)
         self._k += 1
         return self._u.copy()

@@ -34,10 +34,60 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ScheduledGain", "SCHEDULE_SIGNAL"]
+__all__ = ["ScheduledGain", "RoughnessEstimate", "SCHEDULE_SIGNAL"]
 
 #: the measurement the schedule reads: the suspension travel (spring extension)
 SCHEDULE_SIGNAL = "spring_ext"
+
+
+@dataclass
+class RoughnessEstimate:
+    """The road's roughness as the car feels it, and the blend it sets (module docstring): ``r``, the mean
+    square of the travel deviation over the last ``tau`` seconds (rising with ``attack`` when given), and
+    ``blend = clip((sqrt(r) - travel_lo) / (travel_hi - travel_lo), 0, 1)``.  Shared by
+    :class:`ScheduledGain` and the scheduled NMPC (:class:`hasctl.synthesis.nonlinear_mpc.CostSchedule`).
+
+    >>> e = RoughnessEstimate(travel_lo=0.001, travel_hi=0.002, dt=1e-3, tau=0.01)
+    >>> e.blend
+    0.0
+    >>> for _ in range(200):
+    ...     e.update(0.01)
+    >>> e.blend
+    1.0
+    """
+
+    travel_lo: float
+    travel_hi: float
+    dt: float
+    tau: float = 1.0
+    attack: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (0 < self.travel_lo < self.travel_hi and math.isfinite(self.travel_hi)):
+            raise ValueError(f"the schedule's travel thresholds {self.travel_lo!r} < {self.travel_hi!r} must be "
+                             f"positive and increasing [m]")
+        if not (self.tau > 0 and math.isfinite(self.tau) and self.dt > 0):
+            raise ValueError(f"the schedule's tau {self.tau!r} s and dt {self.dt!r} s must be positive")
+        if self.attack is not None and not (0 < self.attack <= self.tau):
+            raise ValueError(f"the schedule's attack {self.attack!r} s must be in (0, tau]")
+        #: the filter's gains per sample: falling (``dt / tau``) and rising (``dt / attack``)
+        self.alpha = min(1.0, self.dt / self.tau)
+        self.rise = min(1.0, self.dt / (self.tau if self.attack is None else self.attack))
+        self.reset()
+
+    @property
+    def blend(self) -> float:
+        """The weight of the rough-road setting now, 0..1."""
+        return float(min(1.0, max(0.0, (math.sqrt(self.r) - self.travel_lo) / (self.travel_hi - self.travel_lo))))
+
+    def reset(self) -> None:
+        """Start at ``travel_lo``: the gentle setting."""
+        self.r = self.travel_lo ** 2
+
+    def update(self, travel: float) -> None:
+        """One sample of the measured travel deviation [m]."""
+        e2 = travel * travel
+        self.r += (self.rise if e2 > self.r else self.alpha) * (e2 - self.r)
 
 
 @dataclass
@@ -72,27 +122,23 @@ class ScheduledGain:
                 raise ValueError(f"ScheduledGain.{key}: shape {getattr(self, key).shape}, expected {(nu, nm)}")
         if SCHEDULE_SIGNAL not in self.measurements:
             raise ValueError(f"ScheduledGain: the schedule reads {SCHEDULE_SIGNAL!r}, which is not measured")
-        if not (0 < self.travel_lo < self.travel_hi and math.isfinite(self.travel_hi)):
-            raise ValueError(f"ScheduledGain: travel thresholds {self.travel_lo!r} < {self.travel_hi!r} must be "
-                             f"positive and increasing [m]")
-        if not (self.tau > 0 and math.isfinite(self.tau) and self.dt > 0):
-            raise ValueError(f"ScheduledGain: tau {self.tau!r} s and dt {self.dt!r} s must be positive")
+        try:
+            self.estimate = RoughnessEstimate(travel_lo=self.travel_lo, travel_hi=self.travel_hi, dt=self.dt,
+                                              tau=self.tau, attack=self.attack)
+        except ValueError as exc:
+            raise ValueError(f"ScheduledGain: {exc}") from None
         self.m0 = np.asarray(self.m0, float).reshape(nm)
         self.u0 = np.asarray(self.u0, float).reshape(nu)
         self._i = self.measurements.index(SCHEDULE_SIGNAL)
-        self._alpha = min(1.0, self.dt / self.tau)
-        if self.attack is not None and not (0 < self.attack <= self.tau):
-            raise ValueError(f"ScheduledGain: attack {self.attack!r} s must be in (0, tau]")
-        self._rise = min(1.0, self.dt / (self.tau if self.attack is None else self.attack))
         self.reset()
 
     @property
     def blend(self) -> float:
         """The weight of the rough-road gain now, 0..1."""
-        return float(min(1.0, max(0.0, (math.sqrt(self._r) - self.travel_lo) / (self.travel_hi - self.travel_lo))))
+        return self.estimate.blend
 
     def reset(self) -> None:
-        self._r = self.travel_lo ** 2
+        self.estimate.reset()
         self.info["blend_mean"] = None
         self._sum, self._n = 0.0, 0
 
@@ -102,8 +148,7 @@ class ScheduledGain:
             return self.u0.copy()
         a = self.blend
         u = self.u0 + ((1.0 - a) * self.D_smooth + a * self.D_rough) @ dm
-        e2 = dm[self._i] ** 2
-        self._r += (self._rise if e2 > self._r else self._alpha) * (e2 - self._r)
+        self.estimate.update(float(dm[self._i]))
         self._sum += a
         self._n += 1
         self.info["blend_mean"] = self._sum / self._n
