@@ -791,7 +791,7 @@ def _cmd_params(args) -> int:
 #: what ``hasctl export`` does with each catalogue design (tests/test_cli.py holds this to hasctl.export.exportable)
 EXPORT_LTI = ("skyhook", "lqr", "lqg", "hinf-ls", "ideal-lqr")
 EXPORT_MPC = ("mpc", "mpc-preview")
-EXPORT_NONE = ("passive", "valve-closed", "nmpc", "lqr-scheduled")
+EXPORT_NONE = ("passive", "valve-closed", "nmpc", "nmpc-scheduled", "nmpc-preview", "lqr-scheduled")
 
 
 def _version() -> str:

@@ -98,7 +98,7 @@ def test_choices_are_consistent_with_their_sweeps():
     for set_name, d in data["sets"].items():
         # the catalogue's own sets carry every design's choice; a set made for one question (low-power) some
         need = set_name in ("thesis", "upgraded", "large-accumulator")
-        keys = [(k, "lqr_sweep") for k in LQ_FAMILY if need or k in d]
+        keys = [(k, "lqr_sweep") for k in LQ_FAMILY if (need and k not in LQ_SOME_SETS) or k in d]
         keys += [("skyhook", "skyhook_sweep")] if need or "skyhook" in d else []
         keys += [("lqr-class-c", "lqr_sweep")] if "lqr-class-c" in d else []
         assert "lqr" in d, set_name
@@ -111,6 +111,8 @@ def test_choices_are_consistent_with_their_sweeps():
 
 
 LQ_FAMILY = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc", "nmpc-preview")
+#: LQ-family designs whose weights are chosen for some sets only (the upgraded set's)
+LQ_SOME_SETS = ("nmpc-preview",)
 
 
 def _class_c_lqr(params):

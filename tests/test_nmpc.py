@@ -72,9 +72,10 @@ def test_nmpc_keeps_the_travel_budget(setup, solver):
     fallback storm."""
     plant, c = setup
     road = bump(0.08, speed=30 / 3.6, length=2.0, duration=1.0)
-    # ipopt (tens of ms a solve) at 5 ms moves, to keep the run short; the RTI at its default 2 ms
+    # ipopt (tens of ms a solve) at 5 ms moves, to keep the run short, with up to 200 iterations (at the
+    # default 50, 6 of the 200 solves near the budget stop short of convergence); the RTI at its default 2 ms
     settings = NMPCSettings(solver=solver, travel_budget=0.04) if solver == "rti" else \
-        NMPCSettings(solver=solver, ts=5e-3, substeps=4, travel_budget=0.04)
+        NMPCSettings(solver=solver, ts=5e-3, substeps=4, travel_budget=0.04, max_iter=200)
     K = NonlinearMPC(plant=plant, dt=1e-3, limits=c["limits"], command_limit=c["command_limit"], settings=settings)
     res = simulate(plant, K, road)
     moves = -(-(len(road.t) - 1) // K.every)

@@ -22,7 +22,8 @@ from hasctl.model.parameters import named
 
 SCRIPT = "tools/make_baselines.py"
 OUT = Path(__file__).resolve().parents[1] / "tests" / "regression" / "baselines.json"
-DESIGNS = ("valve-closed", "skyhook", "lqr", "lqr-scheduled", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview", "nmpc")
+DESIGNS = ("valve-closed", "skyhook", "lqr", "lqr-scheduled", "lqg", "hinf-ls", "ideal-lqr", "mpc", "mpc-preview", "nmpc",
+           "nmpc-scheduled", "nmpc-preview")
 SETS = ("thesis", "upgraded", "large-accumulator")
 SCENARIOS = ("iso-c-60-short", "bump5")
 KEYS = ("body_acc_rms", "body_acc_peak", "susp_travel_rms", "susp_travel_peak", "tyre_load_rms_rel")

@@ -24,7 +24,7 @@ TOL = DATA["tolerance"]
 RERUN = ("if the change is deliberate, rerun `python tools/make_baselines.py` and commit "
          "tests/regression/baselines.json")
 #: designs whose runs take more than a few seconds (an optimisation per move): in the slow set
-SLOW = ("mpc", "mpc-preview", "nmpc")
+SLOW = ("mpc", "mpc-preview", "nmpc", "nmpc-preview", "nmpc-scheduled")
 
 
 def _runs() -> list:
