@@ -70,9 +70,10 @@ def test_bode_on_the_engineering_model_is_right_and_on_si_is_wrong(models):
     assert np.allclose(np.exp(1j * np.deg2rad(phase)), np.exp(1j * np.angle(ref)), atol=1e-8)   # modulo 360°
     k = np.argmin(np.abs(w - 2 * np.pi * F_BODY))
     assert 100 < abs(ref[k]) < 140                                      # about 121 at the body resonance
-    # python-control on the SI realisation (SLICOT TB05AD without balancing): tens of percent off
+    # python-control on the SI realisation (SLICOT TB05AD without balancing, cond(A) about 7e20): off by a
+    # percent or more, how far depending on the machine's BLAS kernels, where the engineering model is exact
     si = np.abs(control.frequency_response(G["body_acc", "road_velocity"], w).magnitude).ravel()
-    assert abs(si[k] - abs(ref[k])) / abs(ref[k]) > 0.2
+    assert np.max(np.abs(si - np.abs(ref)) / np.abs(ref)) > 1e-2
 
 
 def test_nyquist_on_the_engineering_model(models):
@@ -118,15 +119,21 @@ def test_balred_and_hsv_on_the_engineering_model(models):
     assert np.max(np.linalg.eigvals(G.A).real) < 0
 
 
-def test_python_control_hsvd_puts_a_nan_first(models):
-    """Upstream (python-control 0.10, control.hsvd): sqrt of a round-off negative eigenvalue of Wo Wc gives
-    NaN and np.sort puts it first.  hasctl's hankel_singular_values clips; when this test starts failing,
-    python-control has fixed it and the guard can go."""
+def test_hankel_singular_values_guard_python_control_hsvd(models):
+    """Upstream (python-control 0.10, control.hsvd) takes the sqrt of the eigenvalues of Wo Wc, which
+    round-off can make negative on this model's smallest ones (NaN, which np.sort puts first; whether it
+    happens depends on the machine's BLAS kernels).  hasctl's hankel_singular_values clips them: always
+    finite, descending, and python-control's values wherever those are finite."""
+    from hasctl.linear.reduction import hankel_singular_values
+
     _, Ge = models
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        h = np.asarray(control.hsvd(Ge))
-    assert np.isnan(h[0]) and np.isfinite(h[1:]).all()
+        h = np.sort(np.asarray(control.hsvd(Ge)))[::-1]
+    g = np.asarray(hankel_singular_values(Ge))
+    assert np.all(np.isfinite(g)) and np.all(np.diff(g) <= 0) and g.min() >= 0
+    ok = np.isfinite(h)
+    assert ok.sum() >= len(h) - 1 and np.allclose(g[:ok.sum()], h[ok][:ok.sum()], rtol=1e-9, atol=1e-12 * g[0])
 
 
 def test_reduce_model_leaks_no_warning_and_bounds_right(models):

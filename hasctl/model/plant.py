@@ -191,7 +191,8 @@ class Plant:
         (``tests/test_units.py``; for Hankel singular values use
         :func:`hasctl.linear.reduction.hankel_singular_values`, which guards ``control.hsvd``).
         ``states="si"`` gives the raw SI Jacobians, whose A matrix spans about 26 orders of magnitude on the hydraulic plant (cond(A) about 7e20): python-control's frequency
-        responses are tens of percent off near the body resonance on it, and ``lqr`` and ``balred`` fail.
+        responses are off by percents to tens of percent near the body resonance on it (how far depends on the
+        machine's BLAS kernels), and ``lqr`` and ``balred`` fail.
         Use it only where the states must be the simulator's SI states.  The model carries its units as
         ``G.units`` (``{"states", "inputs", "outputs"}`` -> name -> unit); a state-feedback gain designed
         on the default model acts on states in engineering units (:func:`hasctl.model.units.to_si`

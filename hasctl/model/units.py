@@ -4,7 +4,8 @@ Every state, input and output has an SI unit and an engineering unit (mm, MPa, k
 between them (:data:`SIGNALS`).  A hydraulic model in SI mixes pressures of 1e7 Pa with travels of
 1e-2 m: its A matrix spans 26 orders of magnitude (cond(A) about 7e20), and python-control's own tools
 lose their digits on it (frequency responses through SLICOT's TB05AD, which is called without
-balancing, are tens of percent off near the body resonance; ``lqr`` and ``balred`` fail).  The same
+balancing, are off by percents to tens of percent near the body resonance, depending on the machine's BLAS kernels;
+``lqr`` and ``balred`` fail).  The same
 model with its *states* in engineering units is well conditioned (cond(A) about 3e6) and those tools give
 the right answers on it (``tests/test_units.py`` compares each with an independent computation); the
 units of the inputs and outputs do not matter to them.

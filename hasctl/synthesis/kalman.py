@@ -8,7 +8,8 @@ the ISO 8608 class's PSD at the design speed (held over a sample, variance ``S /
 valve-command disturbance.
 
 The LQR gain and the filter's model come from :func:`hasctl.synthesis.lq.lq_design` (scaled,
-residualised, discretised); the filter is python-control's ``dlqe``, designed for
+residualised, discretised); the filter is python-control's ``dlqe`` (SLICOT; scipy's solver when SLICOT's
+reordering fails), designed for
 :data:`FILTER_NOISE`, which trusts the accelerometer and the pressure sensors less than their noise
 alone would allow (they also see the unmodelled dynamics above 100 Hz).  The controller is the
 *current* estimator (it uses the measurement of the same sample)::
@@ -90,7 +91,10 @@ def lqg_controller(plant: Plant, *, dt: float, limits: dict[str, float], command
     Gw = np.hstack([Gr, Gam])
     Qn = np.diag([s_road, (command_noise / sm.su[j]) ** 2])
     Rn = np.diag((np.array([sensors[n] for n in names]) / sy) ** 2)
-    _, P, _ = control.dlqe(Phi, Gw, Cm, Qn, Rn)
+    try:
+        _, P, _ = control.dlqe(Phi, Gw, Cm, Qn, Rn)
+    except Exception:  # slycot's Schur reordering can fail on the stiff full model (as in lq.dlqr)
+        _, P, _ = control.dlqe(Phi, Gw, Cm, Qn, Rn, method="scipy")
     M = P @ Cm.T @ np.linalg.inv(Cm @ P @ Cm.T + Rn)
     K = np.zeros((1, full.nstates))
     for col, name_ in enumerate(d.states):
