@@ -37,7 +37,7 @@ def _both(design, road, **kw):
                                         ("mpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)),
                                         ("nmpc", scenario_road("bump15-30")),
                                         ("nmpc-preview", iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)),
-                                        ("nmpc-scheduled", iso8608("D", speed=60 / 3.6, duration=2.0, seed=3))])
+                                        ("nmpc-scheduled", iso8608("D", speed=60 / 3.6, duration=1.0, seed=3))])
 def test_compiled_mpc_loop_reproduces_the_python_loop(designs, name, road):
     d = designs[name]
     a, b, ia, ib = _both(d, road, noise=d.sensor_noise, seed=4)

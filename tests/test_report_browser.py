@@ -27,13 +27,21 @@ def browser():
         b.close()
 
 
-@pytest.mark.slow                          # builds a report: tens of closed-loop runs
-def test_every_page_renders_its_figures(browser, tmp_path):
-    out = tmp_path / "report"
-    assert main(["report", "--designs", "lqr,skyhook", "--out", str(out)]) == 0
+@pytest.fixture(scope="module")
+def report_dir(browser, tmp_path_factory):
+    """One report for both tests (tens of closed-loop runs): a fixed gain, skyhook and a preview MPC (the
+    widest tables)."""
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", "--designs", "lqr,skyhook,mpc-preview", "--params", "upgraded", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.slow
+def test_every_page_renders_its_figures(browser, report_dir):
+    out = report_dir
     pages = sorted(out.glob("*.html"))
-    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "faults.html",
-                                       "identification.html"}
+    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "mpc-preview.html",
+                                       "faults.html", "identification.html"}
     assert 'href="identification.html"' in (out / "index.html").read_text()
     ident = (out / "identification.html").read_text()
     assert "Does the fit make a better design?" in ident and "Residual spectra" in ident
@@ -55,10 +63,9 @@ def test_every_page_renders_its_figures(browser, tmp_path):
 
 
 @pytest.mark.slow
-def test_pages_fit_a_700_px_window(browser, tmp_path):
+def test_pages_fit_a_700_px_window(browser, report_dir):
     """Wide tables scroll inside their container and long cells wrap: no page is wider than the window."""
-    out = tmp_path / "report"
-    assert main(["report", "--designs", "lqr,mpc-preview", "--params", "upgraded", "--out", str(out)]) == 0
+    out = report_dir
     for page_file in sorted(out.glob("*.html")):
         page = browser.new_page(viewport={"width": 700, "height": 900})
         page.goto(page_file.as_uri())
