@@ -173,14 +173,30 @@ def synthesize(params: Parameters, excitation: Excitation, *, signals=DEFAULT_SI
     sensor noise (``noise``: signal -> standard deviation SI; default :data:`SENSOR_NOISE`).  Deviation
     outputs are about the car's own static equilibrium, as a rig zeroes its sensors at rest."""
     noise = dict(SENSOR_NOISE if noise is None else noise)
-    plant = HydraulicSuspension(params)
-    r = _open_loop(plant, excitation, rtol=1e-9)
+    clean = _clean_response(params, excitation, tuple(signals))
     rng = np.random.default_rng(seed)
     out = {"valve_command": excitation.command}
     for s in signals:
-        y = r.output(s)
+        y = clean[s]
         out[s] = y + rng.standard_normal(len(y)) * noise.get(s, 0.0)
     return record_from_arrays(excitation.t, out, name=name or f"{excitation.name}-{seed}")
+
+
+#: the noiseless responses of the last few (car, excitation) pairs: records that differ only in their noise
+#: seed (a coverage study) share one CVODES run
+_CLEAN: dict = {}
+
+
+def _clean_response(params: Parameters, excitation: Excitation, signals: tuple) -> dict:
+    key = (params, excitation.t.tobytes(), np.asarray(excitation.command).tobytes(), signals)
+    hit = _CLEAN.get(key)
+    if hit is None:
+        r = _open_loop(HydraulicSuspension(params), excitation, rtol=1e-9)
+        hit = {s: np.asarray(r.output(s)).copy() for s in signals}
+        if len(_CLEAN) >= 8:
+            _CLEAN.pop(next(iter(_CLEAN)))
+        _CLEAN[key] = hit
+    return hit
 
 
 def sensitivity(params: Parameters, excitation: Excitation, fields, *, signals=DEFAULT_SIGNALS,
