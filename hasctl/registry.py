@@ -341,10 +341,7 @@ PREVIEW_TRAVEL_BUDGET = 0.04
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
                                   "the terminal cost (LQ preview); a 40 mm travel budget; " + _SELECTED)
 def _mpc_preview(params, dt, w, data):
-    from .synthesis.linear_mpc import MPCSettings
-
-    s = MPCSettings(ts=syn.MPC_TS, preview_tail=0.5 - 20 * syn.MPC_TS, travel_budget=PREVIEW_TRAVEL_BUDGET)
-    return syn.mpc(params, dt=dt, **w, preview=0.5, settings=s, name="mpc-preview",
+    return syn.mpc(params, dt=dt, **w, preview=0.5, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
                    summary=CATALOGUE["mpc-preview"].summary)
 
 
@@ -352,10 +349,7 @@ def _mpc_preview(params, dt, w, data):
                                    "20 moves (0.04 s) in the nonlinear prediction, 0.46 s more in the terminal "
                                    "cost (LQ preview of the reduced model); a 40 mm travel budget; " + _SELECTED)
 def _nmpc_preview(params, dt, w, data):
-    from .synthesis.nonlinear_mpc import NMPCSettings
-
-    s = NMPCSettings(preview_tail=0.5 - 20 * NMPCSettings().ts, travel_budget=PREVIEW_TRAVEL_BUDGET)
-    return syn.nmpc(params, dt=dt, **w, preview=True, settings=s, name="nmpc-preview",
+    return syn.nmpc(params, dt=dt, **w, preview=0.5, travel_budget=PREVIEW_TRAVEL_BUDGET, name="nmpc-preview",
                     summary=CATALOGUE["nmpc-preview"].summary)
 
 

@@ -154,13 +154,14 @@ def hinf_ls(params: Parameters, *, settings=None, name: str = "hinf-ls", dt: flo
 
 @_rebuildable
 def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "mpc", dt: float = 1e-3,
-        ts: float = MPC_TS, horizon: int = 20, preview: float = 0.0, settings=None, monitor: bool = True,
-        summary: str = "") -> Design:
+        ts: float = MPC_TS, horizon: int = 20, preview: float = 0.0, travel_budget: float | None = None,
+        settings=None, monitor: bool = True, summary: str = "") -> Design:
     """Linear MPC with the Bryson LQ cost of ``limits`` (:class:`hasctl.synthesis.linear_mpc.LinearMPC`).
 
     ``preview`` [s] of road ahead: the first ``horizon * ts`` enter the constrained prediction, the rest
-    the terminal cost's exact LQ preview term (0: no preview).  ``settings`` (an ``MPCSettings``)
-    overrides ``ts``, ``horizon`` and the preview tail.
+    the terminal cost's exact LQ preview term (0: no preview).  ``travel_budget`` [m] (None: 80 % of the
+    half stroke).  ``settings`` (an ``MPCSettings``) overrides ``ts``, ``horizon``, the preview tail and
+    the budget.
     """
     from .linear_mpc import LinearMPC, MPCSettings
 
@@ -169,7 +170,7 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
         raise ValueError(f"{name}: preview {preview!r} s must be a non-negative number")
     if settings is None:
         tail = max(0.0, float(preview) - horizon * ts) if preview else 0.0
-        settings = MPCSettings(ts=ts, horizon=horizon, preview_tail=tail)
+        settings = MPCSettings(ts=ts, horizon=horizon, preview_tail=tail, travel_budget=travel_budget)
     ctrl = LinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit, settings=settings,
                      name=name, preview=bool(preview))
     reference = lqr(params, limits=limits, command_limit=command_limit, name="LQR of the same weights", dt=dt)
@@ -183,13 +184,14 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 
 @_rebuildable
 def nmpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "nmpc", dt: float = 1e-3,
-         settings=None, preview: bool | float = False, schedule=None, monitor: bool = True,
-         summary: str = "") -> Design:
+         settings=None, preview: bool | float = False, travel_budget: float | None = None, schedule=None,
+         monitor: bool = True, summary: str = "") -> Design:
     """Nonlinear MPC on the reduced orifice model (:class:`hasctl.synthesis.nonlinear_mpc.NonlinearMPC`).
 
     ``preview``: ``False`` (none), ``True`` (the road over the horizon) or the seconds of road ahead: the
     first ``horizon * ts`` enter the nonlinear prediction, the rest the terminal cost's LQ preview term
-    (``NMPCSettings.preview_tail``, which ``settings`` gives otherwise).  ``schedule``: a
+    (``NMPCSettings.preview_tail``, which ``settings`` gives otherwise); ``travel_budget`` [m] as
+    :func:`mpc`'s (``settings`` gives it otherwise).  ``schedule``: a
     :class:`~hasctl.synthesis.nonlinear_mpc.CostSchedule` (a rough-road cost blended in on the measured
     travel's RMS), or None.
     """
@@ -200,9 +202,9 @@ def nmpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: 
                                               and preview >= 0):
         raise ValueError(f"{name}: preview {preview!r} must be True, False or a non-negative number of seconds")
     if settings is None:
-        settings = NMPCSettings()
-        if not isinstance(preview, bool):
-            settings = NMPCSettings(preview_tail=max(0.0, float(preview) - settings.horizon * settings.ts))
+        d = NMPCSettings()
+        tail = 0.0 if isinstance(preview, bool) else max(0.0, float(preview) - d.horizon * d.ts)
+        settings = NMPCSettings(preview_tail=tail, travel_budget=travel_budget)
     ctrl = NonlinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit,
                         settings=settings, name=name, preview=bool(preview), schedule=schedule)
     s = ctrl.settings

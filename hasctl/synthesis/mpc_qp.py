@@ -24,13 +24,26 @@ from ..model.plant import Plant
 from .lq import lq_design
 
 __all__ = ["MPCProblem", "MPCSettings", "samples_per_move", "checked_preview_road", "previewed_road",
-           "kkt_residual", "quiet_stdout", "travel_budget", "TRAVEL_BUDGET_FRACTION"]
+           "kkt_residual", "quiet_stdout", "travel_budget", "TRAVEL_BUDGET_FRACTION", "preview_tail"]
 
 #: the default travel budget of the MPCs, as a fraction of the half stroke (the travel from the reference
 #: extension to a stop): 140 mm on Table 10's 0.35 m stroke.  The budget keeps the car off its stops; a
 #: budget well inside the stroke (40 mm was tried) is met on class D roads by hard corrections that make
 #: the ride worse than the passive car's (``docs/designs.md``)
 TRAVEL_BUDGET_FRACTION = 0.8
+
+
+def preview_tail(A, B, K, P, E, moves: int) -> np.ndarray:
+    """The LQ preview term's map from the road beyond the horizon to the terminal cost's linear term:
+    with the road ``w`` known there, the cost-to-go at ``x_N`` is ``x'Px + 2 x's_N``,
+    ``s_N = sum_j (Ac')^(j+1) P E w_(N+j)``, ``Ac = A - B K`` (LQ preview control, Tomizuka 1975).
+    Returns ``n x moves`` (``n x 0`` for none)."""
+    AcT = (A - B @ K).T
+    cols, M = [], AcT @ P @ E
+    for _ in range(moves):
+        cols.append(M)
+        M = AcT @ M
+    return np.hstack(cols) if cols else np.zeros((A.shape[0], 0))
 
 
 def travel_budget(budget: float | None, params) -> float:
@@ -192,12 +205,7 @@ class MPCProblem:
         # LQ preview beyond the horizon: with the road w known there, the cost-to-go at x_N is
         # x'Px + 2 x's_N, s_N = sum_j (Ac')^(j+1) P Gr w_(N+j), Ac = Phi - Gam K
         L = int(round(s.preview_tail / s.ts)) if preview else 0
-        Ac_T = (Phi - Gam @ self._K).T
-        cols, M = [], Ac_T @ P @ Gr
-        for _ in range(L):
-            cols.append(M)
-            M = Ac_T @ M
-        self._tail = np.hstack(cols) if cols else np.zeros((n, 0))      # n x L
+        self._tail = preview_tail(Phi, Gam, self._K, P, Gr, L)          # n x L
         # condensed prediction x_k = Phi^k x0 + sum Phi^(k-1-i) Gam u_i, k = 1..N
         Phik = [np.linalg.matrix_power(Phi, k) for k in range(N + 1)]
         Sx = np.vstack([Phik[k] for k in range(1, N + 1)])

@@ -44,7 +44,8 @@ from ..model.elements import laminar_flow, metering_edges, node_pressure_rate
 from ..model.hydraulic import HydraulicSuspension
 from ..model.quarter_car import QuarterCar
 from .lq import dlqr
-from .mpc_qp import checked_preview_road, previewed_road, quiet_stdout, samples_per_move, travel_budget
+from .mpc_qp import (checked_preview_road, preview_tail, previewed_road, quiet_stdout, samples_per_move,
+                     travel_budget)
 from .rti import RTISolver
 
 __all__ = ["NMPCSettings", "NonlinearMPC", "CostSchedule", "reduced_model", "REDUCED_STATES"]
@@ -257,20 +258,15 @@ class NonlinearMPC:
                 raise ValueError("nmpc: the schedule's rough-road cost must weigh the same outputs as the smooth one")
             self._K_rough, P_r = terminal(w_r)
             q2 = np.divide(w_r, wts, out=np.ones(4), where=wts > 0)
-            rough = {"q2": np.r_[q2[:3], q2[3]], "P": P_r, "K": self._K_rough}
+            rough = {"q2": q2, "P": P_r, "K": self._K_rough}
             self.estimate = RoughnessEstimate(travel_lo=sc.travel_lo, travel_hi=sc.travel_hi, dt=self.dt,
                                               tau=sc.tau, attack=sc.attack)
             self.schedule_index = plant.state_names.index(SCHEDULE_SIGNAL)
             self.schedule_m0 = float(op.x[self.schedule_index])
-        # LQ preview beyond the horizon: with the road w known there, the cost-to-go at z_N is
-        # z'Pz + 2 z's_N, s_N = sum_j (Ac')^(j+1) P E w_(N+j), Ac = A - B K (Tomizuka 1975)
+        # LQ preview beyond the horizon (the linear MPC's term, on the reduced model): 7 x L, the road in m/s
         E = np.asarray(ca.Function("E", [z, uu, vv], [ca.jacobian(zk, vv)])(0, 0, 0))
         L = int(round(s.preview_tail / s.ts)) if self.preview else 0
-        cols, Mt = [], (A - B @ self._K).T @ P @ E
-        for _ in range(L):
-            cols.append(Mt)
-            Mt = (A - B @ self._K).T @ Mt
-        self._tail = np.hstack(cols) if cols else np.zeros((7, 0))         # 7 x L, the road in m/s
+        self._tail = preview_tail(A, B, self._K, P, E, L)
         # the NLP, stage-wise ordered: x0, u0, s0, x1, u1, s1, ..., xN
         X = [ca.MX.sym(f"x{k}", 7) for k in range(N + 1)]
         U = [ca.MX.sym(f"u{k}") for k in range(N)]
