@@ -459,8 +459,9 @@ def _vehicle_weights(params, key: str) -> dict:
     sets = vehicle_choices().get("sets", {})
     if params.name in VEHICLE_SETS and params == VEHICLE_SETS[params.name]() and key in sets.get(params.name, {}):
         return sets[params.name][key]
+    tool = "tools/vehicle_hinf.py" if key == "hinf-ls-modal" else "tools/vehicle_lqr.py"
     raise WeightsMissing(f"no {key} weights for the full-vehicle set {params.name!r} in the catalogue (or its fields "
-                         f"differ from the named set's); choose them with `python tools/vehicle_lqr.py --params SET` "
+                         f"differ from the named set's); choose them with `python {tool} --params SET` "
                          f"or design with hasctl.synthesis.vehicle.vehicle_lqr(params, limits={{...}})")
 
 
@@ -505,3 +506,34 @@ def _v_lqr_preview(params, dt):
     w = _vehicle_weights(params, "lqr-vehicle")
     return vehicle_lqr_preview(params, limits=w["limits"], command_limit=w["command_limit"], dt=dt,
                                name="lqr-wheelbase-preview")
+
+
+@_vehicle_register("mpc-wheelbase-preview", summary="constrained linear MPC on the whole car with lqr-vehicle's weights "
+                   "and wheelbase preview at any speed: the rear wheels' road from the front wheels' measurements")
+def _v_mpc_wheelbase(params, dt):
+    from .synthesis.vehicle_mpc import VehicleMPCSettings, vehicle_mpc
+
+    w = _vehicle_weights(params, "lqr-vehicle")
+    return vehicle_mpc(params, limits=w["limits"], command_limit=w["command_limit"], dt=dt,
+                       settings=VehicleMPCSettings(preview="wheelbase"), name="mpc-wheelbase-preview")
+
+
+@_vehicle_register("mpc-lookahead", summary="mpc-wheelbase-preview with a look-ahead sensor seeing 0.5 s of the road "
+                   "ahead of the front wheels")
+def _v_mpc_lookahead(params, dt):
+    from .synthesis.vehicle_mpc import VehicleMPCSettings, vehicle_mpc
+
+    w = _vehicle_weights(params, "lqr-vehicle")
+    return vehicle_mpc(params, limits=w["limits"], command_limit=w["command_limit"], dt=dt,
+                       settings=VehicleMPCSettings(preview="sensor", sensor_range=0.5), name="mpc-lookahead")
+
+
+@_vehicle_register("hinf-ls-modal", summary="H-infinity loop shaping of heave, pitch and roll around lqr-vehicle's LQR "
+                   "(tools/vehicle_hinf.py)")
+def _v_hinf_modal(params, dt):
+    from .synthesis.vehicle_hinf import ModalLSSettings, vehicle_hinf_ls
+
+    w = _vehicle_weights(params, "lqr-vehicle")
+    s = _vehicle_weights(params, "hinf-ls-modal")
+    return vehicle_hinf_ls(params, limits=w["limits"], command_limit=w["command_limit"], dt=dt,
+                           settings=ModalLSSettings(**s["settings"]), name="hinf-ls-modal")

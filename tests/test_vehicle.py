@@ -331,7 +331,8 @@ def test_vehicle_metrics_and_evaluation():
 def test_cli_lists_the_vehicle_designs(capsys):
     assert main(["designs", "--vehicle", "full", "--json"]) == 0
     names = [d["name"] for d in json.loads(capsys.readouterr().out)["designs"]]
-    assert names == ["passive", "valve-closed", "lqr-decentralised", "lqr-vehicle", "lqr-wheelbase-preview"]
+    assert names == ["passive", "valve-closed", "lqr-decentralised", "lqr-vehicle", "lqr-wheelbase-preview",
+                     "mpc-wheelbase-preview", "mpc-lookahead", "hinf-ls-modal"]
 
 
 def test_cli_simulate_full_vehicle(capsys):

@@ -27,6 +27,8 @@ import platform
 import subprocess
 import sys
 import time
+
+import numpy as np
 import warnings
 from pathlib import Path
 
@@ -229,7 +231,10 @@ def sizing_md(rows: list[dict]) -> list[str]:
 
 # --- the full vehicle ------------------------------------------------------------------------------
 
-VEHICLE_DESIGNS = ("passive", "valve-closed", "lqr-decentralised", "lqr-vehicle", "lqr-wheelbase-preview")
+VEHICLE_DESIGNS = ("passive", "valve-closed", "lqr-decentralised", "lqr-vehicle", "hinf-ls-modal", "lqr-wheelbase-preview",
+                   "mpc-wheelbase-preview", "mpc-lookahead")
+#: the designs over the large bump under both tracks (the MPCs' travel budget)
+VEHICLE_BUMP_DESIGNS = ("lqr-vehicle", "lqr-wheelbase-preview", "mpc-wheelbase-preview", "mpc-lookahead")
 VEHICLE_KEYS = (("seat_acc_rms", "seat acc"), ("seat_acc_wk_rms", "seat Wk"), ("heave_acc_rms", "heave"),
                 ("pitch_acc_rms", "pitch"), ("roll_acc_rms", "roll"), ("susp_travel_rms", "travel (worst corner)"),
                 ("tyre_load_rms_rel", "tyre load (worst corner)"))
@@ -259,6 +264,12 @@ def vehicle_figures() -> dict:
     for name in VEHICLE_DESIGNS[2:]:
         log(f"full vehicle: {name} over the left bump")
         out["bump"].append((name, evaluate(registry.vehicle_design(name, v), bump)))
+    big = parse_vehicle_road("bump:0.12:1.0", speed=30 / 3.6, duration=2.0, track=v.track_front, wheelbase=v.wheelbase)
+    out["big_bump"] = []
+    for name in VEHICLE_BUMP_DESIGNS:
+        log(f"full vehicle: {name} over the 12 cm bump")
+        d = registry.vehicle_design(name, v)
+        out["big_bump"].append((name, evaluate(d, big), dict(getattr(d.controller, "info", {}))))
     return out
 
 
@@ -294,6 +305,46 @@ def vehicle_md(figs: dict) -> list[str]:
         r = ev.ratios
         out.append(f"| `{name}` | {f3(r['body_acc_peak'])} | {f3(r['roll_acc_rms'])} | {f3(r['susp_travel_rms_fl'])} | "
                    f"{f3(r['susp_travel_rms_fr'])} | " + ("; ".join(ev.warnings) or "none") + " |")
+    rows = {name: ev for name, _, ev in figs["rows"]}
+    if "lqr-wheelbase-preview" in rows and "lqr-vehicle" in rows:
+        g = lambda a, b, k="seat_acc_rms": f3(rows[a].ratios[k] / rows[b].ratios[k])     # noqa: E731
+        out += ["", (f"Preview against none, seat acceleration: the wheelbase preview LQR {g('lqr-wheelbase-preview', 'lqr-vehicle')} "
+                     f"× `lqr-vehicle`; the constrained MPC with wheelbase preview {g('mpc-wheelbase-preview', 'lqr-vehicle')} "
+                     f"× (it moves every 2 ms, the LQR every 1 ms); a look-ahead sensor on top "
+                     f"{g('mpc-lookahead', 'mpc-wheelbase-preview')} × the wheelbase preview MPC.")]
+    budget = 0.8 * 0.5 * v.corner.stroke
+    out += ["", (f"A 12 cm bump (1 m long) under both tracks at 30 km/h, 2 s: the MPCs keep each corner's travel "
+                 f"within {budget * 1e3:.0f} mm (80 % of the half stroke, soft), the LQRs of the same weights have no "
+                 "such limit. QP moves: the moves that needed the QP solver (the others' unconstrained moves met every "
+                 "constraint, and are then the QP's solution), those with a travel slack, and the fallbacks to the "
+                 "unconstrained move."), "",
+            "| design | peak travel [mm] | seat acc | travel (worst corner) | tyre load (worst corner) | QP solves | with travel slack | fallbacks | median solve [ms] | warnings |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, ev, info in figs.get("big_bump", []):
+        r = ev.ratios
+        qp = ((str(info["solves"]), str(info["active"]), str(info["fallbacks"]),
+               f"{1e3 * float(np.median(info['solve_times'])):.2f}" if info.get("solve_times") else "–")
+              if "solves" in info else ("–",) * 4)
+        out.append(f"| `{name}` | {ev.metrics['susp_travel_peak'] * 1e3:.1f} | {f3(r['seat_acc_rms'])} | "
+                   f"{f3(r['susp_travel_rms'])} | {f3(r['tyre_load_rms_rel'])} | " + " | ".join(qp) + " | "
+                   + ("; ".join(ev.warnings) or "none") + " |")
+    hc = registry.vehicle_choices()["sets"].get(v.name, {}).get("hinf-ls-modal")
+    if hc:
+        fmt = lambda x: "none" if x is None else f"{x:.2f}"      # noqa: E731
+        out += ["", (f"`hinf-ls-modal`'s shaping: `python tools/vehicle_hinf.py` ran {len(hc['candidates'])} shapings of "
+                     f"heave, pitch and roll around `lqr-vehicle`'s LQR on {hc['road']}; the choice is the lowest seat "
+                     "acceleration within 0.98 × the limits on every seed. Crossover: where each mode's own loop gain "
+                     "falls through 1 above the band's lower corner (none: never reaches 1)."), "",
+                "| k_acc | band [Hz] | eps | crossover heave / pitch / roll [Hz] | seat acc | travel (worst) | tyre load (worst) | within the limits |",
+                "|---|---|---|---|---|---|---|---|"]
+        for c in hc["candidates"]:
+            x = c["crossover_hz"]
+            chosen = c["k_acc"] == hc["settings"]["k_acc"] and c["f_low"] == hc["settings"]["f_low"] \
+                and c["f_high"] == hc["settings"]["f_high"]
+            out.append(f"| {c['k_acc']:g}{' (chosen)' if chosen else ''} | {c['f_low']:g}–{c['f_high']:g} | "
+                       f"{c['eps']:.3f} | {fmt(x['heave'])} / {fmt(x['pitch'])} / {fmt(x['roll'])} | "
+                       f"{f3(c['ratios']['seat_acc_rms'])} | {f3(c['worst']['susp_travel_rms'])} | "
+                       f"{f3(c['worst']['tyre_load_rms_rel'])} | {'yes' if c['feasible'] else 'no'} |")
     if choice:
         n = len(choice.get("candidates", []))
         feas = sum(1 for c in choice.get("candidates", []) if c["feasible"])

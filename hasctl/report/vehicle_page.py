@@ -29,7 +29,8 @@ from .pages import ENV, stamp
 __all__ = ["vehicle_report", "VEHICLE_DESIGNS", "demand"]
 
 #: the designs of ``hasctl report --vehicle full`` by default
-VEHICLE_DESIGNS = ("lqr-decentralised", "lqr-vehicle", "lqr-wheelbase-preview", "valve-closed")
+VEHICLE_DESIGNS = ("lqr-decentralised", "lqr-vehicle", "hinf-ls-modal", "lqr-wheelbase-preview", "mpc-wheelbase-preview",
+                   "mpc-lookahead", "valve-closed")
 _RATIOS = (("seat_acc_rms", "seat acc"), ("seat_acc_wk_rms", "seat Wk"), ("heave_acc_rms", "heave"),
            ("pitch_acc_rms", "pitch"), ("roll_acc_rms", "roll"), ("susp_travel_rms", "travel (worst corner)"),
            ("tyre_load_rms_rel", "tyre load (worst corner)"))

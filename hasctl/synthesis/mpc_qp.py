@@ -33,13 +33,18 @@ __all__ = ["MPCProblem", "MPCSettings", "samples_per_move", "checked_preview_roa
 TRAVEL_BUDGET_FRACTION = 0.8
 
 
-def preview_tail(A, B, K, P, E, moves: int) -> np.ndarray:
+def preview_tail(A, B, K, P, E, moves: int, *, direct=None) -> np.ndarray:
     """The LQ preview term's map from the road beyond the horizon to the terminal cost's linear term:
     with the road ``w`` known there, the cost-to-go at ``x_N`` is ``x'Px + 2 x's_N``,
-    ``s_N = sum_j (Ac')^(j+1) P E w_(N+j)``, ``Ac = A - B K`` (LQ preview control, Tomizuka 1975).
-    Returns ``n x moves`` (``n x 0`` for none)."""
+    ``s_N = sum_j (Ac')^j (Ac' P E + direct) w_(N+j)``, ``Ac = A - B K`` (LQ preview control, Tomizuka 1975),
+    from the recursion ``s_k = Ac' (P E w_k + s_(k+1)) + direct w_k``.  ``direct`` is ``S_xw - K' S_uw`` when the
+    stage cost has cross terms ``2 x'S_xw w + 2 u'S_uw w`` with the road (its direct terms in the weighted
+    outputs); default none.  Returns ``n x (moves nw)``, a column block per move (``n x 0`` for none)."""
     AcT = (A - B @ K).T
-    cols, M = [], AcT @ P @ E
+    M = AcT @ P @ E
+    if direct is not None:
+        M = M + np.asarray(direct, float)
+    cols = []
     for _ in range(moves):
         cols.append(M)
         M = AcT @ M

@@ -1,0 +1,91 @@
+"""Choose the modal H-infinity loop shaping of the full vehicle (``hinf-ls-modal``).
+
+Run:  python tools/vehicle_hinf.py [--params saloon] [--duration 20] [--out FILE]
+
+Writes the ``hinf-ls-modal`` entry of ``hasctl/data/vehicle.json``.  Around ``lqr-vehicle``'s inner LQR (its
+weights from ``tools/vehicle_lqr.py``), each candidate shaping of heave, pitch and roll (the accelerometer
+weight's gain ``k_acc`` relative to the inner loop's gain of each mode, and its band) is synthesised
+(:func:`hasctl.synthesis.vehicle_hinf.hinf_ls_modal`) and run on the nonlinear full vehicle over the same
+two-track ISO 8608 class C roads as ``lqr-vehicle``'s choice (60 km/h, seeds 1 and 3) against the passive
+full vehicle.  The choice is the lowest RMS seat acceleration averaged over the seeds with every corner's RMS
+travel and tyre load within 0.98 x the ISO comfort limits on every seed and clean runs, as for
+``lqr-vehicle``.  Every candidate is kept with its margin ``eps`` and each mode's crossover (None: that mode's
+outer loop never reaches gain 1).
+"""
+
+import argparse
+import datetime
+import itertools
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from hasctl.model.parameters import VEHICLE_SETS, named_vehicle
+from hasctl.model.roads import two_track
+from hasctl.registry import vehicle_choices
+from hasctl.studies.evaluate import evaluate, passive_run
+from hasctl.synthesis.vehicle_hinf import ModalLSSettings, vehicle_hinf_ls
+
+OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "vehicle.json"
+K_ACC = (0.3, 1.0, 2.0, 3.0)
+BANDS = ((0.3, 1.5), (0.5, 3.0), (1.0, 4.0))
+MARGIN = 0.98
+LIMITS = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
+KEYS = ("seat_acc_wk_rms", "seat_acc_rms", "heave_acc_rms", "pitch_acc_rms", "roll_acc_rms", "susp_travel_rms",
+        "tyre_load_rms_rel")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default=",".join(VEHICLE_SETS))
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--seeds", default="1,3", help="road seeds the choice must hold on (default 1,3)")
+    args = ap.parse_args(argv)
+    seeds = [int(x) for x in args.seeds.split(",")]
+    out = Path(args.out)
+    data = json.loads(out.read_text()) if out.exists() else {"sets": {}}
+    for name in args.params.split(","):
+        v = named_vehicle(name)
+        inner = vehicle_choices()["sets"][name]["lqr-vehicle"]
+        roads = [two_track("C", speed=60 / 3.6, duration=args.duration, seed=sd, track=v.track_front,
+                           wheelbase=v.wheelbase) for sd in seeds]
+        passives = [passive_run(v, road) for road in roads]
+        rows, t0 = [], time.time()
+        for k, (lo, hi) in itertools.product(K_ACC, BANDS):
+            s = ModalLSSettings(k_acc=k, f_low=lo, f_high=hi)
+            d = vehicle_hinf_ls(v, limits=inner["limits"], command_limit=inner["command_limit"], settings=s)
+            evs = [evaluate(d, road, passive=pas) for road, pas in zip(roads, passives)]
+            per_seed = [{key: ev.ratios[key] for key in KEYS} for ev in evs]
+            r = {key: sum(p[key] for p in per_seed) / len(per_seed) for key in KEYS}
+            worst = {key: max(p[key] for p in per_seed) for key in LIMITS}
+            clean = not any(w.startswith(("cavitation", "travel stop")) for ev in evs for w in ev.warnings)
+            ok = clean and all(worst[key] <= MARGIN * lim for key, lim in LIMITS.items())
+            info = d.controller.info
+            rows.append({"k_acc": k, "f_low": lo, "f_high": hi, "eps": info["eps"], "order": info["order"],
+                         "crossover_hz": info["crossover_hz"], "ratios": r, "worst": worst, "per_seed": per_seed,
+                         "clean": clean, "feasible": ok})
+            cross = ", ".join(f"{m} {x:.2f} Hz" if x else f"{m} none" for m, x in info["crossover_hz"].items())
+            print(f"{name}: k_acc {k:g} band {lo:g}-{hi:g} Hz: eps {info['eps']:.3f}, crossovers {cross}; seat "
+                  f"{r['seat_acc_rms']:.3f}, worst travel {worst['susp_travel_rms']:.3f}, worst tyre "
+                  f"{worst['tyre_load_rms_rel']:.3f}{'' if clean else ' (not clean)'}{' *' if ok else ''}",
+                  file=sys.stderr)
+        feasible = [r for r in rows if r["feasible"]]
+        best = min(feasible or rows, key=lambda r: r["ratios"]["seat_acc_rms"])
+        data["sets"].setdefault(name, {})["hinf-ls-modal"] = {
+            "settings": {"k_acc": best["k_acc"], "f_low": best["f_low"], "f_high": best["f_high"]},
+            "ratios": best["ratios"], "worst": best["worst"], "feasible": bool(feasible), "eps": best["eps"],
+            "crossover_hz": best["crossover_hz"],
+            "road": f"two-track iso8608:C, 60 km/h, {args.duration:g} s, seeds {', '.join(map(str, seeds))}",
+            "candidates": rows, "seconds": round(time.time() - t0, 1)}
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    data.update(hinf_generated_by="tools/vehicle_hinf.py", hinf_date=datetime.date.today().isoformat(),
+                hinf_commit=commit)
+    out.write_text(json.dumps(data, indent=1) + "\n")
+    print(f"wrote {out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
