@@ -24,3 +24,24 @@ def passive(params):
 @pytest.fixture(scope="session")
 def ideal(params):
     return IdealForceSuspension(params)
+
+
+@pytest.fixture(scope="session")
+def shared_report(tmp_path_factory):
+    """One report for the report tests and the browser tests (tens of closed-loop runs and a fault study per
+    design): a fixed gain, the H-infinity cascade (its loop-shape page), skyhook and a preview MPC (the widest
+    tables), with the identification page.  Both modules are in the ``report`` xdist group, so one worker
+    builds it once."""
+    from hasctl.cli import main
+
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", "--designs", "lqr,hinf-ls,skyhook,mpc-preview", "--params", "upgraded", "--out",
+                 str(out)]) == 0
+    return out
+
+
+def pytest_collection_modifyitems(items):
+    """The tests on the shared report run on one xdist worker (``--dist loadgroup``), which builds it once."""
+    for item in items:
+        if "shared_report" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("report"))

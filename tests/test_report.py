@@ -25,11 +25,8 @@ from hasctl.synthesis.design import LoopShapes
 
 
 @pytest.fixture(scope="module")
-def report_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--designs", "lqr,hinf-ls", "--params", "upgraded", "--out", str(out),
-                 "--no-identification"]) == 0
-    return out
+def report_dir(shared_report):
+    return shared_report
 
 
 @pytest.mark.slow
@@ -42,11 +39,11 @@ def test_pages_written(report_dir):
 def test_faults_page_shows_degradation_and_the_safe_state(report_dir):
     html = (report_dir / "faults.html").read_text()
     for fault in ("pump-loss@2", "supply-leak@2", "valve-stuck@2", "sensor-dropout@2"):
-        assert html.count(f">{fault}") >= 2, fault                 # a row per design (lqr, hinf-ls)
+        assert html.count(f">{fault}") >= 4, fault                 # a row per valve design
     assert "tripped after" in html and "spool does not follow its command" in html and "<svg" in html
     table = html[:html.index("</table>")]
     rows = [r for r in table.split("<tr>") if ">pump-loss@2" in r or ">supply-leak@2" in r]
-    assert len(rows) == 4 and all("pump cannot keep up" not in r for r in rows), rows
+    assert len(rows) == 8 and all("pump cannot keep up" not in r for r in rows), rows
     assert any(re.search(r"supply pressure fell to [\d.]+ MPa after the fault pump-loss@2", r) for r in rows)
     assert all("pump speed low" in r for r in rows if ">pump-loss@2" in r)       # the supervisor's cause
     assert ">yes</td>" not in table                                              # no travel stop anywhere

@@ -28,20 +28,16 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def report_dir(browser, tmp_path_factory):
-    """One report for both tests (tens of closed-loop runs): a fixed gain, skyhook and a preview MPC (the
-    widest tables)."""
-    out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--designs", "lqr,skyhook,mpc-preview", "--params", "upgraded", "--out", str(out)]) == 0
-    return out
+def report_dir(browser, shared_report):
+    return shared_report
 
 
 @pytest.mark.slow
 def test_every_page_renders_its_figures(browser, report_dir):
     out = report_dir
     pages = sorted(out.glob("*.html"))
-    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "skyhook.html", "mpc-preview.html",
-                                       "faults.html", "identification.html"}
+    assert {p.name for p in pages} == {"index.html", "passive.html", "lqr.html", "hinf-ls.html", "skyhook.html",
+                                       "mpc-preview.html", "faults.html", "identification.html"}
     assert 'href="identification.html"' in (out / "index.html").read_text()
     ident = (out / "identification.html").read_text()
     assert "Does the fit make a better design?" in ident and "Residual spectra" in ident
