@@ -41,7 +41,10 @@ def shared_report(tmp_path_factory):
 
 
 def pytest_collection_modifyitems(items):
-    """The tests on the shared report run on one xdist worker (``--dist loadgroup``), which builds it once."""
-    for item in items:
-        if "shared_report" in getattr(item, "fixturenames", ()):
-            item.add_marker(pytest.mark.xdist_group("report"))
+    """The tests on the shared report run on one xdist worker (``--dist loadgroup``), which builds it once; they
+    are collected first, so that the group (minutes of work for one worker) starts with the run and the other
+    worker takes the rest, rather than the group starting last and running alone."""
+    grouped = [it for it in items if "shared_report" in getattr(it, "fixturenames", ())]
+    for item in grouped:
+        item.add_marker(pytest.mark.xdist_group("report"))
+    items[:] = grouped + [it for it in items if it not in grouped]
