@@ -9,7 +9,6 @@ import shutil
 
 import pytest
 
-from hasctl.cli import main
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",

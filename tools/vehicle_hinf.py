@@ -13,56 +13,33 @@ travel and tyre load within 0.98 x the ISO comfort limits on every seed and clea
 outer loop never reaches gain 1).
 """
 
-import argparse
 import datetime
 import itertools
 import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-from hasctl.model.parameters import VEHICLE_SETS, named_vehicle
-from hasctl.model.roads import two_track
+from hasctl.model.parameters import named_vehicle
 from hasctl.registry import vehicle_choices
-from hasctl.studies.evaluate import evaluate, passive_run
 from hasctl.synthesis.vehicle_hinf import ModalLSSettings, vehicle_hinf_ls
+from vehicle_lqr import choice_arguments, choice_roads, judge     # the same roads and test as lqr-vehicle's
 
-OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "vehicle.json"
 K_ACC = (0.3, 1.0, 2.0, 3.0)
 BANDS = ((0.3, 1.5), (0.5, 3.0), (1.0, 4.0))
-MARGIN = 0.98
-LIMITS = {"susp_travel_rms": 1.0, "tyre_load_rms_rel": 1.2}
-KEYS = ("seat_acc_wk_rms", "seat_acc_rms", "heave_acc_rms", "pitch_acc_rms", "roll_acc_rms", "susp_travel_rms",
-        "tyre_load_rms_rel")
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--params", default=",".join(VEHICLE_SETS))
-    ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--out", default=str(OUT))
-    ap.add_argument("--seeds", default="1,3", help="road seeds the choice must hold on (default 1,3)")
-    args = ap.parse_args(argv)
-    seeds = [int(x) for x in args.seeds.split(",")]
-    out = Path(args.out)
-    data = json.loads(out.read_text()) if out.exists() else {"sets": {}}
+    args, seeds, out, data = choice_arguments(__doc__, argv)
     for name in args.params.split(","):
         v = named_vehicle(name)
         inner = vehicle_choices()["sets"][name]["lqr-vehicle"]
-        roads = [two_track("C", speed=60 / 3.6, duration=args.duration, seed=sd, track=v.track_front,
-                           wheelbase=v.wheelbase) for sd in seeds]
-        passives = [passive_run(v, road) for road in roads]
+        roads, passives = choice_roads(v, args.duration, seeds)
         rows, t0 = [], time.time()
         for k, (lo, hi) in itertools.product(K_ACC, BANDS):
             s = ModalLSSettings(k_acc=k, f_low=lo, f_high=hi)
             d = vehicle_hinf_ls(v, limits=inner["limits"], command_limit=inner["command_limit"], settings=s)
-            evs = [evaluate(d, road, passive=pas) for road, pas in zip(roads, passives)]
-            per_seed = [{key: ev.ratios[key] for key in KEYS} for ev in evs]
-            r = {key: sum(p[key] for p in per_seed) / len(per_seed) for key in KEYS}
-            worst = {key: max(p[key] for p in per_seed) for key in LIMITS}
-            clean = not any(w.startswith(("cavitation", "travel stop")) for ev in evs for w in ev.warnings)
-            ok = clean and all(worst[key] <= MARGIN * lim for key, lim in LIMITS.items())
+            _, per_seed, r, worst, clean, ok = judge(d, roads, passives)
             info = d.controller.info
             rows.append({"k_acc": k, "f_low": lo, "f_high": hi, "eps": info["eps"], "order": info["order"],
                          "crossover_hz": info["crossover_hz"], "ratios": r, "worst": worst, "per_seed": per_seed,

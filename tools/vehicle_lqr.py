@@ -52,30 +52,48 @@ def limits_of(v, travel, tyre, body):
     return {**acc, **{f"susp_travel_{c}": travel for c in CORNERS}, **{f"tyre_force_dyn_{c}": tyre for c in CORNERS}}
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def judge(d, roads, passives):
+    """``d`` on each road against its passive run: the evaluations, the ratios per seed, their mean, the worst
+    seed's travel and tyre load, whether every run is clean, and whether it meets the choice's test (module
+    docstring)."""
+    evs = [evaluate(d, road, passive=pas) for road, pas in zip(roads, passives)]
+    per_seed = [{k: ev.ratios[k] for k in KEYS} for ev in evs]
+    r = {k: sum(p[k] for p in per_seed) / len(per_seed) for k in KEYS}
+    worst = {k: max(p[k] for p in per_seed) for k in LIMITS}
+    clean = not any(w.startswith(("cavitation", "travel stop")) for ev in evs for w in ev.warnings)
+    ok = clean and all(worst[k] <= MARGIN * lim for k, lim in LIMITS.items())
+    return evs, per_seed, r, worst, clean, ok
+
+
+def choice_arguments(doc: str, argv=None):
+    """The choice tools' command line (``--params``, ``--duration``, ``--out``, ``--seeds``): the arguments, the
+    seeds, the output file and its data so far."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--params", default=",".join(VEHICLE_SETS))
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", default=str(OUT))
     ap.add_argument("--seeds", default="1,3", help="road seeds the choice must hold on (default 1,3)")
     args = ap.parse_args(argv)
-    seeds = [int(x) for x in args.seeds.split(",")]
     out = Path(args.out)
-    data = json.loads(out.read_text()) if out.exists() else {"sets": {}}
+    return args, [int(x) for x in args.seeds.split(",")], out, json.loads(out.read_text()) if out.exists() else {"sets": {}}
+
+
+def choice_roads(v, duration: float, seeds):
+    """The two-track class C roads at 60 km/h of the choice, one per seed, and the passive car's runs on them."""
+    roads = [two_track("C", speed=60 / 3.6, duration=duration, seed=sd, track=v.track_front, wheelbase=v.wheelbase)
+             for sd in seeds]
+    return roads, [passive_run(v, road) for road in roads]
+
+
+def main(argv=None):
+    args, seeds, out, data = choice_arguments(__doc__, argv)
     for name in args.params.split(","):
         v = named_vehicle(name)
-        roads = [two_track("C", speed=60 / 3.6, duration=args.duration, seed=sd, track=v.track_front,
-                           wheelbase=v.wheelbase) for sd in seeds]
-        passives = [passive_run(v, road) for road in roads]
+        roads, passives = choice_roads(v, args.duration, seeds)
         rows, t0 = [], time.time()
         for body, travel, tyre, cmd in itertools.product(BODY, TRAVEL, TYRE, COMMAND):
             d = vehicle_lqr(v, limits=limits_of(v, travel, tyre, body), command_limit=cmd)
-            evs = [evaluate(d, road, passive=pas) for road, pas in zip(roads, passives)]
-            per_seed = [{k: ev.ratios[k] for k in KEYS} for ev in evs]
-            r = {k: sum(p[k] for p in per_seed) / len(per_seed) for k in KEYS}
-            worst = {k: max(p[k] for p in per_seed) for k in LIMITS}
-            clean = not any(w.startswith(("cavitation", "travel stop")) for ev in evs for w in ev.warnings)
-            ok = clean and all(worst[k] <= MARGIN * lim for k, lim in LIMITS.items())
+            evs, per_seed, r, worst, clean, ok = judge(d, roads, passives)
             rows.append({"body": body, "susp_travel": travel, "tyre_force_dyn": tyre, "command_limit": cmd, "ratios": r,
                          "worst": worst, "per_seed": per_seed, "clean": clean, "feasible": ok,
                          "pump_power_mean": sum(ev.metrics["pump_power_mean"] for ev in evs) / len(evs)})

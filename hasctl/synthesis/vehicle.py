@@ -35,7 +35,7 @@ from ..model.vehicle import FullVehicle, warp_free
 from .controllers import LinearController
 from .lq import bryson_lqr, check_weights, dlqr
 
-__all__ = ["decentralised_lqr", "centralised_lqr", "fast_vehicle_states", "corner_measurement", "vehicle_passive",
+__all__ = ["decentralised_lqr", "centralised_lqr", "bryson_cost", "fast_vehicle_states", "corner_measurement", "vehicle_passive",
            "vehicle_valve_closed", "vehicle_lqr_decentralised", "vehicle_lqr", "preview_lqr", "vehicle_lqr_preview",
            "PreviewGain"]
 
@@ -105,16 +105,9 @@ def centralised_lqr(params: VehicleParameters, *, limits: dict, command_limit: f
     op = plant.reference
     G, Tp, Gs, Gd = _design_model(plant, dt)
     cmds = list(plant.commands)
-    nu = len(cmds)
-    rows = [list(Gs.output_labels).index(k) for k in limits]
-    w = np.array([1.0 / limits[k] ** 2 for k in limits])
-    Cz, Dz = np.asarray(Gd.C)[rows, :], np.asarray(Gd.D)[rows][:, :nu]
-    Q = Cz.T @ np.diag(w) @ Cz
-    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(Gs.nstates)
-    R = np.eye(nu) / command_limit ** 2 + Dz.T @ np.diag(w) @ Dz
-    N = Cz.T @ np.diag(w) @ Dz
-    Ks, _, poles = dlqr(np.asarray(Gd.A), np.asarray(Gd.B)[:, :nu], Q, R, N)
-    K = _full_state_gain(plant, G, Gs, Tp, np.asarray(Ks))
+    lq = bryson_cost(Gd, limits, command_limit)
+    K = _full_state_gain(plant, G, Gs, Tp, lq["K"])
+    poles = lq["poles"]
     ctrl = LinearController.static_gain(-K, dt=dt, measurements=plant.state_names, commands=plant.commands, m0=op.x,
                                         u0=np.zeros(len(cmds)), name=name, lower=-1.0, upper=1.0)
     ctrl.info = {"gain": K, "limits": dict(limits), "command_limit": command_limit,
@@ -174,7 +167,29 @@ def _design_model(plant: FullVehicle, dt: float):
     Gs = residualize(G, fast_vehicle_states(plant), omega=np.logspace(-1, 3, 50)).sys
     names = list(Gs.input_labels)
     order = [names.index(u) for u in (*plant.commands, *plant.road_inputs)]
-    return G, Tp, Gs, control.c2d(control.ss(Gs.A, Gs.B[:, order], Gs.C, Gs.D[:, order]), dt, "zoh")
+    Gu = control.ss(Gs.A, Gs.B[:, order], Gs.C, Gs.D[:, order], states=list(Gs.state_labels),
+                    inputs=[names[i] for i in order], outputs=list(Gs.output_labels))
+    return G, Tp, Gs, control.c2d(Gu, dt, "zoh")
+
+
+def bryson_cost(Gd, limits: dict, command_limit: float) -> dict:
+    """The Bryson LQ cost on the discrete design model ``Gd`` (inputs: the four valves, then the four roads) and
+    its DARE: the weighted outputs ``y_z = Cz x + Dz u + Dw w`` with ``W = diag(1 / limits^2)``, the stage cost
+    ``x'Qx + u'Ru + 2 x'Nu`` (``R`` with the commands' ``1 / command_limit^2``), the gain ``K`` (``u = -K x``),
+    the DARE's ``P`` and the closed-loop ``poles``: the one cost the vehicle's LQR, MPC and loop-shaping cascade
+    share."""
+    A, B, C, D = (np.asarray(M, float) for M in (Gd.A, Gd.B, Gd.C, Gd.D))
+    nu = len(CORNERS)
+    rows = [list(Gd.output_labels).index(k) for k in limits]
+    W = np.diag([1.0 / limits[k] ** 2 for k in limits])
+    Cz, Dz, Dw = C[rows], D[rows][:, :nu], D[rows][:, nu:]
+    Q = Cz.T @ W @ Cz
+    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(A.shape[0])
+    R = np.eye(nu) / command_limit ** 2 + Dz.T @ W @ Dz
+    N = Cz.T @ W @ Dz
+    K, P, poles = dlqr(A, B[:, :nu], Q, R, N)
+    return {"Cz": Cz, "Dz": Dz, "Dw": Dw, "W": W, "Q": Q, "R": R, "N": N, "K": np.asarray(K), "P": np.asarray(P),
+            "poles": np.asarray(poles)}
 
 
 def _full_state_gain(plant: FullVehicle, G, Gs, Tp, Ks) -> np.ndarray:

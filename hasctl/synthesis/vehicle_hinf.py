@@ -44,7 +44,7 @@ from ..linear.frequency import crossovers
 from ..model.parameters import CORNERS, VehicleParameters
 from .controllers import LinearController
 from .hinfls import to_w_plane
-from .lq import check_weights, dlqr
+from .lq import check_weights
 from .loopshaping import ncfmargin, ncfsyn
 
 __all__ = ["ModalLSSettings", "hinf_ls_modal", "vehicle_hinf_ls", "MODES", "modal_input_map"]
@@ -90,7 +90,7 @@ def hinf_ls_modal(params: VehicleParameters, *, limits: dict, command_limit: flo
                   loop_points: int = 200) -> LinearController:
     """The modal cascade of the module docstring as one LinearController (measures the plant's states and the
     three modal accelerations); ``limits``, ``command_limit``: the inner LQR's Bryson weights."""
-    from .vehicle import _check, _design_model, _full_state_gain
+    from .vehicle import _check, _design_model, _full_state_gain, bryson_cost
 
     s = ModalLSSettings() if settings is None else settings
     plant = _check(params)
@@ -100,14 +100,7 @@ def hinf_ls_modal(params: VehicleParameters, *, limits: dict, command_limit: flo
     nu = len(plant.commands)
     Bu = B[:, :nu]
     out = list(Gs.output_labels)
-    rows = [out.index(k) for k in limits]
-    W = np.diag([1.0 / limits[k] ** 2 for k in limits])
-    Cz, Dz = C[rows], D[rows][:, :nu]
-    Q = Cz.T @ W @ Cz
-    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(len(A))
-    R = np.eye(nu) / command_limit ** 2 + Dz.T @ W @ Dz
-    K, _, _ = dlqr(A, Bu, Q, R, Cz.T @ W @ Dz)
-    K = np.asarray(K)
+    K = bryson_cost(Gd, limits, command_limit)["K"]          # the centralised LQR's gain, the inner loop
     T = modal_input_map()
     meas = [f"{m}_acc" for m in MODES]
     Cm, Dm = C[[out.index(o) for o in meas]], D[[out.index(o) for o in meas]][:, :nu]

@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.parameters import CORNERS, VehicleParameters
-from .lq import check_weights, dlqr
+from .lq import check_weights
 from .mpc_qp import kkt_residual, preview_tail, quiet_stdout, samples_per_move, travel_budget
 
 __all__ = ["VehicleMPCSettings", "VehicleMPCProblem", "VehicleMPC", "vehicle_mpc", "PREVIEW_KINDS"]
@@ -113,7 +113,7 @@ class VehicleMPCProblem:
 
     def __init__(self, params: VehicleParameters, *, limits: dict, command_limit: float = 1.0,
                  settings: VehicleMPCSettings | None = None):
-        from .vehicle import _check, _design_model
+        from .vehicle import _check, _design_model, bryson_cost
 
         s = VehicleMPCSettings() if settings is None else settings
         plant = _check(params)
@@ -129,17 +129,10 @@ class VehicleMPCProblem:
         sel = [labels.index(x) for x in Gs.state_labels]
         self._M = Tp[sel] / np.asarray(plant.state_scale, float)[None, :]
         self._xref = plant.reference.x
-        # Bryson stage cost on y_z = Cz x + Dz u + Dw w
+        # Bryson stage cost on y_z = Cz x + Dz u + Dw w, the LQR's (bryson_cost)
+        lq = bryson_cost(Gd, limits, command_limit)
+        Cz, Dz, Dw, W, K, P = (lq[k] for k in ("Cz", "Dz", "Dw", "W", "K", "P"))
         out = list(Gs.output_labels)
-        rows = [out.index(k) for k in limits]
-        W = np.diag([1.0 / limits[k] ** 2 for k in limits])
-        Cz, Dz, Dw = C[rows], D[rows][:, :nu], D[rows][:, nu:]
-        Q = Cz.T @ W @ Cz
-        Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(n)
-        R = np.eye(nu) / command_limit ** 2 + Dz.T @ W @ Dz
-        Nx = Cz.T @ W @ Dz
-        K, P, _ = dlqr(A, Bu, Q, R, Nx)
-        K, P = np.asarray(K), np.asarray(P)
         self.lqr_gain = K                         # u = -K x: the LQR at ts on the design state
         # road known beyond the horizon: the LQ preview term, with the road's direct terms in the cost
         # (s_k = Ac'(P E w_k + s_(k+1)) + (Cz'W Dw - K' Dz'W Dw) w_k)
