@@ -308,9 +308,11 @@ def vehicle_md(figs: dict) -> list[str]:
     rows = {name: ev for name, _, ev in figs["rows"]}
     if "lqr-wheelbase-preview" in rows and "lqr-vehicle" in rows:
         g = lambda a, b, k="seat_acc_rms": f3(rows[a].ratios[k] / rows[b].ratios[k])     # noqa: E731
+        ts = rows["mpc-wheelbase-preview"].design.controller.settings.ts
+        dt = rows["lqr-vehicle"].design.controller.dt
         out += ["", (f"Preview against none, seat acceleration: the wheelbase preview LQR {g('lqr-wheelbase-preview', 'lqr-vehicle')} "
                      f"× `lqr-vehicle`; the constrained MPC with wheelbase preview {g('mpc-wheelbase-preview', 'lqr-vehicle')} "
-                     f"× (it moves every 2 ms, the LQR every 1 ms); a look-ahead sensor on top "
+                     f"× (it moves every {ts * 1e3:g} ms, the LQR every {dt * 1e3:g} ms); a look-ahead sensor on top "
                      f"{g('mpc-lookahead', 'mpc-wheelbase-preview')} × the wheelbase preview MPC.")]
     budget = 0.8 * 0.5 * v.corner.stroke
     out += ["", (f"A 12 cm bump (1 m long) under both tracks at 30 km/h, 2 s: the MPCs keep each corner's travel "
