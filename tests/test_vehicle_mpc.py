@@ -47,32 +47,81 @@ def test_unconstrained_moves_are_the_lqr_and_the_preview_lqr(v):
     assert np.allclose(u_mpc, u_prev, rtol=0, atol=1e-7 * np.abs(u_prev).max())
 
 
+def test_the_preview_tail_holds_the_roads_direct_cost_terms(v, monkeypatch):
+    """The saloon's design model has no direct terms, so give its weighted outputs random ones (``Dz`` on the
+    valves, ``Dw`` on the roads) and hold the unconstrained move to the DARE on the model augmented with a
+    register per road: the tail's ``direct`` term is what makes them agree."""
+    import hasctl.synthesis.vehicle as hv
+    import hasctl.synthesis.vehicle_mpc as vm
+    from hasctl.synthesis.lq import dlqr
+
+    rng = np.random.default_rng(0)
+    orig, store = hv.bryson_cost, {}
+
+    def with_direct_terms(Gd, limits, cl):
+        lq = orig(Gd, limits, cl)
+        Cz, W = lq["Cz"], lq["W"]
+        sc = np.sqrt(1 / np.diag(W))[:, None]
+        Dz, Dw = (0.3 * rng.standard_normal((Cz.shape[0], 4)) * sc for _ in range(2))
+        A, B = np.asarray(Gd.A), np.asarray(Gd.B)
+        Q = Cz.T @ W @ Cz
+        Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(A.shape[0])
+        R = np.eye(4) / cl ** 2 + Dz.T @ W @ Dz
+        K, P, _ = dlqr(A, B[:, :4], Q, R, Cz.T @ W @ Dz)
+        store.update(lq, Dz=Dz, Dw=Dw, A=A, B=B, cl=cl)
+        return dict(lq, Dz=Dz, Dw=Dw, R=R, N=Cz.T @ W @ Dz, K=np.asarray(K), P=np.asarray(P))
+
+    monkeypatch.setattr(hv, "bryson_cost", with_direct_terms)
+    s = VehicleMPCSettings(ts=5e-3, preview="wheelbase", min_speed=60 / 3.6)
+    q = vm.VehicleMPCProblem(v, limits=LIM, command_limit=3.16, settings=s)
+    A, B, Cz, Dz, Dw, W = (store[k] for k in ("A", "B", "Cz", "Dz", "Dw", "W"))
+    n, d = A.shape[0], 31
+    na = n + 4 * d
+    Aa, Cza = np.zeros((na, na)), np.zeros((Cz.shape[0], na))
+    Aa[:n, :n], Cza[:, :n] = A, Cz
+    e0 = np.eye(1, d)
+    for j in range(4):                                # w_j(k) is register j's oldest entry
+        r = slice(n + j * d, n + (j + 1) * d)
+        Aa[:n, r], Aa[r, r], Cza[:, r] = B[:, [4 + j]] @ e0, np.eye(d, k=1), Dw[:, [j]] @ e0
+    Ba = np.vstack([B[:, :4], np.zeros((4 * d, 4))])
+    Q = Cza.T @ W @ Cza
+    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(na)
+    Ka = np.asarray(dlqr(Aa, Ba, Q, np.eye(4) / store["cl"] ** 2 + Dz.T @ W @ Dz, Cza.T @ W @ Dz)[0])
+    x0, reg = 1e-3 * rng.standard_normal(n), 0.1 * rng.standard_normal((4, d))
+    w = np.zeros((q.moves, 4))
+    w[:d] = reg.T
+    u_aug = -Ka @ np.r_[x0, reg.ravel()]
+    err = np.abs(q.unconstrained_move(x0, w) - u_aug).max()
+    assert err < 1e-6 * np.abs(u_aug).max()
+    tail = vm.preview_tail
+    monkeypatch.setattr(vm, "preview_tail", lambda *a, direct=None: tail(*a))      # without the direct term
+    err0 = np.abs(vm.VehicleMPCProblem(v, limits=LIM, command_limit=3.16, settings=s).unconstrained_move(x0, w)
+                  - u_aug).max()
+    assert err0 > 100 * err
+
+
 @pytest.mark.parametrize("kind", ["wheelbase", "sensor"])
 def test_the_controller_knows_what_the_car_would(v, kind):
-    """The rear wheels' road is the front wheels' measured road the wheelbase delay earlier; the front wheels'
-    own road ahead only a look-ahead sensor sees, and only within its range."""
-    dt = 1e-3
-    s = VehicleMPCSettings(ts=2e-3, preview=kind, sensor_range=0.05)
-    mpc = VehicleMPC(v, limits=LIM, command_limit=3.16, dt=dt, settings=s)
-    road = two_track("C", speed=40 / 3.6, duration=1.0, seed=5, track=v.track_front, wheelbase=v.wheelbase)
+    """Run sample by sample as the loop does: the rear wheels' road the controller knows is the road under them
+    (the front wheels' measured road, the wheelbase delay earlier); the front wheels' own road ahead only a
+    look-ahead sensor sees, and only within its range."""
+    mpc = VehicleMPC(v, limits=LIM, command_limit=3.16, dt=1e-3,
+                     settings=VehicleMPCSettings(ts=1e-3, horizon=5, preview=kind, sensor_range=0.05))
+    road = two_track("C", speed=40 / 3.6, duration=2.0, seed=5, track=v.track_front, wheelbase=v.wheelbase)
     mpc.reset()
     mpc.set_road(road)
-    D = int(round(v.wheelbase / (road.speed * dt)))
-    nx = len(mpc.problem.plant.state_names)
-    k = 300
-    for j in range(k + 1):                          # the measured front road velocities up to sample k
-        m = np.concatenate([mpc.problem.plant.reference.x, road.velocity[j, :2]])
-        mpc._front[j] = m[nx:]
-    mpc._k = k + 1
-    w = mpc.known_road(k)
-    e, moves = mpc.every, mpc.problem.moves
-    rear = np.array([road.velocity[k + i - D, :2] if k + i - D <= k + (int(0.05 / dt) if kind == "sensor" else 0)
-                     else np.zeros(2) for i in range(moves * e)]).reshape(moves, e, 2).mean(axis=1)
-    assert np.allclose(w[:, 2:], rear)
+    seen, known = {}, mpc.known_road
+    mpc.known_road = lambda k: seen.setdefault(k, known(k))
+    x = mpc.problem.plant.reference.x
+    for j in range(401):
+        mpc.step(road.t[j], np.concatenate([x, road.velocity[j, :2]]))
+    k, D = 400, mpc._delay
+    assert D == 234                                   # 2.6 m at 40 km/h, 1 ms samples
+    w, truth = seen[k], road.velocity[k:k + len(seen[k])]
     ahead = 50 if kind == "sensor" else 0
-    front = np.array([road.velocity[k + i, :2] if i <= ahead else np.zeros(2)
-                      for i in range(moves * e)]).reshape(moves, e, 2).mean(axis=1)
-    assert np.allclose(w[:, :2], front)
+    rear = D + ahead + 1                              # samples of the rear wheels' road it knows
+    assert np.allclose(w[:rear, 2:], truth[:rear, 2:], rtol=0, atol=1e-12) and not np.any(w[rear:, 2:])
+    assert np.allclose(w[:ahead + 1, :2], truth[:ahead + 1, :2], rtol=0, atol=1e-12) and not np.any(w[ahead + 1:, :2])
 
 
 def test_the_travel_budget_holds_over_a_large_bump(v):

@@ -7,8 +7,10 @@ road's direct terms), the DARE's terminal cost ``x_N' P x_N`` and, for the road 
 LQ preview term ``2 x_N' s_N`` (:func:`~hasctl.synthesis.mpc_qp.preview_tail`, with the road's direct terms
 in the stage cost).  Without active constraints the first move is therefore the LQ-optimal move for the road
 the controller knows: with nothing previewed, :func:`~hasctl.synthesis.vehicle.centralised_lqr`'s at ``ts``;
-with the wheelbase's road, :func:`~hasctl.synthesis.vehicle.preview_lqr`'s (``tests/test_vehicle_mpc.py``
-holds both to 1e-9).
+given the rear wheels' road for the wheelbase delay, :func:`~hasctl.synthesis.vehicle.preview_lqr`'s
+(``tests/test_vehicle_mpc.py`` holds both to 1e-7 of the move).  In the loop it knows a little more than the
+preview LQR's registers: the front wheels' current road velocity, for its first interval and as the rear
+wheels' road one delay ahead.
 
 What the controller knows of the road (``VehicleMPCSettings.preview``):
 
@@ -230,9 +232,10 @@ class VehicleMPCProblem:
         """Whether ``z`` satisfies the QP's constraints and bounds."""
         return bool(np.all(qp["a"] @ z <= qp["uba"]) and np.all(z >= qp["lbx"]) and np.all(z <= qp["ubx"]))
 
-    def kkt_tolerance(self, x0) -> float:
-        """The KKT residual a solution may have at ``x0`` (relative to the linear term's size)."""
-        return self.settings.kkt_tol * max(1.0, float(np.abs(self._Gx @ x0).max()))
+    def kkt_tolerance(self, qp: dict) -> float:
+        """The KKT residual a solution of ``qp`` may have (relative to the size of the moves' linear term, which
+        holds the state's and the known road's)."""
+        return self.settings.kkt_tol * max(1.0, float(np.abs(qp["g"][:self.nu * self.horizon]).max()))
 
 
 class VehicleMPC:
@@ -259,7 +262,8 @@ class VehicleMPC:
 
     def set_road(self, road) -> None:
         """The run's road: its speed sets the wheelbase delay; with ``preview="sensor"`` the look-ahead sensor
-        reads the front tracks ahead of the wheels.  The engine calls it before the run."""
+        reads the front tracks ahead of the wheels (undelayed: a measurement delay of the loop is not applied to
+        it).  The engine calls it before the run."""
         if not np.isclose(road.dt, self.dt):
             raise ValueError(f"road sample time {road.dt:g} s differs from the MPC's loop dt {self.dt:g} s")
         if not np.isclose(getattr(road, "wheelbase", self.params.wheelbase), self.params.wheelbase):
@@ -329,7 +333,7 @@ class VehicleMPC:
             kkt = kkt_residual(d["h"], d["g"], d["a"], d["lba"], d["uba"], d["lbx"], d["ubx"], z,
                                np.asarray(sol["lam_a"]).ravel(), np.asarray(sol["lam_x"]).ravel())
             self.info["kkt_max"] = max(self.info["kkt_max"], kkt if np.isfinite(kkt) else np.inf)
-            ok = bool(self._solver.stats()["success"]) and np.all(np.isfinite(z)) and kkt <= q.kkt_tolerance(x0)
+            ok = bool(self._solver.stats()["success"]) and np.all(np.isfinite(z)) and kkt <= q.kkt_tolerance(d)
             if ok:
                 u = z[:nu]
                 self._z0 = np.concatenate([z[nu:nu * N], z[nu * (N - 1):nu * N], z[nu * N:]])
@@ -355,5 +359,5 @@ def vehicle_mpc(params: VehicleParameters, *, limits: dict, command_limit: float
             "sensor": f"wheelbase preview and a look-ahead sensor seeing {s.sensor_range:g} s ahead"}[s.preview]
     return _design(name, ctrl, params, summary=summary or (
         f"constrained linear MPC on the whole car ({s.horizon} moves of {s.ts * 1e3:g} ms) with {what}; travel "
-        f"within {ctrl.settings.travel_budget * 1e3:.0f} mm and no tyre lift-off, soft"),
+        f"within {ctrl.settings.travel_budget * 1e3:.0f} mm{' and no tyre lift-off' if s.lift_off else ''}, soft"),
         details={"limits": dict(limits), "command_limit": command_limit, "settings": ctrl.settings})
