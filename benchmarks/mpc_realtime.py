@@ -25,7 +25,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     duration, repeats = (2.0, 1) if a.quick else (10.0, 3)
     road = hasctl.roads.iso8608("C", speed=60 / 3.6, duration=duration, seed=7)
-    for name in ("mpc", "mpc-preview", "nmpc"):
+    for name in ("mpc", "mpc-preview", "nmpc", "nmpc-preview", "nmpc-scheduled"):
         d = registry.design(name, upgraded())
         plant = d.build_plant()
         walls = []
@@ -35,7 +35,7 @@ def main(argv=None):
             walls.append(time.perf_counter() - t0)
         wall = statistics.median(walls)
         ts = d.details["ts"]
-        print(f"{name:12s} {duration:4.0f} s of road in {wall:6.2f} s (median of {repeats}): "
+        print(f"{name:14s} {duration:4.0f} s of road in {wall:6.2f} s (median of {repeats}): "
               f"{duration / wall:5.2f}x real time ({'faster' if duration > wall else 'SLOWER'} than real time); "
               f"a move every {ts * 1e3:g} ms, {res.info.get('mpc_solves', 0)} solves, "
               f"{res.info.get('mpc_fallbacks', 0)} fallbacks", flush=True)

@@ -39,7 +39,7 @@ from .synthesis.design import Design, ParetoSweep
 
 __all__ = ["design", "names", "get", "register", "Entry", "CATALOGUE", "choices", "has_weights", "resolve", "load",
            "load_script", "is_script", "WeightsMissing", "with_weights", "VEHICLE_CATALOGUE", "vehicle_design",
-           "vehicle_choices"]
+           "vehicle_choices", "nmpc_scheduled_settings"]
 
 DATA = Path(__file__).with_name("data") / "designs.json"
 
@@ -311,9 +311,20 @@ def _nmpc(params, dt, w, data):
     return syn.nmpc(params, dt=dt, **w, name="nmpc", summary=CATALOGUE["nmpc"].summary)
 
 
+def nmpc_scheduled_settings():
+    """The scheduled NMPC's settings: the NMPC's, with a move every 1 ms (one RK4 step each) where the NMPC
+    moves every 2 ms.  On the selection grid the 2 ms hold cost the scheduled NMPC comfort (``tools/lqr_pareto.py
+    --designs nmpc-scheduled`` chooses its thresholds with these settings); its compiled move fits in 1 ms
+    (``benchmarks/mpc_realtime.py``)."""
+    from .synthesis.nonlinear_mpc import NMPCSettings
+
+    return NMPCSettings(ts=1e-3, substeps=1)
+
+
 @register("nmpc-scheduled", summary="the NMPC with its cost scheduled on the measured RMS suspension travel: the "
                                     "catalogue NMPC's cost on smooth roads, the class C LQR's on rough ones, blended "
-                                    "as lqr-scheduled's gains; thresholds chosen on the acceptance grid",
+                                    "as lqr-scheduled's gains, a move every 1 ms; thresholds chosen on the acceptance "
+                                    "grid",
           weights="nmpc-scheduled")
 def _nmpc_scheduled(params, dt):
     from .synthesis.nonlinear_mpc import CostSchedule
@@ -321,7 +332,7 @@ def _nmpc_scheduled(params, dt):
     c = _weights(params, "nmpc-scheduled")
     sc = CostSchedule(**c["rough"], travel_lo=c["travel_lo"], travel_hi=c["travel_hi"], tau=c["tau"],
                       attack=c.get("attack"))
-    return syn.nmpc(params, dt=dt, **c["smooth"], schedule=sc, name="nmpc-scheduled",
+    return syn.nmpc(params, dt=dt, **c["smooth"], schedule=sc, name="nmpc-scheduled", settings=nmpc_scheduled_settings(),
                     summary=CATALOGUE["nmpc-scheduled"].summary)
 
 

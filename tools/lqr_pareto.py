@@ -141,6 +141,7 @@ def schedule_set(set_name, plant, smooth, rough, peak_limit, *, design="lqr-sche
     gentle cost the catalogue NMPC's; ``candidates`` the ``(attack, travel_lo, ratio)`` to try."""
     from hasctl.studies.grid import GRID_LIMITS, evaluate_grid
     from hasctl.synthesis import nmpc, scheduled_lqr
+    from hasctl.registry import nmpc_scheduled_settings
     from hasctl.synthesis.nonlinear_mpc import CostSchedule
 
     pick = lambda c: {"limits": c["limits"], "command_limit": c["command_limit"]}  # noqa: E731
@@ -148,7 +149,7 @@ def schedule_set(set_name, plant, smooth, rough, peak_limit, *, design="lqr-sche
     def build(lo, hi, attack):
         if design == "nmpc-scheduled":
             sc = CostSchedule(**pick(rough), travel_lo=lo, travel_hi=hi, tau=SCHEDULE_TAU, attack=attack)
-            return nmpc(plant.params, **pick(smooth), schedule=sc, dt=DT)
+            return nmpc(plant.params, **pick(smooth), schedule=sc, dt=DT, settings=nmpc_scheduled_settings())
         return scheduled_lqr(plant.params, smooth=pick(smooth), rough=pick(rough), travel_lo=lo, travel_hi=hi,
                              tau=SCHEDULE_TAU, attack=attack, dt=DT)
 
