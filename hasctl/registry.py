@@ -464,13 +464,18 @@ def vehicle_design(name: str, params, *, dt: float = 1e-3) -> Design:
     return VEHICLE_CATALOGUE[name].factory(params, dt)
 
 
+#: the tool that chooses each full-vehicle entry of ``hasctl/data/vehicle.json``
+_VEHICLE_SOURCES = {"lqr-vehicle": "tools/vehicle_lqr.py",
+                    "hinf-ls-modal": "tools/vehicle_hinf.py"}
+
+
 def _vehicle_weights(params, key: str) -> dict:
     from .model.parameters import VEHICLE_SETS
 
     sets = vehicle_choices().get("sets", {})
     if params.name in VEHICLE_SETS and params == VEHICLE_SETS[params.name]() and key in sets.get(params.name, {}):
         return sets[params.name][key]
-    tool = "tools/vehicle_hinf.py" if key == "hinf-ls-modal" else "tools/vehicle_lqr.py"
+    tool = _VEHICLE_SOURCES[key]
     raise WeightsMissing(f"no {key} weights for the full-vehicle set {params.name!r} in the catalogue (or its fields "
                          f"differ from the named set's); choose them with `python {tool} --params SET` "
                          f"or design with hasctl.synthesis.vehicle.vehicle_lqr(params, limits={{...}})")

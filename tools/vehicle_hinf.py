@@ -13,17 +13,14 @@ travel and tyre load within 0.98 x the ISO comfort limits on every seed and clea
 outer loop never reaches gain 1).
 """
 
-import datetime
 import itertools
-import json
-import subprocess
 import sys
 import time
 
 from hasctl.model.parameters import named_vehicle
 from hasctl.registry import vehicle_choices
 from hasctl.synthesis.vehicle_hinf import ModalLSSettings, vehicle_hinf_ls
-from vehicle_lqr import choice_arguments, choice_roads, judge     # the same roads and test as lqr-vehicle's
+from vehicle_lqr import choice_arguments, choice_roads, judge, write_choices  # as lqr-vehicle's choice
 
 K_ACC = (0.3, 1.0, 2.0, 3.0)
 BANDS = ((0.3, 1.5), (0.5, 3.0), (1.0, 4.0))
@@ -57,12 +54,7 @@ def main(argv=None):
             "crossover_hz": best["crossover_hz"],
             "road": f"two-track iso8608:C, 60 km/h, {args.duration:g} s, seeds {', '.join(map(str, seeds))}",
             "candidates": rows, "seconds": round(time.time() - t0, 1)}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    data.update(hinf_generated_by="tools/vehicle_hinf.py", hinf_date=datetime.date.today().isoformat(),
-                hinf_commit=commit)
-    out.write_text(json.dumps(data, indent=1) + "\n")
-    print(f"wrote {out}", file=sys.stderr)
-
+    write_choices(out, data, tool="tools/vehicle_hinf.py", prefix="hinf_")
 
 if __name__ == "__main__":
     main()

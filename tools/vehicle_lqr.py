@@ -85,6 +85,16 @@ def choice_roads(v, duration: float, seeds):
     return roads, [passive_run(v, road) for road in roads]
 
 
+def write_choices(out: Path, data: dict, *, tool: str, prefix: str = "") -> None:
+    """Write the vehicle choices ``data`` to ``out``, stamped with the ``tool`` that made the part it changed, the
+    date and the commit (keys ``{prefix}generated_by``, ``{prefix}date``, ``{prefix}commit``)."""
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    data.update({f"{prefix}generated_by": tool, f"{prefix}date": datetime.date.today().isoformat(),
+                 f"{prefix}commit": commit})
+    out.write_text(json.dumps(data, indent=1) + "\n")
+    print(f"wrote {out}", file=sys.stderr)
+
+
 def main(argv=None):
     args, seeds, out, data = choice_arguments(__doc__, argv)
     for name in args.params.split(","):
@@ -110,10 +120,7 @@ def main(argv=None):
             "road": f"two-track iso8608:C, 60 km/h, {args.duration:g} s, seeds {', '.join(map(str, seeds))}",
             "candidates": rows, "seconds": round(time.time() - t0, 1)},
             "lqr-decentralised": {"ratios": {k: sum(e.ratios[k] for e in decs) / len(decs) for k in KEYS}}})
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    data.update(generated_by="tools/vehicle_lqr.py", date=datetime.date.today().isoformat(), commit=commit)
-    out.write_text(json.dumps(data, indent=1) + "\n")
-    print(f"wrote {out}", file=sys.stderr)
+    write_choices(out, data, tool="tools/vehicle_lqr.py")
 
 
 if __name__ == "__main__":

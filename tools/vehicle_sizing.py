@@ -20,10 +20,8 @@ fixed pump, so its shaft power is about its full flow times the relief pressure.
 
 import argparse
 import dataclasses
-import datetime
 import itertools
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -33,6 +31,7 @@ from hasctl.model.roads import two_track
 from hasctl.registry import vehicle_choices
 from hasctl.studies.evaluate import evaluate, passive_run
 from hasctl.synthesis.vehicle import vehicle_lqr
+from vehicle_lqr import write_choices  # the choice file's stamp and write-out
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "vehicle.json"
 FLOW = (1.0, 1.5, 2.0, 3.0, 4.0)
@@ -96,12 +95,7 @@ def main(argv=None):
         data["sets"].setdefault(name, {})["sizing"] = {
             "rows": rows, "best": best, "ride_reference": ride, "ride_margin": RIDE, "road": f"two-track iso8608:C, 60 km/h, {args.duration:g} s, seed 1",
             "seconds": round(time.time() - t0, 1)}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    data.update(sizing_generated_by="tools/vehicle_sizing.py", sizing_date=datetime.date.today().isoformat(),
-                sizing_commit=commit)
-    OUT.write_text(json.dumps(data, indent=1) + "\n")
-    print(f"wrote {OUT}", file=sys.stderr)
-
+    write_choices(OUT, data, tool="tools/vehicle_sizing.py", prefix="sizing_")
 
 if __name__ == "__main__":
     main()

@@ -172,22 +172,33 @@ def _design_model(plant: FullVehicle, dt: float):
     return G, Tp, Gs, control.c2d(Gu, dt, "zoh")
 
 
+def _bryson_rows(Gd, limits: dict):
+    """The weighted outputs of Bryson ``limits`` on the design model ``Gd``: ``y_z = Cz x + Dz u + Dw w`` (``u``
+    the four valves, ``w`` the four roads) and their weight ``W = diag(1 / limits^2)``."""
+    C, D = np.asarray(Gd.C, float), np.asarray(Gd.D, float)
+    nu = len(CORNERS)
+    rows = [list(Gd.output_labels).index(k) for k in limits]
+    return C[rows], D[rows][:, :nu], D[rows][:, nu:], np.diag([1.0 / limits[k] ** 2 for k in limits])
+
+
+def _lq_terms(Cz, Dz, W, command_limit: float):
+    """The stage cost ``x'Qx + u'Ru + 2 x'Nu`` of the weighted outputs ``Cz x + Dz u`` (``R`` with the commands'
+    ``1 / command_limit^2``; ``Q`` regularised on its null directions)."""
+    Q = Cz.T @ W @ Cz
+    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(Cz.shape[1])
+    R = np.eye(Dz.shape[1]) / command_limit ** 2 + Dz.T @ W @ Dz
+    return Q, R, Cz.T @ W @ Dz
+
+
 def bryson_cost(Gd, limits: dict, command_limit: float) -> dict:
     """The Bryson LQ cost on the discrete design model ``Gd`` (inputs: the four valves, then the four roads) and
     its DARE: the weighted outputs ``y_z = Cz x + Dz u + Dw w`` with ``W = diag(1 / limits^2)``, the stage cost
     ``x'Qx + u'Ru + 2 x'Nu`` (``R`` with the commands' ``1 / command_limit^2``), the gain ``K`` (``u = -K x``),
     the DARE's ``P`` and the closed-loop ``poles``: the one cost the vehicle's LQR, MPC and loop-shaping cascade
     share."""
-    A, B, C, D = (np.asarray(M, float) for M in (Gd.A, Gd.B, Gd.C, Gd.D))
-    nu = len(CORNERS)
-    rows = [list(Gd.output_labels).index(k) for k in limits]
-    W = np.diag([1.0 / limits[k] ** 2 for k in limits])
-    Cz, Dz, Dw = C[rows], D[rows][:, :nu], D[rows][:, nu:]
-    Q = Cz.T @ W @ Cz
-    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(A.shape[0])
-    R = np.eye(nu) / command_limit ** 2 + Dz.T @ W @ Dz
-    N = Cz.T @ W @ Dz
-    K, P, poles = dlqr(A, B[:, :nu], Q, R, N)
+    Cz, Dz, Dw, W = _bryson_rows(Gd, limits)
+    Q, R, N = _lq_terms(Cz, Dz, W, command_limit)
+    K, P, poles = dlqr(np.asarray(Gd.A, float), np.asarray(Gd.B, float)[:, :len(CORNERS)], Q, R, N)
     return {"Cz": Cz, "Dz": Dz, "Dw": Dw, "W": W, "Q": Q, "R": R, "N": N, "K": np.asarray(K), "P": np.asarray(P),
             "poles": np.asarray(poles)}
 
@@ -242,16 +253,9 @@ def preview_lqr(params: VehicleParameters, *, limits: dict, command_limit: float
     Aa[n:n + d, n:n + d] = S
     Aa[n + d:, n + d:] = S
     Ba = np.vstack([Bu, np.zeros((2 * d, nu))])
-    rows = [list(Gs.output_labels).index(k) for k in limits]
-    w = np.array([1.0 / limits[k] ** 2 for k in limits])
-    C, D = np.asarray(Gd.C)[rows], np.asarray(Gd.D)[rows]
-    Cz = np.hstack([C, D[:, [ir["rl"]]] @ e0, D[:, [ir["rr"]]] @ e0])
-    Dz = D[:, :nu]
-    Q = Cz.T @ np.diag(w) @ Cz
-    Q = 0.5 * (Q + Q.T) + 1e-12 * np.trace(Q) * np.eye(na)
-    R = np.eye(nu) / command_limit ** 2 + Dz.T @ np.diag(w) @ Dz
-    N = Cz.T @ np.diag(w) @ Dz
-    Ka, _, poles = dlqr(Aa, Ba, Q, R, N)
+    C, Dz, Dw, W = _bryson_rows(Gd, limits)          # the LQR's weighted outputs, the registers' roads added
+    Cz = np.hstack([C, Dw[:, [ir["rl"] - nu]] @ e0, Dw[:, [ir["rr"] - nu]] @ e0])
+    Ka, _, poles = dlqr(Aa, Ba, *_lq_terms(Cz, Dz, W, command_limit))
     Ka = np.asarray(Ka)
     Kx = _full_state_gain(plant, G, Gs, Tp, Ka[:, :n])
     Kr = Ka[:, n:]

@@ -164,7 +164,7 @@ class VehicleMPCProblem:
         self._Gx = Yu.T @ Wb @ Yx + Su[last].T @ P @ Sx[last]          # d(cost)/du / 2 = Hu u + Gx x0 + Gw w + Gt wt
         self._Gw = Yu.T @ Wb @ Yw + Su[last].T @ P @ Sw[last]
         self._Gt = Su[last].T @ self._tail
-        self._Hu = Hu = 0.5 * (Hu + Hu.T)
+        Hu = 0.5 * (Hu + Hu.T)
         self._Hu_inv = np.linalg.solve(Hu, np.eye(nu * N))             # the unconstrained moves' map
         # constrained outputs on x_1 .. x_N: each corner's travel and dynamic tyre load
         ctr = [out.index(f"susp_travel_{c}") for c in CORNERS]
@@ -197,7 +197,6 @@ class VehicleMPCProblem:
         self.nz, self.nu, self.horizon = nz, nu, N
         self.measurements = (*plant.state_names, "road_vel_fl", "road_vel_fr")
         self.commands = plant.commands
-        self.every_ts = s.ts
 
     def x0(self, x_plant) -> np.ndarray:
         """The design state from the plant's state (SI)."""
@@ -248,6 +247,7 @@ class VehicleMPC:
         self.settings = q.settings
         self.params, self.dt, self.name = params, float(dt), name
         self.every = samples_per_move(q.settings.ts, dt, "MPC")
+        self._nx = len(q.plant.state_names)
         self.measurements, self.commands = q.measurements, q.commands
         self.u0 = np.zeros(4)
         self.limits, self.command_limit = dict(limits), float(command_limit)
@@ -304,7 +304,7 @@ class VehicleMPC:
     def step(self, t: float, m) -> np.ndarray:
         m = np.asarray(m, float)
         k = self._k
-        nx = len(self.problem.plant.state_names)
+        nx = self._nx
         if k >= len(self._front):
             self._front = np.vstack([self._front, np.zeros_like(self._front)])
         self._front[k] = m[nx:nx + 2]
