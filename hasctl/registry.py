@@ -348,12 +348,41 @@ def _mpc(params, dt, w, data):
 PREVIEW_TRAVEL_BUDGET = 0.04
 
 
+#: the quasi-linear prediction models of the catalogue's ``mpc-preview`` (``tools/quasilinear.py``)
+QUASILINEAR_DATA = DATA.with_name("quasilinear.json")
+
+
+@functools.lru_cache(maxsize=1)
+def _quasilinear_data() -> dict:
+    return json.loads(QUASILINEAR_DATA.read_text()) if QUASILINEAR_DATA.exists() else {"sets": {}}
+
+
+def quasilinear_model(params: Parameters, name: str, w: dict):
+    """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of design ``name``
+    on exactly this named car with exactly the weights ``w``; None where ``tools/quasilinear.py`` stored none
+    (the design then predicts with the equilibrium's linearisation)."""
+    from .model.operating import QuasiLinearPoint
+    from .synthesis.design import PLANTS
+
+    entry = _quasilinear_data()["sets"].get(params.name, {}).get(name)
+    if entry is None or not _is_named_set(params, params.name) \
+            or (entry["limits"], entry["command_limit"]) != (w["limits"], w["command_limit"]):
+        return None
+    ref = PLANTS["hydraulic"](params).reference
+    return QuasiLinearPoint(**{k: getattr(ref, k) for k in ("x", "u", "y", "state_names", "input_names",
+                                                            "output_names", "residual", "plant")},
+                            jacobians=tuple(np.asarray(entry[k], float) for k in "ABCD"), samples=entry["samples"],
+                            source=entry["source"])
+
+
 @_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
-                                  "the terminal cost (LQ preview); a 40 mm travel budget; " + _SELECTED)
+                                  "the terminal cost (LQ preview); a 40 mm travel budget; its prediction model "
+                                  "quasi-linear (the Jacobians averaged over its own closed loop on classes A-D, "
+                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED)
 def _mpc_preview(params, dt, w, data):
     return syn.mpc(params, dt=dt, **w, preview=0.5, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
-                   summary=CATALOGUE["mpc-preview"].summary)
+                   op=quasilinear_model(params, "mpc-preview", w), summary=CATALOGUE["mpc-preview"].summary)
 
 
 @_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "

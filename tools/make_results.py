@@ -543,6 +543,45 @@ def targets_md(evs: list) -> list[str]:
            "From the grid runs above (and, for the preview designs, the stored physical-limit study, as on the report's index).", "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
+    return out + [""] + prediction_md(by)
+
+
+def prediction_md(by: dict) -> list[str]:
+    """``mpc-preview`` on the equilibrium's model and on its quasi-linear one: what each predicts for itself
+    and what the plant does, on the physical-limit study's roads and on the judging grid."""
+    from hasctl.studies.bound import stored_bounds
+    from hasctl.studies.evaluate import evaluate
+    from hasctl.studies.grid import evaluate_grid
+    from hasctl.studies.quasilinear import linear_prediction
+    from hasctl.synthesis import designs as syn
+
+    ql = by["mpc-preview"]
+    params = ql.design.params
+    study = stored_bounds(params)
+    if study is None or not ql.design.details["model"].startswith("quasi-linear"):
+        return []
+    w = {k: ql.design.details[k] for k in ("limits", "command_limit")}
+    eq = syn.mpc(params, **w, preview=ql.design.details["preview_s"], travel_budget=registry.PREVIEW_TRAVEL_BUDGET,
+                 name="mpc-preview")
+    roads = [b["road"] for b in study["bounds"]]
+    keys = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")
+    out = ["### The preview MPC's prediction model", "",
+           (f"`mpc-preview` with the same weights on two prediction models (`docs/designs.md`): the plant linearised at "
+            f"its equilibrium, and the Jacobians averaged over its own closed loop (`tools/quasilinear.py`). "
+            f"Predicted: its unconstrained move closed around its own model "
+            f"(`hasctl.studies.quasilinear.linear_prediction`); plant: the closed loop on the nonlinear plant; both on "
+            f"the physical-limit study's {len(roads)} roads (mean), ratios to passive. Grid: the judging grid's mean "
+            f"comfort and the cells within the limits."), "",
+           "| model | predicted body acc / travel / tyre | plant body acc / travel / tyre | plant / predicted (body acc) "
+           "| grid comfort | cells within the limits |", "|---|---|---|---|---|---|"]
+    for label, d, g in (("linearised at the equilibrium", eq, None), ("quasi-linear (the catalogue's)", ql.design, ql)):
+        pas = [passive_run(params, r) for r in roads]
+        pred = [linear_prediction(d, r, passive=pp) for r, pp in zip(roads, pas)]
+        real = [evaluate(d, r, passive=pp).ratios for r, pp in zip(roads, pas)]
+        mp, mr = ({k: float(np.mean([x[k] for x in xs])) for k in keys} for xs in (pred, real))
+        g = evaluate_grid(d) if g is None else g
+        out.append(f"| {label} | {' / '.join(f3(mp[k]) for k in keys)} | {' / '.join(f3(mr[k]) for k in keys)} | "
+                   f"{mr['body_acc_rms'] / mp['body_acc_rms']:.2f} | {f3(g.comfort)} | {g.cells_held} of {len(g.cells)} |")
     return out + [""]
 
 

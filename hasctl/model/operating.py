@@ -5,6 +5,15 @@ solves for it with CasADi's Newton rootfinder in scaled coordinates (each state 
 plant's ``state_scale``), and reports the residual as the Newton step it would still take,
 ``max |J^-1 f| / scale``: the state error the residual implies, in units of each state's scale.
 :func:`linearize` returns a ``control.StateSpace`` from exact CasADi Jacobians.
+
+A :class:`QuasiLinearPoint` is the same equilibrium with the Jacobians *averaged* over states and inputs
+the plant actually visits (:func:`quasilinear_point`, from closed-loop runs): the statistical
+linearisation of random-vibration theory (Booton 1954; Roberts & Spanos, *Random Vibration and
+Statistical Linearization*, 1990), here by sample averages rather than a Gaussian closure.  It matters on
+the hydraulic plant: at the centred valve the orifices' flow does not depend on the pressures
+(``dQ/dp = Cd w |x| / (2 sqrt(2 rho dp))`` vanishes with the opening ``x``), so the equilibrium's exact
+linearisation has no valve damping at all, while on a rough road the valve is open most of the time.
+:func:`linearize` uses the averaged Jacobians of such a point.
 """
 
 from __future__ import annotations
@@ -16,7 +25,7 @@ import control
 import numpy as np
 
 
-__all__ = ["OperatingPoint", "EquilibriumError", "equilibrium", "linearize"]
+__all__ = ["OperatingPoint", "QuasiLinearPoint", "EquilibriumError", "equilibrium", "linearize", "quasilinear_point"]
 
 
 class EquilibriumError(RuntimeError):
@@ -55,6 +64,60 @@ class OperatingPoint:
                 "x": dict(zip(self.state_names, map(float, self.x))),
                 "u": dict(zip(self.input_names, map(float, self.u))),
                 "y": dict(zip(self.output_names, map(float, self.y)))}
+
+
+@dataclass(frozen=True)
+class QuasiLinearPoint(OperatingPoint):
+    """An equilibrium whose linear model is the Jacobians averaged over visited states (module docstring).
+
+    ``x``, ``u``, ``y`` are the equilibrium's (the linear model's origin); ``jacobians`` the averaged
+    ``(A, B, C, D)`` in SI (the raw Jacobians' coordinates); ``samples`` how many (state, input) pairs were
+    averaged; ``source`` says where they came from.
+    """
+
+    jacobians: tuple = field(default=(), compare=False)
+    samples: int = 0
+    source: str = ""
+
+    def as_dict(self) -> dict:
+        return {**super().as_dict(), "samples": self.samples, "source": self.source,
+                "jacobians": {k: np.asarray(M).tolist() for k, M in zip("ABCD", self.jacobians)}}
+
+
+def quasilinear_point(plant, x, u, *, origin: OperatingPoint | None = None, every: int = 1,
+                      source: str = "") -> QuasiLinearPoint:
+    """The :class:`QuasiLinearPoint` of ``plant`` over the visited states ``x`` (K, n) and inputs ``u`` (K, m),
+    SI, every ``every``-th row: the mean of the exact Jacobians there, about ``origin`` (default the plant's
+    reference equilibrium).
+
+    Examples
+    --------
+    >>> import numpy as np, hasctl
+    >>> plant = hasctl.HydraulicSuspension(hasctl.parameters.upgraded())
+    >>> ref = plant.reference
+    >>> q = quasilinear_point(plant, np.tile(ref.x, (3, 1)), np.tile(ref.u, (3, 1)))
+    >>> bool(np.allclose(q.jacobians[0], np.asarray(plant.jacobians(ref.x, ref.u)[0])))  # at rest: the exact model
+    True
+    """
+    origin = plant.reference if origin is None else origin
+    x, u = np.atleast_2d(np.asarray(x, float)), np.atleast_2d(np.asarray(u, float))
+    n, m = len(plant.state_names), len(plant.input_names)
+    if x.shape[1:] != (n,) or u.shape != (x.shape[0], m):
+        raise ValueError(f"quasilinear_point: x must be (K, {n}) and u (K, {m}), not {x.shape} and {u.shape}")
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"quasilinear_point: every {every!r} must be a positive integer")
+    x, u = x[::every], u[::every]
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
+        raise ValueError("quasilinear_point: the visited states and inputs must be finite")
+    mats = [np.zeros_like(np.asarray(M)) for M in plant.jacobians(origin.x, origin.u)]
+    for xk, uk in zip(x, u):
+        for acc, M in zip(mats, plant.jacobians(xk, uk)):
+            acc += np.asarray(M)
+    mats = tuple(M / len(x) for M in mats)
+    return QuasiLinearPoint(x=origin.x, u=origin.u, y=origin.y, state_names=origin.state_names,
+                            input_names=origin.input_names, output_names=origin.output_names,
+                            residual=origin.residual, plant=origin.plant, jacobians=mats, samples=len(x),
+                            source=source)
 
 
 def _index(names, name, what):
@@ -112,8 +175,10 @@ def equilibrium(plant, u: np.ndarray, x_guess: np.ndarray, *, output: bool = Tru
 def linearize(plant, op: OperatingPoint) -> control.StateSpace:
     """Exact linear model ``(A, B, C, D)`` of ``plant`` at ``op`` as a named ``control.StateSpace``.
 
-    States, inputs and outputs are deviations from ``op`` and carry the plant's names.
+    States, inputs and outputs are deviations from ``op`` and carry the plant's names.  At a
+    :class:`QuasiLinearPoint` the model is its averaged Jacobians.
     """
-    A, B, C, D = (np.asarray(M) for M in plant.jacobians(op.x, op.u))
+    mats = op.jacobians if isinstance(op, QuasiLinearPoint) else plant.jacobians(op.x, op.u)
+    A, B, C, D = (np.asarray(M) for M in mats)
     return control.ss(A, B, C, D, states=list(plant.state_names), inputs=list(plant.input_names),
                       outputs=list(plant.output_names), name=plant.name)

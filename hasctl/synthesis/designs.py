@@ -155,13 +155,15 @@ def hinf_ls(params: Parameters, *, settings=None, name: str = "hinf-ls", dt: flo
 @_rebuildable
 def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "mpc", dt: float = 1e-3,
         ts: float = MPC_TS, horizon: int = 20, preview: float = 0.0, travel_budget: float | None = None,
-        settings=None, monitor: bool = True, summary: str = "") -> Design:
+        settings=None, op=None, monitor: bool = True, summary: str = "") -> Design:
     """Linear MPC with the Bryson LQ cost of ``limits`` (:class:`hasctl.synthesis.linear_mpc.LinearMPC`).
 
     ``preview`` [s] of road ahead: the first ``horizon * ts`` enter the constrained prediction, the rest
     the terminal cost's exact LQ preview term (0: no preview).  ``travel_budget`` [m] (None: 80 % of the
     half stroke).  ``settings`` (an ``MPCSettings``) overrides ``ts``, ``horizon``, the preview tail and
-    the budget.
+    the budget.  ``op``: where the prediction model is linearised (None: the reference equilibrium; a
+    :class:`~hasctl.model.operating.QuasiLinearPoint`, e.g. from
+    :func:`hasctl.studies.quasilinear.quasilinear_mpc`, averages the Jacobians over the closed loop's states).
     """
     from .linear_mpc import LinearMPC, MPCSettings
 
@@ -171,15 +173,23 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
     if settings is None:
         tail = max(0.0, float(preview) - horizon * ts) if preview else 0.0
         settings = MPCSettings(ts=ts, horizon=horizon, preview_tail=tail, travel_budget=travel_budget)
+    from ..model.operating import OperatingPoint, QuasiLinearPoint
+
+    if op is not None and not isinstance(op, OperatingPoint):
+        raise ValueError(f"{name}: op must be an OperatingPoint or a QuasiLinearPoint, not {type(op).__name__}")
     ctrl = LinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit, settings=settings,
-                     name=name, preview=bool(preview))
+                     name=name, preview=bool(preview), op=op)
     reference = lqr(params, limits=limits, command_limit=command_limit, name="LQR of the same weights", dt=dt)
     return _finish(name, ctrl, params, monitor=monitor, linear=ctrl.linear_equivalent(),
                    data=[ConstraintUse(travel_budget=ctrl.problem.travel_budget, reference=reference)],
                    summary=summary or f"linear MPC ({settings.ts * 1e3:g} ms, horizon {settings.horizon})"
-                   + (f" with {preview:g} s of road preview" if preview else ""),
+                   + (f" with {preview:g} s of road preview" if preview else "")
+                   + (", its model quasi-linear" if isinstance(op, QuasiLinearPoint) else ""),
                    details={"limits": limits, "command_limit": command_limit, "ts": settings.ts,
-                            "horizon": settings.horizon, "preview_s": float(preview)})
+                            "horizon": settings.horizon, "preview_s": float(preview),
+                            "model": (f"quasi-linear: the Jacobians averaged over {op.samples} closed-loop samples"
+                                      + (f" ({op.source})" if op.source else "")
+                                      if isinstance(op, QuasiLinearPoint) else "linearised at the equilibrium")})
 
 
 @_rebuildable

@@ -50,12 +50,15 @@ class LinearMPC:
     settings: MPCSettings = field(default_factory=MPCSettings)
     name: str = "mpc"
     preview: bool = False
+    #: where the prediction model is linearised (None: the reference equilibrium; a QuasiLinearPoint:
+    #: the Jacobians averaged over the closed loop's states, :func:`hasctl.model.operating.quasilinear_point`)
+    op: object = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
         s = self.settings
         self.problem = MPCProblem(self.plant, dt=self.dt, limits=self.limits, command_limit=self.command_limit,
-                                  settings=s, preview=self.preview, name=self.name)
+                                  settings=s, preview=self.preview, name=self.name, op=self.op)
         q = self.problem
         self.settings = s = q.settings                      # the travel budget resolved
         self.every, self.measurements, self.commands = q.every, q.measurements, q.commands
@@ -77,7 +80,7 @@ class LinearMPC:
         from .lq import bryson_lqr
 
         return bryson_lqr(self.plant, dt=self.settings.ts, limits=self.limits, command_limit=self.command_limit,
-                          name=f"{self.name} (unconstrained: LQR at {self.settings.ts * 1e3:g} ms)")
+                          op=self.op, name=f"{self.name} (unconstrained: LQR at {self.settings.ts * 1e3:g} ms)")
 
     def _new_solver(self) -> None:
         """A fresh QP solver: qpOASES keeps its working set between calls, so a run that reused the last

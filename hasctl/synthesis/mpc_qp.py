@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import io
 from dataclasses import dataclass
 import os
 import sys
@@ -123,13 +124,15 @@ class MPCSettings:
 
 @contextlib.contextmanager
 def quiet_stdout():
-    """Silence C-level writes to stdout (file descriptor 1) for the block."""
+    """Silence writes to stdout for the block: C-level ones (file descriptor 1) and CasADi's, which it
+    routes through Python's ``sys.stdout`` (a redirected one, as under doctest, too)."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
     finally:
         os.dup2(saved, 1)
         os.close(saved)
@@ -181,10 +184,14 @@ class MPCProblem:
         Whether the previewed road enters the prediction (and ``settings.preview_tail`` the terminal cost).
     name : str
         Base of the generated functions' names.
+    op : OperatingPoint, optional
+        Where the prediction model is linearised (default: the plant's reference equilibrium); a
+        :class:`~hasctl.model.operating.QuasiLinearPoint` gives the Jacobians averaged over the states the
+        closed loop visits.
     """
 
     def __init__(self, plant: Plant, *, dt: float, limits: dict, command_limit: float = 1.0,
-                 settings: MPCSettings | None = None, preview: bool = False, name: str = "mpc"):
+                 settings: MPCSettings | None = None, preview: bool = False, name: str = "mpc", op=None):
         self.plant, self.dt, self.limits, self.command_limit = plant, dt, dict(limits), command_limit
         s = MPCSettings() if settings is None else settings
         #: the settings with the travel budget in force [m] (:func:`travel_budget`)
@@ -192,8 +199,10 @@ class MPCProblem:
         self.travel_budget = s.travel_budget
         self.preview, self.name = bool(preview), name
         self.every = samples_per_move(s.ts, dt, "MPC")
-        op = plant.reference
+        op = plant.reference if op is None else op
         d = lq_design(plant, dt=s.ts, limits=limits, command_limit=command_limit, op=op)
+        #: the LQ design the QP is built from: its discrete, scaled, residualised model is the prediction model
+        self.design = d
         sm, G = d.scaled, d.model
         self.measurements = plant.state_names
         self.commands = (d.command,)
@@ -297,7 +306,7 @@ class MPCProblem:
 
     @property
     def op(self):
-        """The operating point the QP is linearised at (the plant's reference equilibrium)."""
+        """The operating point the QP is linearised at (default the plant's reference equilibrium)."""
         return self._op
 
     @property

@@ -1,0 +1,107 @@
+"""A linear MPC whose prediction model is linearised where its own closed loop runs.
+
+The hydraulic plant's exact linearisation at rest has the valve centred, where the orifices' flow does not
+depend on the pressures: the linear model has no valve damping (:mod:`hasctl.model.operating`).  On a road
+the valve is open most of the time, so a controller designed on that model mispredicts the chamber
+pressures, and the actuator force is their small difference: on ISO 8608 class C at 60 km/h the 0.5 s
+preview MPC rides 0.568 x passive on the plant where its own model predicts 0.42.
+
+:func:`quasilinear_mpc` designs the MPC, runs it on the nonlinear plant over ``roads``, averages the exact
+Jacobians over the states and inputs visited (:func:`~hasctl.model.operating.quasilinear_point`), designs
+again on that model, and repeats ``iterations`` times: the fixed point of statistical linearisation, with
+sample averages of the design's own closed loop in place of a Gaussian closure.  The roads should span the
+roughness the design will meet: the valve damping grows with the opening, so a model averaged on class C
+alone over-damps the model of a class A road, and that design breaks the tyre-load limit there.
+``tools/quasilinear.py`` computes the catalogue's ``mpc-preview`` model this way and stores it.
+
+Examples
+--------
+>>> import hasctl
+>>> from hasctl.roads import iso8608
+>>> p = hasctl.parameters.upgraded()
+>>> w = {"limits": {"body_acc": 1.0, "susp_travel": 0.0316, "tyre_force_dyn": 3162.0}, "command_limit": 1.0}
+>>> d, op = quasilinear_mpc(p, roads=[iso8608("C", speed=60 / 3.6, duration=0.5, seed=1000)], iterations=1,
+...                         every=10, mpc={**w, "preview": 0.5})
+>>> op.samples, d.details["model"].startswith("quasi-linear")
+(51, True)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.operating import QuasiLinearPoint, quasilinear_point
+from ..model.parameters import Parameters
+from ..synthesis import designs as syn
+from ..synthesis.design import PLANTS
+from ..synthesis.mpc_qp import previewed_road
+from .evaluate import evaluate, passive_run
+
+__all__ = ["quasilinear_mpc", "linear_prediction"]
+
+
+def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2, every: int = 5,
+                    start: QuasiLinearPoint | None = None):
+    """The linear MPC ``hasctl.synthesis.mpc(params, **mpc)`` on its quasi-linear model over ``roads``
+    (module docstring): ``(design, point)``, the last design and the point it was designed at.
+
+    ``every``: average every ``every``-th sample of the runs; ``start``: the first design's point (None:
+    the reference equilibrium).
+    """
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise ValueError(f"quasilinear_mpc: iterations {iterations!r} must be a positive integer")
+    roads = list(roads)
+    if not roads:
+        raise ValueError("quasilinear_mpc: roads must name at least one road to run the closed loop on")
+    if "op" in mpc:
+        raise ValueError("quasilinear_mpc: the model's point is what it computes; give the first one as start=")
+    d, op = syn.mpc(params, **mpc, op=start), start
+    plant = PLANTS["hydraulic"](params)
+    for _ in range(iterations):
+        runs = [evaluate(d, r).result for r in roads]
+        for r in runs:
+            if not np.all(np.isfinite(r.x)):
+                raise RuntimeError(f"quasilinear_mpc: the closed loop on {r.road.name} did not stay finite")
+        source = "closed loop on " + ", ".join(r.name for r in roads)
+        op = quasilinear_point(plant, np.vstack([r.x for r in runs]), np.vstack([r.u for r in runs]),
+                               every=every, source=source)
+        d = syn.mpc(params, **mpc, op=op)
+    return d, op
+
+
+def linear_prediction(design, road, *, passive=None) -> dict:
+    """What a linear MPC design predicts for itself: its unconstrained move closed around its own
+    prediction model (discrete, scaled, residualised; the road averaged over each move as the MPC sees it)
+    on ``road``, from rest; the RMS body acceleration, suspension travel and dynamic tyre load as ratios to
+    the passive car's on the same road (``passive``: that run, else simulated), under the keys of
+    :func:`~hasctl.studies.evaluate.evaluate`'s ratios.  Set beside the design's own run on the plant, it
+    shows how far the plant is from what the design was made for."""
+    ctrl = getattr(design.controller, "inner", design.controller)
+    q = getattr(ctrl, "problem", None)
+    if q is None or not hasattr(q, "design"):
+        raise ValueError(f"linear_prediction: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
+    d, s = q.design, q.settings
+    G, sm = d.model, d.scaled
+    N = s.horizon
+    H = q.qp_constants["h"][:N, :N]
+    out = list(G.output_labels)
+    keys = ("body_acc", "susp_travel", "tyre_force_dyn")
+    rows = [out.index(k) for k in keys]
+    sy = np.array([sm.sy[list(sm.physical.output_labels).index(k)] for k in keys])
+    moves = (len(road.t) - 1) // q.every
+    x = np.zeros(G.nstates)
+    y = np.zeros((moves, 3))
+    for k in range(moves):
+        v = previewed_road(road if ctrl.preview else None, k * q.every * road.dt, road.dt, q.preview_moves,
+                           q.every) / q.road_scale
+        here = previewed_road(road, k * q.every * road.dt, road.dt, 1, q.every) / q.road_scale
+        u = -np.linalg.solve(H, q.qp(x, v)["g"][:N])[0]
+        w = np.array([u, here[0]])
+        y[k] = (G.C[rows] @ x + G.D[rows] @ w) * sy
+        x = G.A @ x + G.B @ w
+    pas = (passive_run(design.params, road) if passive is None else passive).metrics
+    static = PLANTS["hydraulic"](design.params).static_tyre_load
+    rms = np.sqrt(np.mean(y ** 2, axis=0))
+    return {"body_acc_rms": float(rms[0] / pas["body_acc_rms"]),
+            "susp_travel_rms": float(rms[1] / pas["susp_travel_rms"]),
+            "tyre_load_rms_rel": float(rms[2] / static / pas["tyre_load_rms_rel"])}

@@ -1,0 +1,153 @@
+"""The quasi-linear prediction model: Jacobians averaged over the closed loop's states (statistical
+linearisation), and the preview MPC designed on it."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import hasctl
+from hasctl import evaluate, registry
+from hasctl.model.operating import QuasiLinearPoint, quasilinear_point
+from hasctl.model.parameters import upgraded
+from hasctl.model.roads import iso8608
+from hasctl.studies.quasilinear import quasilinear_mpc
+from hasctl.synthesis import designs as syn
+
+P = upgraded()
+W = registry.choices()["sets"]["upgraded"]["mpc-preview"]
+MPC = {"limits": W["limits"], "command_limit": W["command_limit"], "preview": 0.5,
+       "travel_budget": registry.PREVIEW_TRAVEL_BUDGET}
+ROAD = iso8608("C", speed=60 / 3.6, duration=2.0, seed=7)
+
+
+@pytest.fixture(scope="module")
+def reference_run():
+    """The preview MPC on the equilibrium's model, on class C."""
+    return evaluate(syn.mpc(P, **MPC), ROAD).result
+
+
+def test_point_of_the_equilibrium_alone_is_the_exact_linearisation():
+    plant = hasctl.HydraulicSuspension(P)
+    ref = plant.reference
+    q = quasilinear_point(plant, np.tile(ref.x, (4, 1)), np.tile(ref.u, (4, 1)))
+    exact = plant.linearize(units="si", states="si")
+    model = plant.linearize(q, units="si", states="si")
+    for a, b in ((exact.A, model.A), (exact.B, model.B), (exact.C, model.C), (exact.D, model.D)):
+        np.testing.assert_array_equal(a, b)
+    assert q.samples == 4 and np.array_equal(q.x, ref.x)
+
+
+def test_point_rejects_bad_samples():
+    plant = hasctl.HydraulicSuspension(P)
+    ref = plant.reference
+    with pytest.raises(ValueError, match="x must be"):
+        quasilinear_point(plant, np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="every"):
+        quasilinear_point(plant, np.tile(ref.x, (2, 1)), np.tile(ref.u, (2, 1)), every=0)
+    bad = np.tile(ref.x, (2, 1))
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        quasilinear_point(plant, bad, np.tile(ref.u, (2, 1)))
+
+
+def test_averaged_model_has_the_open_valves_damping_and_predicts_the_run_better(reference_run):
+    """At the centred valve the orifices' flow does not depend on the port pressures, so the equilibrium's
+    model damps a port node only by the valve's null leakage; over the run the valve is open and its edges
+    damp the port pressures (dQ/dp = Cd w |x| / (2 sqrt(2 rho dp))) many times more.  On the run's own states
+    the averaged model's rates of the chamber pressures are then closer to the plant's, and the mechanics,
+    linear, agree exactly either way."""
+    plant = hasctl.HydraulicSuspension(P)
+    r = reference_run
+    q = quasilinear_point(plant, r.x, r.u)
+    A0, B0, _, _ = (np.asarray(M) for M in plant.jacobians(plant.reference.x, plant.reference.u))
+    for s in ("p_port_a", "p_port_b"):
+        i = plant.state_names.index(s)
+        assert A0[i, i] < 0 and q.jacobians[0][i, i] < 10 * A0[i, i], s
+    f = np.asarray(plant.rhs(r.x.T, r.u.T)).T
+    f0 = np.asarray(plant.rhs(plant.reference.x, plant.reference.u)).ravel()
+
+    def error(A, B):
+        return f - (f0 + (r.x - plant.reference.x) @ np.asarray(A).T + (r.u - plant.reference.u) @ np.asarray(B).T)
+
+    e_ref, e_avg = error(A0, B0), error(*q.jacobians[:2])
+    for s in ("p_a", "p_b"):
+        i = plant.state_names.index(s)
+        assert np.std(e_avg[:, i]) < np.std(e_ref[:, i]), s
+    for s in ("spring_ext", "tyre_ext", "v_body", "v_wheel"):
+        i = plant.state_names.index(s)
+        assert np.max(np.abs(e_avg[:, i])) < 1e-9 * max(1.0, np.max(np.abs(f[:, i]))), s
+
+
+def test_mpc_on_a_point_with_the_exact_jacobians_is_the_default_mpc():
+    plant = hasctl.HydraulicSuspension(P)
+    ref = plant.reference
+    q = quasilinear_point(plant, ref.x[None, :], ref.u[None, :])
+    a, b = syn.mpc(P, **MPC), syn.mpc(P, **MPC, op=q)
+    ka, kb = (d.controller.inner.problem.lqr_gain for d in (a, b))
+    np.testing.assert_allclose(kb, ka, rtol=1e-12, atol=1e-12)
+    assert b.details["model"].startswith("quasi-linear") and a.details["model"] == "linearised at the equilibrium"
+
+
+def test_catalogue_preview_mpc_predicts_with_its_stored_model_only_for_its_own_car_and_weights():
+    d = registry.design("mpc-preview", P)
+    op = d.controller.inner.op
+    assert isinstance(op, QuasiLinearPoint) and op.samples > 1000 and d.details["model"].startswith("quasi-linear")
+    other = registry.with_weights("mpc-preview", P, limits={**W["limits"], "susp_travel": 0.1},
+                                  command_limit=W["command_limit"])
+    assert other.controller.inner.op is None
+    assert registry.quasilinear_model(dataclasses.replace(P, damping=1100.0), "mpc-preview", W) is None
+
+
+def test_quasilinear_preview_mpc_rides_better_than_on_the_equilibrium_model():
+    """The closed-loop effect, on a road neither model was averaged on: ISO 8608 class C at 60 km/h, 5 s."""
+    road = iso8608("C", speed=60 / 3.6, duration=5.0, seed=1)
+    ref = evaluate(syn.mpc(P, **MPC), road).ratios
+    ql = evaluate(registry.design("mpc-preview", P), road).ratios
+    assert ql["body_acc_rms"] < 0.9 * ref["body_acc_rms"]
+    assert ql["susp_travel_rms"] <= 1.0 and ql["tyre_load_rms_rel"] <= 1.2
+
+
+def test_quasilinear_mpc_iterates_from_the_closed_loop_and_rejects_bad_input():
+    d, op = quasilinear_mpc(P, roads=[ROAD], mpc=MPC, iterations=1, every=10)
+    assert op.samples == len(ROAD.t[::10]) and op.source == f"closed loop on {ROAD.name}"
+    assert d.controller.inner.op is op
+    with pytest.raises(ValueError, match="iterations"):
+        quasilinear_mpc(P, roads=[ROAD], mpc=MPC, iterations=0)
+    with pytest.raises(ValueError, match="at least one road"):
+        quasilinear_mpc(P, roads=[], mpc=MPC)
+    with pytest.raises(ValueError, match="start="):
+        quasilinear_mpc(P, roads=[ROAD], mpc={**MPC, "op": op})
+    with pytest.raises(ValueError, match="op must be"):
+        syn.mpc(P, **MPC, op="reference")
+
+
+def test_linear_prediction_of_an_mpc_without_preview_is_its_lqr_on_its_own_model():
+    """Without preview and constraints the MPC's move is the LQR's at its sample time, so what it predicts
+    for itself is that LQR closed around the same discrete model (the road held over each move)."""
+    d = syn.mpc(P, limits=W["limits"], command_limit=W["command_limit"])
+    q = d.controller.inner.problem
+    road = iso8608("C", speed=60 / 3.6, duration=1.0, seed=3)
+    from hasctl.studies.evaluate import passive_run
+    from hasctl.studies.quasilinear import linear_prediction
+
+    pas = passive_run(P, road)
+    got = linear_prediction(d, road, passive=pas)
+    G, sm = q.design.model, q.design.scaled
+    keys = ("body_acc", "susp_travel", "tyre_force_dyn")
+    rows = [list(G.output_labels).index(k) for k in keys]
+    sy = np.array([sm.sy[list(sm.physical.output_labels).index(k)] for k in keys])
+    x, ys = np.zeros(G.nstates), []
+    for k in range((len(road.t) - 1) // q.every):
+        v = road.velocity[k * q.every:(k + 1) * q.every].mean() / q.road_scale
+        w = np.array([q.lqr_move(x), v])
+        ys.append((G.C[rows] @ x + G.D[rows] @ w) * sy)
+        x = G.A @ x + G.B @ w
+    rms = np.sqrt(np.mean(np.array(ys) ** 2, axis=0))
+    pm = pas.metrics
+    want = (rms[0] / pm["body_acc_rms"], rms[1] / pm["susp_travel_rms"],
+            rms[2] / hasctl.HydraulicSuspension(P).static_tyre_load / pm["tyre_load_rms_rel"])
+    np.testing.assert_allclose([got[k] for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")], want,
+                               rtol=1e-9)
+    with pytest.raises(ValueError, match="not a linear MPC"):
+        linear_prediction(registry.design("lqr", P), road)
