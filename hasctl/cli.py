@@ -130,6 +130,9 @@ def _cmd_linearize(args) -> int:
     op = plant.equilibrium(**inputs)
     if not (math.isfinite(op.residual) and np.all(np.isfinite(op.x))):     # e.g. an absurd --sprung-mass
         raise EquilibriumError(f"{plant.name}: no finite equilibrium (residual {op.residual}) with these parameters")
+    about = None
+    if args.about is not None:
+        op, about = _quasilinear_about(args, params, plant, op)
     G = plant.linearize(op)
     if args.units == "engineering" and args.states == "si":
         raise UsageError("hasctl linearize: --states si goes with --units si")
@@ -155,8 +158,8 @@ def _cmd_linearize(args) -> int:
         _emit_json(obj)
         return 0
     np.set_printoptions(linewidth=160, precision=4)
-    print(f"{plant.name} ({params.name} parameters) at "
-          f"{', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'}: "
+    where = about or ', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'the reference equilibrium'
+    print(f"{plant.name} ({params.name} parameters) at {where}: "
           f"{G.nstates} states, residual {op.residual:.1e}; A, B, C, D in "
           f"{'SI units' if args.units == 'si' else 'engineering units (mm, MPa, kN, L/s)'}")
     for label, kind in (("states ", "states"), ("inputs ", "inputs"), ("outputs", "outputs")):
@@ -172,6 +175,26 @@ def _cmd_linearize(args) -> int:
         print(f"balanced truncation to {r['order']} states (scaled model): error bound {r['bound']:.3g}, "
               f"achieved ||G - Gr||_inf {r['error']:.3g}")
     return 0
+
+
+def _quasilinear_about(args, params, plant, op):
+    """``--about DESIGN``: the quasi-linear point of the design's closed loop on the road of ``--road`` etc.,
+    and a line saying what it is."""
+    from .model.operating import quasilinear_point
+    from .model.roads import parse_road
+    from .studies.evaluate import evaluate
+
+    if args.plant != "hydraulic" or args.valve_command is not None or args.sprung_mass is not None:
+        raise UsageError("hasctl linearize: --about averages the hydraulic car's Jacobians over a design's run: it "
+                         "takes --plant hydraulic, and neither --valve-command nor --sprung-mass")
+    design = _one_design(args.about, params, 1e-3, "linearize")
+    if design.plant != "hydraulic" or design.controller is None:
+        raise UsageError(f"hasctl linearize: --about {args.about}: the design must drive the hydraulic car's valve")
+    road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
+    res = evaluate(design, road).result
+    q = quasilinear_point(plant, res.x, res.u, origin=op, source=f"{design.name} on {road.name} at "
+                          f"{args.speed_kmh:g} km/h, {args.duration:g} s, seed {args.seed}")
+    return q, f"the Jacobians averaged over {q.samples} samples of {q.source} (quasi-linear)"
 
 
 def _quarter_params(name, command) -> str:
@@ -869,6 +892,15 @@ def _build_parser() -> argparse.ArgumentParser:
                         "needs --units si)")
     p.add_argument("--reduce", type=int, metavar="N",
                    help="also reduce the scaled model to N states by balanced truncation and report the error bound")
+    p.add_argument("--about", metavar="DESIGN",
+                   help="the quasi-linear model instead: the Jacobians averaged over DESIGN's closed-loop run on "
+                        "--road (statistical linearisation; a catalogue name or script.py:function)")
+    p.add_argument("--road", default="iso8608:C", help=f"with --about: road spec: {ROAD_HELP} (default iso8608:C)")
+    p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V",
+                   help="with --about: vehicle speed (default 60)")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
+                   help="with --about: simulated time [s] (default 10)")
+    p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="with --about: road seed (default 1)")
     add_vehicle(p)
     add_json(p)
     p.set_defaults(func=_cmd_linearize)

@@ -151,3 +151,21 @@ def test_linear_prediction_of_an_mpc_without_preview_is_its_lqr_on_its_own_model
                                rtol=1e-9)
     with pytest.raises(ValueError, match="not a linear MPC"):
         linear_prediction(registry.design("lqr", P), road)
+
+
+def test_cli_linearize_about_a_design_gives_its_quasilinear_model(capsys):
+    import json
+
+    from hasctl.cli import main
+
+    assert main(["linearize", "--params", "upgraded", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert main(["linearize", "--params", "upgraded", "--about", "mpc-preview", "--duration", "1", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    op = obj["operating_point"]
+    assert op["quasilinear"] and op["samples"] == 1001 and op["source"].startswith("mpc-preview on iso8608:C")
+    i = obj["state_names"].index("p_port_a")
+    assert obj["A"][i][i] < 10 * plain["A"][i][i] < 0           # the open valve's damping (see above)
+    assert main(["linearize", "--about", "mpc-preview", "--valve-command", "0.1"]) == 2
+    assert "takes --plant hydraulic" in capsys.readouterr().err
+    assert main(["linearize", "--about", "no-such-design"]) == 2

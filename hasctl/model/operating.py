@@ -80,8 +80,9 @@ class QuasiLinearPoint(OperatingPoint):
     source: str = ""
 
     def as_dict(self) -> dict:
-        return {**super().as_dict(), "samples": self.samples, "source": self.source,
-                "jacobians": {k: np.asarray(M).tolist() for k, M in zip("ABCD", self.jacobians)}}
+        """The equilibrium's plain form with the samples averaged and their source (the model itself is
+        what :func:`linearize` makes of the point)."""
+        return {**super().as_dict(), "quasilinear": True, "samples": self.samples, "source": self.source}
 
 
 def quasilinear_point(plant, x, u, *, origin: OperatingPoint | None = None, every: int = 1,
