@@ -169,3 +169,16 @@ def test_cli_linearize_about_a_design_gives_its_quasilinear_model(capsys):
     assert main(["linearize", "--about", "mpc-preview", "--valve-command", "0.1"]) == 2
     assert "takes --plant hydraulic" in capsys.readouterr().err
     assert main(["linearize", "--about", "no-such-design"]) == 2
+
+
+def test_quasilinear_design_stays_stable_where_the_valve_hardly_opens():
+    """Closed around the equilibrium's model (no valve damping: a road so smooth the valve stays shut) the
+    catalogue design is stable, its wheel hop less damped there than on the model it was made for."""
+    from hasctl.studies.quasilinear import least_damped_mode
+
+    d = registry.design("mpc-preview", P)
+    rest, own = least_damped_mode(d), least_damped_mode(d, d.controller.inner.op)
+    assert rest["spectral_radius"] < 1 and rest["damping"] > 0
+    assert own["damping"] > rest["damping"] and 5 < rest["hz"] < 15
+    with pytest.raises(ValueError, match="not a linear MPC"):
+        least_damped_mode(registry.design("lqr", P))

@@ -552,7 +552,7 @@ def prediction_md(by: dict) -> list[str]:
     from hasctl.studies.bound import stored_bounds
     from hasctl.studies.evaluate import evaluate
     from hasctl.studies.grid import evaluate_grid
-    from hasctl.studies.quasilinear import linear_prediction
+    from hasctl.studies.quasilinear import least_damped_mode, linear_prediction
     from hasctl.synthesis import designs as syn
 
     ql = by["mpc-preview"]
@@ -572,16 +572,22 @@ def prediction_md(by: dict) -> list[str]:
             f"(`hasctl.studies.quasilinear.linear_prediction`); plant: the closed loop on the nonlinear plant; both on "
             f"the physical-limit study's {len(roads)} roads (mean), ratios to passive. Grid: the judging grid's mean "
             f"comfort and the cells within the limits."), "",
+           ("Least damped mode: the design's unconstrained law closed around the plant's model at the equilibrium "
+            "(the valve centred, as on a road so smooth that it hardly opens) and around its own quasi-linear one "
+            "(`hasctl.studies.quasilinear.least_damped_mode`): damping ratio at its frequency."), "",
            "| model | predicted body acc / travel / tyre | plant body acc / travel / tyre | plant / predicted (body acc) "
-           "| grid comfort | cells within the limits |", "|---|---|---|---|---|---|"]
+           "| grid comfort | cells within the limits | least damped mode, at the equilibrium | on the quasi-linear model |",
+           "|---|---|---|---|---|---|---|---|"]
     for label, d, g in (("linearised at the equilibrium", eq, None), ("quasi-linear (the catalogue's)", ql.design, ql)):
         pas = [passive_run(params, r) for r in roads]
         pred = [linear_prediction(d, r, passive=pp) for r, pp in zip(roads, pas)]
         real = [evaluate(d, r, passive=pp).ratios for r, pp in zip(roads, pas)]
         mp, mr = ({k: float(np.mean([x[k] for x in xs])) for k in keys} for xs in (pred, real))
         g = evaluate_grid(d) if g is None else g
+        modes = [least_damped_mode(d, op) for op in (None, ql.design.controller.inner.op)]
         out.append(f"| {label} | {' / '.join(f3(mp[k]) for k in keys)} | {' / '.join(f3(mr[k]) for k in keys)} | "
-                   f"{mr['body_acc_rms'] / mp['body_acc_rms']:.2f} | {f3(g.comfort)} | {g.cells_held} of {len(g.cells)} |")
+                   f"{mr['body_acc_rms'] / mp['body_acc_rms']:.2f} | {f3(g.comfort)} | {g.cells_held} of {len(g.cells)} | "
+                   + " | ".join(f"{m['damping']:.3f} at {m['hz']:.2f} Hz" for m in modes) + " |")
     return out + [""]
 
 

@@ -34,10 +34,11 @@ from ..model.operating import QuasiLinearPoint, quasilinear_point
 from ..model.parameters import Parameters
 from ..synthesis import designs as syn
 from ..synthesis.design import PLANTS
+from ..synthesis.lq import lq_design
 from ..synthesis.mpc_qp import previewed_road
 from .evaluate import evaluate, passive_run
 
-__all__ = ["quasilinear_mpc", "linear_prediction"]
+__all__ = ["quasilinear_mpc", "linear_prediction", "least_damped_mode"]
 
 
 def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2, every: int = 5,
@@ -105,3 +106,22 @@ def linear_prediction(design, road, *, passive=None) -> dict:
     return {"body_acc_rms": float(rms[0] / pas["body_acc_rms"]),
             "susp_travel_rms": float(rms[1] / pas["susp_travel_rms"]),
             "tyre_load_rms_rel": float(rms[2] / static / pas["tyre_load_rms_rel"])}
+
+
+def least_damped_mode(design, op=None) -> dict:
+    """The least damped mode of a linear MPC design's unconstrained law (its LQR at its sample time) closed
+    around the plant's model at ``op`` (None: the equilibrium, where the valve is centred, as on a road so
+    smooth that it hardly opens; the design's own point: what it was made for): ``damping`` (ratio),
+    ``hz`` (its frequency) and ``spectral_radius`` of the discrete closed loop (below 1: stable)."""
+    ctrl = getattr(design.controller, "inner", design.controller)
+    q = getattr(ctrl, "problem", None)
+    if q is None or not hasattr(q, "design"):
+        raise ValueError(f"least_damped_mode: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
+    d = lq_design(ctrl.plant, dt=q.settings.ts, limits=ctrl.limits, command_limit=ctrl.command_limit, op=op)
+    if d.states != q.design.states or not np.allclose(d.scaled.sx, q.design.scaled.sx):
+        raise ValueError("least_damped_mode: the models' design coordinates differ")
+    ev = np.linalg.eigvals(d.model.A - d.model.B[:, [0]] @ q.lqr_gain).astype(complex)
+    s = np.log(ev) / q.settings.ts
+    zeta = -s.real / np.abs(s)
+    i = int(np.argmin(zeta))
+    return {"damping": float(zeta[i]), "hz": float(abs(s[i]) / (2 * np.pi)), "spectral_radius": float(np.abs(ev).max())}
