@@ -112,10 +112,18 @@ def _cmd_linearize(args) -> int:
     from .model.parameters import named
     from .linear.scaling import scale_model
 
+    about_opts = [o for o, v in (("--road", args.road), ("--speed-kmh", args.speed_kmh), ("--duration", args.duration),
+                                 ("--seed", args.seed)) if v is not None]
+    if args.about is None and about_opts:
+        raise UsageError(f"hasctl linearize: {', '.join(about_opts)} only apply with --about DESIGN")
     if args.vehicle == "full":
+        if args.about is not None:
+            raise UsageError("hasctl linearize: --about is for the quarter car (drop it, or --vehicle quarter)")
         return _linearize_vehicle(args)
     if args.supply_layout is not None:
         raise UsageError("hasctl linearize: --supply-layout needs --vehicle full")
+    if args.units == "engineering" and args.states == "si":
+        raise UsageError("hasctl linearize: --states si goes with --units si")
     params = named(_quarter_params(args.params, "linearize"))
     if args.sprung_mass is not None:
         params = dataclasses.replace(params, sprung_mass=args.sprung_mass)
@@ -134,8 +142,6 @@ def _cmd_linearize(args) -> int:
     if args.about is not None:
         op, about = _quasilinear_about(args, params, plant, op)
     G = plant.linearize(op)
-    if args.units == "engineering" and args.states == "si":
-        raise UsageError("hasctl linearize: --states si goes with --units si")
     shown = plant.linearize(op, units=args.units, states=args.states)          # the A, B, C, D printed
     modes = modal_analysis(G)
     scaled = {m: scale_model(G, method=m).summary() for m in ("units", "balance")}
@@ -147,6 +153,11 @@ def _cmd_linearize(args) -> int:
            "condition": {"A_si": scaled["units"]["cond_A_before"],
                          "A_units": scaled["units"]["cond_A_after"],
                          "A_balanced": scaled["balance"]["cond_A_after"]}}
+    obj["operating_point"].setdefault("quasilinear", False)
+    if about is not None:
+        obj["about"] = {"design": args.about, "road": args.road or "iso8608:C", "speed_kmh": args.speed_kmh or 60.0,
+                        "duration": args.duration or 10.0, "seed": 1 if args.seed is None else args.seed,
+                        "samples": op.samples}
     if args.reduce is not None:
         from .linear.reduction import reduce_model
 
@@ -180,9 +191,11 @@ def _cmd_linearize(args) -> int:
 def _quasilinear_about(args, params, plant, op):
     """``--about DESIGN``: the quasi-linear point of the design's closed loop on the road of ``--road`` etc.,
     and a line saying what it is."""
+    import numpy as np
+    from .errors import SimulationError
     from .model.operating import quasilinear_point
     from .model.roads import parse_road
-    from .studies.evaluate import evaluate
+    from .simulation.closedloop import simulate
 
     if args.plant != "hydraulic" or args.valve_command is not None or args.sprung_mass is not None:
         raise UsageError("hasctl linearize: --about averages the hydraulic car's Jacobians over a design's run: it "
@@ -190,10 +203,14 @@ def _quasilinear_about(args, params, plant, op):
     design = _one_design(args.about, params, 1e-3, "linearize")
     if design.plant != "hydraulic" or design.controller is None:
         raise UsageError(f"hasctl linearize: --about {args.about}: the design must drive the hydraulic car's valve")
-    road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
-    res = evaluate(design, road).result
-    q = quasilinear_point(plant, res.x, res.u, origin=op, source=f"{design.name} on {road.name} at "
-                          f"{args.speed_kmh:g} km/h, {args.duration:g} s, seed {args.seed}")
+    spec, v = args.road or "iso8608:C", args.speed_kmh or 60.0
+    T, seed = args.duration or 10.0, 1 if args.seed is None else args.seed
+    road = parse_road(spec, speed=v / 3.6, duration=T, seed=seed)
+    res = simulate(design.build_plant(), design.controller, road, name=design.name)
+    if not (np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.u))):
+        raise SimulationError(f"hasctl linearize: --about {args.about}: the run on {road.name} did not stay finite")
+    q = quasilinear_point(plant, res.x, res.u, origin=op, source=f"{design.name} on {road.name} at {v:g} km/h, "
+                          f"{T:g} s, seed {seed}")
     return q, f"the Jacobians averaged over {q.samples} samples of {q.source} (quasi-linear)"
 
 
@@ -895,12 +912,11 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--about", metavar="DESIGN",
                    help="the quasi-linear model instead: the Jacobians averaged over DESIGN's closed-loop run on "
                         "--road (statistical linearisation; a catalogue name or script.py:function)")
-    p.add_argument("--road", default="iso8608:C", help=f"with --about: road spec: {ROAD_HELP} (default iso8608:C)")
-    p.add_argument("--speed-kmh", type=_positive_float, default=60.0, metavar="V",
-                   help="with --about: vehicle speed (default 60)")
-    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="T",
+    p.add_argument("--road", help=f"with --about: road spec: {ROAD_HELP} (default iso8608:C)")
+    p.add_argument("--speed-kmh", type=_positive_float, metavar="V", help="with --about: vehicle speed (default 60)")
+    p.add_argument("--duration", type=_positive_float, metavar="T",
                    help="with --about: simulated time [s] (default 10)")
-    p.add_argument("--seed", type=_nonneg_int, default=1, metavar="S", help="with --about: road seed (default 1)")
+    p.add_argument("--seed", type=_nonneg_int, metavar="S", help="with --about: road seed (default 1)")
     add_vehicle(p)
     add_json(p)
     p.set_defaults(func=_cmd_linearize)

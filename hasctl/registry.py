@@ -209,13 +209,19 @@ def _skyhook(params, dt):
 _LQ_FAMILY: dict[str, Callable] = {}
 
 
-def _lq_entry(name: str, *, summary: str, pareto: bool = False):
+def _lq_entry(name: str, *, summary: str, pareto: bool = False, quasilinear: bool = False):
     """Register an LQ-family design: its catalogue factory reads its own chosen weights (and, with
-    ``pareto``, hands the design the sweep they were screened from)."""
+    ``pareto``, hands the design the sweep they were screened from; with ``quasilinear``, the stored
+    quasi-linear prediction model of :func:`quasilinear_model`, as ``op=``)."""
     def deco(build):
         _LQ_FAMILY[name] = build
-        register(name, summary=summary, weights=name)(
-            lambda params, dt: build(params, dt, _lqr_weights(params, name), _pareto(params, name) if pareto else ()))
+
+        def factory(params, dt):
+            w = _lqr_weights(params, name)
+            extra = {"op": quasilinear_model(params, name, w, dt=dt)} if quasilinear else {}
+            return build(params, dt, w, _pareto(params, name) if pareto else (), **extra)
+
+        register(name, summary=summary, weights=name)(factory)
         return build
     return deco
 
@@ -230,7 +236,9 @@ def _pareto(params, name) -> tuple:
 def with_weights(name: str, params: Parameters, *, limits: dict, command_limit: float = 1.0,
                  dt: float = 1e-3) -> Design:
     """The LQ-family catalogue design ``name`` built with Bryson weights of one's own (what
-    ``tools/lqr_pareto.py`` screens on the acceptance grid for each of them).
+    ``tools/lqr_pareto.py`` screens on the acceptance grid for each of them).  A design the catalogue gives a
+    quasi-linear prediction model (``mpc-preview``) is built here on the equilibrium's model, whatever the
+    weights, so that every candidate of a selection is built alike.
 
     >>> from hasctl.parameters import upgraded
     >>> d = with_weights("lqg", upgraded(), limits={"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 1e3})
@@ -346,6 +354,8 @@ def _mpc(params, dt, w, data):
 #: passive car on class D at 100 km/h (RMS 1.09 x passive with the default 140 mm, ``docs/designs.md``);
 #: 40 mm keeps them within the grid's travel limit there
 PREVIEW_TRAVEL_BUDGET = 0.04
+#: the road the preview MPC sees ahead [s]
+PREVIEW_S = 0.5
 
 
 #: the quasi-linear prediction models of the catalogue's ``mpc-preview`` (``tools/quasilinear.py``)
@@ -357,10 +367,35 @@ def _quasilinear_data() -> dict:
     return json.loads(QUASILINEAR_DATA.read_text()) if QUASILINEAR_DATA.exists() else {"sets": {}}
 
 
-def quasilinear_model(params: Parameters, name: str, w: dict):
-    """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of design ``name``
-    on exactly this named car with exactly the weights ``w``; None where ``tools/quasilinear.py`` stored none
-    (the design then predicts with the equilibrium's linearisation)."""
+def quasilinear_fingerprint(params: Parameters, name: str, *, dt: float = 1e-3) -> dict:
+    """What a stored quasi-linear model of design ``name`` was computed for, beyond its weights: the plant's
+    names, a digest of its exact Jacobians at the reference (a changed set or changed equations change it),
+    and the design's settings (preview, travel budget, loop and move times, horizon)."""
+    import hashlib
+
+    from .synthesis.design import PLANTS
+    from .synthesis.designs import MPC_TS
+
+    plant = PLANTS["hydraulic"](params)
+    ref = plant.reference
+    digest = hashlib.sha256()
+    for M in plant.jacobians(ref.x, ref.u):      # 9 significant digits: robust to the last bits of the arithmetic
+        digest.update(" ".join(f"{v:.9e}" for v in np.asarray(M, float).ravel()).encode())
+    return {"states": list(plant.state_names), "inputs": list(plant.input_names), "outputs": list(plant.output_names),
+            "reference_jacobians_sha256": digest.hexdigest(), "preview_s": PREVIEW_S,
+            "travel_budget": PREVIEW_TRAVEL_BUDGET, "dt": dt, "ts": MPC_TS, "horizon": 20}
+
+
+class StaleModel(ValueError):
+    """A stored quasi-linear model no longer fits the car or the design it is read for."""
+
+
+def quasilinear_model(params: Parameters, name: str, w: dict, *, dt: float = 1e-3):
+    """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of the catalogue's
+    design ``name`` on exactly this named car with exactly the weights ``w``; None where
+    ``tools/quasilinear.py`` stored none (the design then predicts with the equilibrium's linearisation).
+    Raises :class:`StaleModel` when the stored model was computed for another plant or design setting
+    (:func:`quasilinear_fingerprint`)."""
     from .model.operating import QuasiLinearPoint
     from .synthesis.design import PLANTS
 
@@ -368,6 +403,9 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
     if entry is None or not _is_named_set(params, params.name) \
             or (entry["limits"], entry["command_limit"]) != (w["limits"], w["command_limit"]):
         return None
+    if entry.get("fingerprint") != quasilinear_fingerprint(params, name, dt=dt):
+        raise StaleModel(f"the stored quasi-linear model of {name} on {params.name!r} was computed for another plant "
+                         f"or design setting; compute it again with `python tools/quasilinear.py --params {params.name}`")
     ref = PLANTS["hydraulic"](params).reference
     return QuasiLinearPoint(**{k: getattr(ref, k) for k in ("x", "u", "y", "state_names", "input_names",
                                                             "output_names", "residual", "plant")},
@@ -379,10 +417,10 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
                                   "the terminal cost (LQ preview); a 40 mm travel budget; its prediction model "
                                   "quasi-linear (the Jacobians averaged over its own closed loop on classes A-D, "
-                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED)
-def _mpc_preview(params, dt, w, data):
-    return syn.mpc(params, dt=dt, **w, preview=0.5, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
-                   op=quasilinear_model(params, "mpc-preview", w), summary=CATALOGUE["mpc-preview"].summary)
+                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED, quasilinear=True)
+def _mpc_preview(params, dt, w, data, op=None):
+    return syn.mpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
+                   op=op, summary=CATALOGUE["mpc-preview"].summary)
 
 
 @_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "

@@ -2,6 +2,7 @@
 linearisation), and the preview MPC designed on it."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -89,14 +90,63 @@ def test_mpc_on_a_point_with_the_exact_jacobians_is_the_default_mpc():
     assert b.details["model"].startswith("quasi-linear") and a.details["model"] == "linearised at the equilibrium"
 
 
-def test_catalogue_preview_mpc_predicts_with_its_stored_model_only_for_its_own_car_and_weights():
+def test_mpc_predicts_with_the_points_model(reference_run):
+    """The MPC's design model is the point's averaged Jacobians (in SI, through the design's scaling), and so
+    its gain is not the equilibrium design's."""
+    plant = hasctl.HydraulicSuspension(P)
+    q = quasilinear_point(plant, reference_run.x, reference_run.u, every=4)
+    a, b = syn.mpc(P, **MPC), syn.mpc(P, **MPC, op=q)
+    pb = b.controller.inner.problem
+    assert pb.op is q and b.controller.inner.op is q
+    si = plant.linearize(q, units="si", states="si")
+    np.testing.assert_array_equal(si.A, q.jacobians[0])
+    phys = pb.design.scaled.physical                           # the model the design scales, back in SI
+    np.testing.assert_allclose(phys.A, q.jacobians[0], rtol=1e-12, atol=1e-12 * np.abs(q.jacobians[0]).max())
+    assert np.max(np.abs(pb.lqr_gain - a.controller.inner.problem.lqr_gain)) > 1e-3 * np.max(np.abs(pb.lqr_gain))
+    with pytest.raises(ValueError, match="reference equilibrium"):
+        syn.mpc(P, **MPC, op=plant.equilibrium(valve_command=0.05))
+
+
+def test_catalogue_preview_mpc_predicts_with_its_stored_model_only_for_its_own_car_and_weights(monkeypatch):
     d = registry.design("mpc-preview", P)
     op = d.controller.inner.op
     assert isinstance(op, QuasiLinearPoint) and op.samples > 1000 and d.details["model"].startswith("quasi-linear")
-    other = registry.with_weights("mpc-preview", P, limits={**W["limits"], "susp_travel": 0.1},
-                                  command_limit=W["command_limit"])
-    assert other.controller.inner.op is None
+    # a selection's candidates are built alike, the catalogue's own weights too
+    same = registry.with_weights("mpc-preview", P, limits=W["limits"], command_limit=W["command_limit"])
+    assert same.controller.inner.op is None
+    assert registry.quasilinear_model(P, "mpc-preview", {**W, "command_limit": 2.0}) is None
     assert registry.quasilinear_model(dataclasses.replace(P, damping=1100.0), "mpc-preview", W) is None
+    # a model computed for another plant or setting is refused, not used
+    monkeypatch.setattr(registry, "quasilinear_fingerprint", lambda *a, **k: {"states": ["other"]})
+    with pytest.raises(registry.StaleModel, match="tools/quasilinear.py"):
+        registry.quasilinear_model(P, "mpc-preview", W)
+
+
+def test_stored_models_fit_the_plant_and_the_chosen_weights():
+    """Each stored model was computed for today's plant, settings and catalogue weights (else the catalogue
+    refuses it, and this fails first)."""
+    data = json.loads(registry.QUASILINEAR_DATA.read_text())
+    assert data["sets"], "no stored model"
+    for set_name, entries in data["sets"].items():
+        p = hasctl.parameters.named(set_name)
+        w = registry.choices()["sets"][set_name]["mpc-preview"]
+        assert (entries["mpc-preview"]["limits"], entries["mpc-preview"]["command_limit"]) == \
+            (w["limits"], w["command_limit"]), set_name
+        assert isinstance(registry.quasilinear_model(p, "mpc-preview", w), QuasiLinearPoint), set_name
+
+
+def test_unconstrained_move_is_the_qps_solution_when_nothing_binds(reference_run):
+    """The move linear_prediction closes around the model is the MPC's own wherever no constraint is active:
+    on the preview MPC, at states and previews of a class C run."""
+    d = registry.design("mpc-preview", P)
+    ctrl = d.controller.inner
+    ctrl.set_road(ROAD)
+    q = ctrl.problem
+    for k in (200, 700, 1300, 1900):
+        x0, v = q.x0(reference_run.x[k]), ctrl._preview(ROAD.t[k])
+        z, st = ctrl.solve(x0, v)
+        assert st["success"] and st["slack_travel"] < 1e-9
+        assert abs(z[0] - q.unconstrained_move(x0, v)) <= 1e-7 * max(1.0, abs(z[0]))
 
 
 def test_quasilinear_preview_mpc_rides_better_than_on_the_equilibrium_model():

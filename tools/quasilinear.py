@@ -1,24 +1,29 @@
-"""The catalogue's preview MPC on its quasi-linear model: python tools/quasilinear.py [--params SET[,SET...]]
-(about a minute per set)
+"""The catalogue's preview MPC on its quasi-linear model:
+python tools/quasilinear.py [--params SET[,SET...]] [--classes A,B,C,D] [--out FILE]   (about a minute per set)
 
 For each named set whose ``mpc-preview`` weights the catalogue holds (``hasctl/data/designs.json``),
-:func:`hasctl.studies.quasilinear.quasilinear_mpc` with those weights: the MPC run on ``ROADS`` (ISO 8608
-classes A-D at 60 km/h, 10 s, on a road seed of their own, 1000, which neither the weight selection (1..12),
-the judging grid (101..112) nor the physical-limit study (1..3) uses), the Jacobians averaged over the
-states visited, designed again, ``ITERATIONS`` times.  The model is kept for a set only when, on the
-selection grid (:data:`hasctl.studies.grid.SELECTION_GRID`), the design on it holds every cell the design on
-the equilibrium's model holds and rides better on the grid's mean.  Writes ``hasctl/data/quasilinear.json``,
-which the catalogue's ``mpc-preview`` reads (its weights stored beside the model, so a model is only used
-with the weights it was computed for).  Prints, per set, both designs on class C at 60 km/h and the grid.
+:func:`hasctl.studies.quasilinear.quasilinear_mpc` with those weights: the MPC run on ISO 8608 roads of
+``--classes`` (default A-D) at 60 km/h, 10 s each, on a road seed of their own (``SEED``, which neither the
+weight selection (1..12), the judging grid (101..112) nor the physical-limit study (1..3) uses), the
+Jacobians averaged over the states visited, designed again, ``ITERATIONS`` times.  The model is kept for a
+set only when, on the selection grid (:data:`hasctl.studies.grid.SELECTION_GRID`), the design on it holds
+every cell the design on the equilibrium's model holds and rides better on the grid's mean.  Writes
+``hasctl/data/quasilinear.json`` (or ``--out``), which the catalogue's ``mpc-preview`` reads: each entry
+holds its weights and the fingerprint of the plant and settings it was computed for
+(:func:`hasctl.registry.quasilinear_fingerprint`), so a model is only used with the weights and the car it
+belongs to.  Prints, per set, both designs on class C at 60 km/h and on the grid, and why a model is not
+kept; ``--classes C --out /tmp/c.json`` shows what a model averaged on class C alone does on the grid.
 """
 
 import argparse
 import datetime
 import json
+import os
 import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
@@ -27,59 +32,70 @@ import numpy as np  # noqa: E402
 from hasctl import evaluate, registry  # noqa: E402
 from hasctl.model.parameters import named  # noqa: E402
 from hasctl.model.roads import iso8608  # noqa: E402
-from hasctl.registry import PREVIEW_TRAVEL_BUDGET, QUASILINEAR_DATA  # noqa: E402
+from hasctl.registry import PREVIEW_S, PREVIEW_TRAVEL_BUDGET, QUASILINEAR_DATA, quasilinear_fingerprint  # noqa: E402
 from hasctl.studies.grid import SELECTION_GRID, evaluate_grid  # noqa: E402
 from hasctl.studies.quasilinear import quasilinear_mpc  # noqa: E402
 from hasctl.synthesis import designs as syn  # noqa: E402
 
-CLASSES, SPEED_KMH, DURATION, SEED = ("A", "B", "C", "D"), 60.0, 10.0, 1000
+SPEED_KMH, DURATION, SEED = 60.0, 10.0, 1000
 ITERATIONS, EVERY = 2, 5
-ROADS = [iso8608(c, speed=SPEED_KMH / 3.6, duration=DURATION, seed=SEED) for c in CLASSES]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default=None, help="sets, comma-separated (default: every set with mpc-preview weights)")
+    ap.add_argument("--classes", default="A,B,C,D", help="ISO 8608 classes of the roads averaged over (default A,B,C,D)")
+    ap.add_argument("--out", default=str(QUASILINEAR_DATA), help="output file (default hasctl/data/quasilinear.json)")
     a = ap.parse_args(argv)
     chosen = registry.choices()["sets"]
     sets = [s.strip() for s in a.params.split(",")] if a.params else [s for s in chosen if "mpc-preview" in chosen[s]]
     bad = [s for s in sets if "mpc-preview" not in chosen.get(s, {})]
-    if bad:
-        print(f"quasilinear: no mpc-preview weights for {', '.join(bad)} in hasctl/data/designs.json", file=sys.stderr)
+    classes = [c.strip() for c in a.classes.split(",") if c.strip()]
+    if bad or not classes or any(c not in "ABCDEFGH" or len(c) != 1 for c in classes):
+        print(f"quasilinear: no mpc-preview weights for {', '.join(bad)} in hasctl/data/designs.json" if bad else
+              f"quasilinear: --classes {a.classes!r}: ISO 8608 classes, e.g. A,B,C,D", file=sys.stderr)
         return 2
-    data = json.loads(QUASILINEAR_DATA.read_text()) if QUASILINEAR_DATA.exists() else {"sets": {}}
+    roads = [iso8608(c, speed=SPEED_KMH / 3.6, duration=DURATION, seed=SEED) for c in classes]
+    out = Path(a.out)
+    data = json.loads(out.read_text()) if out.exists() else {"sets": {}}
     check = iso8608("C", speed=60 / 3.6, duration=DURATION, seed=SEED + 1)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False).stdout.strip()
     for set_name in sets:
         params = named(set_name)
         w = chosen[set_name]["mpc-preview"]
-        mpc = {"limits": w["limits"], "command_limit": w["command_limit"], "preview": 0.5,
+        mpc = {"limits": w["limits"], "command_limit": w["command_limit"], "preview": PREVIEW_S,
                "travel_budget": PREVIEW_TRAVEL_BUDGET, "name": "mpc-preview"}
         t = time.time()
         d0 = syn.mpc(params, **mpc)
-        d, op = quasilinear_mpc(params, roads=ROADS, mpc=mpc, iterations=ITERATIONS, every=EVERY)
+        d, op = quasilinear_mpc(params, roads=roads, mpc=mpc, iterations=ITERATIONS, every=EVERY)
         g0, g = evaluate_grid(d0, SELECTION_GRID), evaluate_grid(d, SELECTION_GRID)
         held0 = {c for c in g0.cells if not any(f.startswith(c + ":") for f in g0.failures)}
         lost = sorted(f for f in g.failures if f.split(":")[0] in held0)
         keep = not lost and g.comfort < g0.comfort
         acc0, acc = (evaluate(x, check).ratios["body_acc_rms"] for x in (d0, d))
         print(f"{set_name}: class C at 60 km/h (seed {SEED + 1}) body acc {acc0:.3f} x passive on the equilibrium's "
-              f"model, {acc:.3f} on the quasi-linear one ({op.samples} samples); selection grid comfort "
-              f"{g0.comfort:.3f} -> {g.comfort:.3f}, cells held {g0.cells_held} -> {g.cells_held} of {len(g.cells)}"
+              f"model, {acc:.3f} on the quasi-linear one ({op.samples} samples of classes {', '.join(classes)}); "
+              f"selection grid comfort {g0.comfort:.3f} -> {g.comfort:.3f}, cells held {g0.cells_held} -> "
+              f"{g.cells_held} of {len(g.cells)}"
               + ("" if keep else "; not kept: " + ("; ".join(lost) if lost else "no better on the grid"))
               + f" ({time.time() - t:.0f} s)", flush=True)
         if not keep:
             data["sets"].pop(set_name, None)
             continue
         data["sets"][set_name] = {"mpc-preview": {
-            "limits": w["limits"], "command_limit": w["command_limit"], "samples": op.samples, "source": op.source,
-            "iterations": ITERATIONS, "every": EVERY, "selection_comfort": g.comfort,
-            "selection_comfort_equilibrium_model": g0.comfort,
+            "limits": w["limits"], "command_limit": w["command_limit"],
+            "fingerprint": quasilinear_fingerprint(params, "mpc-preview"),
+            "roads": {"classes": classes, "speed_kmh": SPEED_KMH, "duration": DURATION, "seed": SEED},
+            "samples": op.samples, "source": op.source, "iterations": ITERATIONS, "every": EVERY,
+            "selection_comfort": g.comfort, "selection_comfort_equilibrium_model": g0.comfort,
+            "generated_by": "tools/quasilinear.py", "date": datetime.date.today().isoformat(), "commit": commit,
             **{k: np.asarray(M).tolist() for k, M in zip("ABCD", op.jacobians)}}}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False).stdout.strip()
-    data.update({"generated_by": "tools/quasilinear.py", "date": datetime.date.today().isoformat(), "commit": commit,
-                 "roads": {"classes": list(CLASSES), "speed_kmh": SPEED_KMH, "duration": DURATION, "seed": SEED}})
-    QUASILINEAR_DATA.write_text(json.dumps(data, indent=1))
-    print(f"wrote {QUASILINEAR_DATA}")
+    data.pop("roads", None)
+    data.update({"generated_by": "tools/quasilinear.py"})
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, out)                       # a reader never sees half a file
+    print(f"wrote {out}")
     return 0
 
 

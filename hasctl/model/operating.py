@@ -7,9 +7,10 @@ plant's ``state_scale``), and reports the residual as the Newton step it would s
 :func:`linearize` returns a ``control.StateSpace`` from exact CasADi Jacobians.
 
 A :class:`QuasiLinearPoint` is the same equilibrium with the Jacobians *averaged* over states and inputs
-the plant actually visits (:func:`quasilinear_point`, from closed-loop runs): the statistical
-linearisation of random-vibration theory (Booton 1954; Roberts & Spanos, *Random Vibration and
-Statistical Linearization*, 1990), here by sample averages rather than a Gaussian closure.  It matters on
+the plant actually visits (:func:`quasilinear_point`, from closed-loop runs).  For Gaussian states centred
+on the point that average is the equivalent gain of statistical linearisation (Booton 1954; Roberts &
+Spanos, *Random Vibration and Statistical Linearization*, 1990); the visited states are neither, so here it
+is a sample average of the Jacobians, not a least-squares fit of the dynamics.  It matters on
 the hydraulic plant: at the centred valve the orifices' flow does not depend on the pressures
 (``dQ/dp = Cd w |x| / (2 sqrt(2 rho dp))`` vanishes with the opening ``x``), so the equilibrium's exact
 linearisation has no valve damping at all, while on a rough road the valve is open most of the time.
@@ -18,6 +19,7 @@ linearisation has no valve damping at all, while on a rough road the valve is op
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -105,8 +107,9 @@ def quasilinear_point(plant, x, u, *, origin: OperatingPoint | None = None, ever
     n, m = len(plant.state_names), len(plant.input_names)
     if x.shape[1:] != (n,) or u.shape != (x.shape[0], m):
         raise ValueError(f"quasilinear_point: x must be (K, {n}) and u (K, {m}), not {x.shape} and {u.shape}")
-    if not (isinstance(every, int) and every >= 1):
+    if not (isinstance(every, numbers.Integral) and every >= 1):
         raise ValueError(f"quasilinear_point: every {every!r} must be a positive integer")
+    every = int(every)
     x, u = x[::every], u[::every]
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
         raise ValueError("quasilinear_point: the visited states and inputs must be finite")

@@ -3,16 +3,17 @@
 The hydraulic plant's exact linearisation at rest has the valve centred, where the orifices' flow does not
 depend on the pressures: the linear model has no valve damping (:mod:`hasctl.model.operating`).  On a road
 the valve is open most of the time, so a controller designed on that model mispredicts the chamber
-pressures, and the actuator force is their small difference: on ISO 8608 class C at 60 km/h the 0.5 s
-preview MPC rides 0.568 x passive on the plant where its own model predicts 0.42.
+pressures, and the actuator force is their small difference: the preview MPC rides much worse on the plant
+than it predicts for itself (:func:`linear_prediction`; ``docs/results.md`` sets the two side by side).
 
 :func:`quasilinear_mpc` designs the MPC, runs it on the nonlinear plant over ``roads``, averages the exact
 Jacobians over the states and inputs visited (:func:`~hasctl.model.operating.quasilinear_point`), designs
-again on that model, and repeats ``iterations`` times: the fixed point of statistical linearisation, with
-sample averages of the design's own closed loop in place of a Gaussian closure.  The roads should span the
-roughness the design will meet: the valve damping grows with the opening, so a model averaged on class C
-alone over-damps the model of a class A road, and that design breaks the tyre-load limit there.
-``tools/quasilinear.py`` computes the catalogue's ``mpc-preview`` model this way and stores it.
+again on that model, and repeats ``iterations`` times (no convergence test; ``tools/quasilinear.py`` uses
+two).  The roads should span the roughness
+the design will meet: the valve damping grows with the opening, so a model averaged on class C alone
+over-damps the model of a smooth road (``python tools/quasilinear.py --classes C --out FILE`` shows that
+design breaking the tyre-load limit on class A).  ``tools/quasilinear.py`` computes the catalogue's
+``mpc-preview`` model this way and stores it.
 
 Examples
 --------
@@ -81,10 +82,7 @@ def linear_prediction(design, road, *, passive=None) -> dict:
     q = getattr(ctrl, "problem", None)
     if q is None or not hasattr(q, "design"):
         raise ValueError(f"linear_prediction: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
-    d, s = q.design, q.settings
-    G, sm = d.model, d.scaled
-    N = s.horizon
-    H = q.qp_constants["h"][:N, :N]
+    G, sm = q.design.model, q.design.scaled
     out = list(G.output_labels)
     keys = ("body_acc", "susp_travel", "tyre_force_dyn")
     rows = [out.index(k) for k in keys]
@@ -96,7 +94,7 @@ def linear_prediction(design, road, *, passive=None) -> dict:
         v = previewed_road(road if ctrl.preview else None, k * q.every * road.dt, road.dt, q.preview_moves,
                            q.every) / q.road_scale
         here = previewed_road(road, k * q.every * road.dt, road.dt, 1, q.every) / q.road_scale
-        u = -np.linalg.solve(H, q.qp(x, v)["g"][:N])[0]
+        u = q.unconstrained_move(x, v)
         w = np.array([u, here[0]])
         y[k] = (G.C[rows] @ x + G.D[rows] @ w) * sy
         x = G.A @ x + G.B @ w

@@ -177,7 +177,11 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 
     if op is not None and not isinstance(op, OperatingPoint):
         raise ValueError(f"{name}: op must be an OperatingPoint or a QuasiLinearPoint, not {type(op).__name__}")
-    ctrl = LinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit, settings=settings,
+    plant = _hydraulic(params)
+    if op is not None and not (np.array_equal(op.u, plant.reference.u) and np.allclose(op.x, plant.reference.x)):
+        raise ValueError(f"{name}: op must be linearised about the car's reference equilibrium (valve centred, road at "
+                         f"rest): the MPC's moves, bounds and fallback are deviations from it")
+    ctrl = LinearMPC(plant=plant, dt=dt, limits=limits, command_limit=command_limit, settings=settings,
                      name=name, preview=bool(preview), op=op)
     reference = lqr(params, limits=limits, command_limit=command_limit, name="LQR of the same weights", dt=dt)
     return _finish(name, ctrl, params, monitor=monitor, linear=ctrl.linear_equivalent(),

@@ -291,6 +291,14 @@ class MPCProblem:
         """The scaled design state from the measured full state ``m`` (SI)."""
         return (np.asarray(m, float) - self._op.x)[self._slow] / self._sx
 
+    def unconstrained_move(self, x0, v=None) -> float:
+        """The first move (scaled) of the QP with no constraint active, ``-(H_uu^-1 g_u)[0]``: the MPC's move
+        whenever it meets every constraint (the slacks, priced by a positive linear term, are then zero)."""
+        N = self.settings.horizon
+        if getattr(self, "_Huu_first", None) is None:
+            self._Huu_first = np.linalg.solve(self._H[:N, :N], np.eye(N)[:, 0])     # H symmetric: its first row
+        return float(-self._Huu_first @ self.qp(x0, v)["g"][:N])
+
     def lqr_move(self, x0) -> float:
         """The LQR's move (scaled) at the scaled design state ``x0``: the fallback."""
         return float(-(self._K @ x0)[0])
