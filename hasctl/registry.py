@@ -218,7 +218,7 @@ def _lq_entry(name: str, *, summary: str, pareto: bool = False, quasilinear: boo
 
         def factory(params, dt):
             w = _lqr_weights(params, name)
-            extra = {"op": quasilinear_model(params, name, w, dt=dt)} if quasilinear else {}
+            extra = {"op": quasilinear_model(params, name, w)} if quasilinear else {}
             return build(params, dt, w, _pareto(params, name) if pareto else (), **extra)
 
         register(name, summary=summary, weights=name)(factory)
@@ -367,10 +367,10 @@ def _quasilinear_data() -> dict:
     return json.loads(QUASILINEAR_DATA.read_text()) if QUASILINEAR_DATA.exists() else {"sets": {}}
 
 
-def quasilinear_fingerprint(params: Parameters, name: str, *, dt: float = 1e-3) -> dict:
+def quasilinear_fingerprint(params: Parameters, name: str) -> dict:
     """What a stored quasi-linear model of design ``name`` was computed for, beyond its weights: the plant's
     names, a digest of its exact Jacobians at the reference (a changed set or changed equations change it),
-    and the design's settings (preview, travel budget, loop and move times, horizon)."""
+    and the design's settings (preview, travel budget, move time, horizon)."""
     import hashlib
 
     from .synthesis.design import PLANTS
@@ -379,18 +379,22 @@ def quasilinear_fingerprint(params: Parameters, name: str, *, dt: float = 1e-3) 
     plant = PLANTS["hydraulic"](params)
     ref = plant.reference
     digest = hashlib.sha256()
-    for M in plant.jacobians(ref.x, ref.u):      # 9 significant digits: robust to the last bits of the arithmetic
-        digest.update(" ".join(f"{v:.9e}" for v in np.asarray(M, float).ravel()).encode())
+    for M in plant.jacobians(ref.x, ref.u):
+        # 9 significant digits, and entries below 1e-10 of their row's largest taken as zero: robust to the
+        # last bits of the arithmetic
+        M = np.asarray(M, float)
+        M = np.where(np.abs(M) < 1e-10 * np.abs(M).max(axis=1, keepdims=True), 0.0, M)
+        digest.update(" ".join(f"{v:.9e}" for v in M.ravel()).encode())
     return {"states": list(plant.state_names), "inputs": list(plant.input_names), "outputs": list(plant.output_names),
             "reference_jacobians_sha256": digest.hexdigest(), "preview_s": PREVIEW_S,
-            "travel_budget": PREVIEW_TRAVEL_BUDGET, "dt": dt, "ts": MPC_TS, "horizon": 20}
+            "travel_budget": PREVIEW_TRAVEL_BUDGET, "ts": MPC_TS, "horizon": 20}
 
 
 class StaleModel(ValueError):
     """A stored quasi-linear model no longer fits the car or the design it is read for."""
 
 
-def quasilinear_model(params: Parameters, name: str, w: dict, *, dt: float = 1e-3):
+def quasilinear_model(params: Parameters, name: str, w: dict):
     """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of the catalogue's
     design ``name`` on exactly this named car with exactly the weights ``w``; None where
     ``tools/quasilinear.py`` stored none (the design then predicts with the equilibrium's linearisation).
@@ -403,7 +407,7 @@ def quasilinear_model(params: Parameters, name: str, w: dict, *, dt: float = 1e-
     if entry is None or not _is_named_set(params, params.name) \
             or (entry["limits"], entry["command_limit"]) != (w["limits"], w["command_limit"]):
         return None
-    if entry.get("fingerprint") != quasilinear_fingerprint(params, name, dt=dt):
+    if entry.get("fingerprint") != quasilinear_fingerprint(params, name):
         raise StaleModel(f"the stored quasi-linear model of {name} on {params.name!r} was computed for another plant "
                          f"or design setting; compute it again with `python tools/quasilinear.py --params {params.name}`")
     ref = PLANTS["hydraulic"](params).reference
