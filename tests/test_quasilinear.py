@@ -232,3 +232,28 @@ def test_quasilinear_design_stays_stable_where_the_valve_hardly_opens():
     assert own["damping"] > rest["damping"] and 5 < rest["hz"] < 15
     with pytest.raises(ValueError, match="not a linear MPC"):
         least_damped_mode(registry.design("lqr", P))
+
+
+def test_quasilinear_model_foresees_the_actuator_force_better(reference_run):
+    """From states of a class C run, the force 40 ms ahead (the MPC's horizon) under the run's own commands:
+    the quasi-linear model's error is well below the equilibrium model's (``tools/prediction_fidelity.py``)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "prediction_fidelity", Path(__file__).resolve().parents[1] / "tools" / "prediction_fidelity.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    r = reference_run
+    names = r.state_names
+    force = P.piston_area * (r.x[:, names.index("p_a")] - r.x[:, names.index("p_b")])
+    eq, ql = syn.mpc(P, **MPC).controller.inner.problem, registry.design("mpc-preview", P).controller.inner.problem
+    every, moves = eq.every, 20
+    errs = {"eq": [], "ql": []}
+    for k in range(100, len(r.x) - every * moves - 1, 50):
+        ks = range(k, k + every * moves, every)
+        cmds, rds = [r.u[j, 0] for j in ks], [r.u[j:j + every, 1].mean() for j in ks]
+        for key, q in (("eq", eq), ("ql", ql)):
+            errs[key].append(tool.linear_force(q, r.x[k], cmds, rds) - force[k + every * moves])
+    e_eq, e_ql = (np.sqrt(np.mean(np.square(errs[k]))) for k in ("eq", "ql"))
+    assert e_ql < 0.8 * e_eq and e_eq < 0.5 * force.std()
