@@ -209,16 +209,16 @@ def _skyhook(params, dt):
 _LQ_FAMILY: dict[str, Callable] = {}
 
 
-def _lq_entry(name: str, *, summary: str, pareto: bool = False, quasilinear: bool = False):
+def _lq_entry(name: str, *, summary: str, pareto: bool = False, stored=None):
     """Register an LQ-family design: its catalogue factory reads its own chosen weights (and, with
-    ``pareto``, hands the design the sweep they were screened from; with ``quasilinear``, the stored
-    quasi-linear prediction model of :func:`quasilinear_model`, as ``op=``)."""
+    ``pareto``, hands the design the sweep they were screened from; with ``stored``, a function
+    ``stored(params, name, weights)`` reading what ``tools/quasilinear.py`` stored for it, as ``stored=``)."""
     def deco(build):
         _LQ_FAMILY[name] = build
 
         def factory(params, dt):
             w = _lqr_weights(params, name)
-            extra = {"op": quasilinear_model(params, name, w)} if quasilinear else {}
+            extra = {"stored": stored(params, name, w)} if stored is not None else {}
             return build(params, dt, w, _pareto(params, name) if pareto else (), **extra)
 
         register(name, summary=summary, weights=name)(factory)
@@ -394,6 +394,27 @@ class StaleModel(ValueError):
     """A stored quasi-linear model no longer fits the car or the design it is read for."""
 
 
+def _stored_entry(params: Parameters, name: str, w: dict) -> dict | None:
+    """What ``tools/quasilinear.py`` stored for design ``name`` on exactly this named car with exactly the
+    weights ``w`` (None: nothing); :class:`StaleModel` when it was computed for another plant or design
+    setting (:func:`quasilinear_fingerprint`)."""
+    entry = _quasilinear_data()["sets"].get(params.name, {}).get(name)
+    if entry is None or not _is_named_set(params, params.name) \
+            or (entry["limits"], entry["command_limit"]) != (w["limits"], w["command_limit"]):
+        return None
+    if entry.get("fingerprint") != quasilinear_fingerprint(params, name):
+        raise StaleModel(f"the stored prediction model of {name} on {params.name!r} was computed for another plant "
+                         f"or design setting; compute it again with `python tools/quasilinear.py --params {params.name}`")
+    return entry
+
+
+def frozen_supply(params: Parameters, name: str, w: dict) -> float | None:
+    """The supply pressure [Pa] the catalogue's NMPC ``name`` freezes in its reduced model on exactly this
+    named car with exactly the weights ``w`` (``tools/quasilinear.py``); None: the reference's."""
+    entry = _stored_entry(params, name, w)
+    return None if entry is None else float(entry["supply_pressure"])
+
+
 def quasilinear_model(params: Parameters, name: str, w: dict):
     """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of the catalogue's
     design ``name`` on exactly this named car with exactly the weights ``w``; None where
@@ -403,13 +424,9 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
     from .model.operating import QuasiLinearPoint
     from .synthesis.design import PLANTS
 
-    entry = _quasilinear_data()["sets"].get(params.name, {}).get(name)
-    if entry is None or not _is_named_set(params, params.name) \
-            or (entry["limits"], entry["command_limit"]) != (w["limits"], w["command_limit"]):
+    entry = _stored_entry(params, name, w)
+    if entry is None:
         return None
-    if entry.get("fingerprint") != quasilinear_fingerprint(params, name):
-        raise StaleModel(f"the stored quasi-linear model of {name} on {params.name!r} was computed for another plant "
-                         f"or design setting; compute it again with `python tools/quasilinear.py --params {params.name}`")
     ref = PLANTS["hydraulic"](params).reference
     return QuasiLinearPoint(**{k: getattr(ref, k) for k in ("x", "u", "y", "state_names", "input_names",
                                                             "output_names", "residual", "plant")},
@@ -421,18 +438,22 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
                                   "the terminal cost (LQ preview); a 40 mm travel budget; its prediction model "
                                   "quasi-linear (the Jacobians averaged over its own closed loop on classes A-D, "
-                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED, quasilinear=True)
-def _mpc_preview(params, dt, w, data, op=None):
+                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED,
+           stored=lambda *a: quasilinear_model(*a))
+def _mpc_preview(params, dt, w, data, stored=None):
     return syn.mpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
-                   op=op, summary=CATALOGUE["mpc-preview"].summary)
+                   op=stored, summary=CATALOGUE["mpc-preview"].summary)
 
 
 @_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "
                                    "20 moves (0.04 s) in the nonlinear prediction, 0.46 s more in the terminal "
-                                   "cost (LQ preview of the reduced model); a 40 mm travel budget; " + _SELECTED)
-def _nmpc_preview(params, dt, w, data):
-    return syn.nmpc(params, dt=dt, **w, preview=0.5, travel_budget=PREVIEW_TRAVEL_BUDGET, name="nmpc-preview",
-                    summary=CATALOGUE["nmpc-preview"].summary)
+                                   "cost (LQ preview of the reduced model); a 40 mm travel budget; its reduced "
+                                   "model's supply frozen at the mean its own closed loop holds on classes A-D "
+                                   "(tools/quasilinear.py) where the catalogue holds one; " + _SELECTED,
+           stored=frozen_supply)
+def _nmpc_preview(params, dt, w, data, stored=None):
+    return syn.nmpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="nmpc-preview",
+                    supply_pressure=stored, summary=CATALOGUE["nmpc-preview"].summary)
 
 
 # --- designs from a user's script -----------------------------------------------------------------

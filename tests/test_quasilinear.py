@@ -126,13 +126,16 @@ def test_stored_models_fit_the_plant_and_the_chosen_weights():
     """Each stored model was computed for today's plant, settings and catalogue weights (else the catalogue
     refuses it, and this fails first)."""
     data = json.loads(registry.QUASILINEAR_DATA.read_text())
-    assert data["sets"], "no stored model"
+    assert data["sets"]["upgraded"].keys() == {"mpc-preview", "nmpc-preview"}
     for set_name, entries in data["sets"].items():
         p = hasctl.parameters.named(set_name)
-        w = registry.choices()["sets"][set_name]["mpc-preview"]
-        assert (entries["mpc-preview"]["limits"], entries["mpc-preview"]["command_limit"]) == \
-            (w["limits"], w["command_limit"]), set_name
-        assert isinstance(registry.quasilinear_model(p, "mpc-preview", w), QuasiLinearPoint), set_name
+        for name, entry in entries.items():
+            w = registry.choices()["sets"][set_name][name]
+            assert (entry["limits"], entry["command_limit"]) == (w["limits"], w["command_limit"]), (set_name, name)
+            if name == "mpc-preview":
+                assert isinstance(registry.quasilinear_model(p, name, w), QuasiLinearPoint), set_name
+            else:
+                assert registry.frozen_supply(p, name, w) == entry["supply_pressure"], set_name
 
 
 def test_unconstrained_move_is_the_qps_solution_when_nothing_binds(reference_run):
@@ -257,3 +260,34 @@ def test_quasilinear_model_foresees_the_actuator_force_better(reference_run):
             errs[key].append(tool.linear_force(q, r.x[k], cmds, rds) - force[k + every * moves])
     e_eq, e_ql = (np.sqrt(np.mean(np.square(errs[k]))) for k in ("eq", "ql"))
     assert e_ql < 0.8 * e_eq and e_eq < 0.5 * force.std()
+
+
+def test_nmpc_freezes_its_supply_where_its_closed_loop_holds_it():
+    """At rest the whole pump flow passes the relief; on a road the valve draws flow and the supply sits
+    lower.  The reduced model's flow through an open edge goes as sqrt(p_supply - p_a); the catalogue's
+    nmpc-preview freezes the supply at the mean its own closed loop holds, below the reference."""
+    from hasctl.synthesis.nonlinear_mpc import REDUCED_STATES, reduced_model
+    from hasctl.studies.quasilinear import frozen_supply_nmpc
+
+    plant = hasctl.HydraulicSuspension(P)
+    ref = plant.reference
+    x0 = [ref.state(n) for n in REDUCED_STATES]
+    i_spool, i_pa = REDUCED_STATES.index("spool"), REDUCED_STATES.index("p_a")
+    x0[i_spool] = 0.5                                         # P->A open, the chamber at its reference pressure
+    ps0 = ref.state("p_supply")
+    rate = lambda ps: float(reduced_model(plant, supply_pressure=ps)(x0, 0.5, 0.0)[0][i_pa])  # noqa: E731
+    ratio = rate(ps0 - 1e6) / rate(ps0)
+    want = np.sqrt((ps0 - 1e6 - ref.state("p_a")) / (ps0 - ref.state("p_a")))
+    assert abs(ratio - want) < 0.02 * want
+    d = registry.design("nmpc-preview", P)
+    ps = d.controller.inner.settings.supply_pressure
+    assert ps is not None and 0.9 * ps0 < ps < ps0 and "frozen at" in d.controller.inner.info["model"]
+    w = registry.choices()["sets"]["upgraded"]["nmpc-preview"]
+    assert registry.with_weights("nmpc-preview", P, limits=w["limits"],
+                                 command_limit=w["command_limit"]).controller.inner.settings.supply_pressure is None
+    with pytest.raises(ValueError, match="iterations"):
+        frozen_supply_nmpc(P, roads=[ROAD], nmpc={"limits": w["limits"]}, iterations=0)
+    with pytest.raises(ValueError, match="what it computes"):
+        frozen_supply_nmpc(P, roads=[ROAD], nmpc={"limits": w["limits"], "supply_pressure": 1e7})
+    with pytest.raises(ValueError, match="supply_pressure"):
+        syn.nmpc(P, limits=w["limits"], supply_pressure=-1.0)

@@ -5,8 +5,9 @@ Runs the catalogue's ``mpc-preview`` (upgraded set) on ISO 8608 class C at 60 km
 run every 50 ms, predicts the actuator force ``A (p_a - p_b)`` 10 and 40 ms ahead (5 and 20 moves of 2 ms, the
 run's own valve commands and road) with three models: the linear MPC's model linearised at the
 equilibrium, its quasi-linear model (:mod:`hasctl.studies.quasilinear`), and the NMPC's reduced nonlinear
-model (``nmpc-preview``'s discrete step: orifice law kept, supply frozen, lines quasi-static).  Prints the
-RMS prediction error against what the plant did, beside the force's own RMS.
+model (``nmpc-preview``'s discrete step: orifice law kept, supply frozen where the catalogue froze it,
+lines quasi-static).  Prints the RMS prediction error against what the plant did, beside the force's own
+RMS.
 """
 
 import argparse

@@ -39,7 +39,7 @@ from ..synthesis.lq import lq_design
 from ..synthesis.mpc_qp import previewed_road
 from .evaluate import evaluate, passive_run
 
-__all__ = ["quasilinear_mpc", "linear_prediction", "least_damped_mode"]
+__all__ = ["quasilinear_mpc", "frozen_supply_nmpc", "linear_prediction", "least_damped_mode"]
 
 
 def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2, every: int = 5,
@@ -69,6 +69,32 @@ def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2
                                every=every, source=source)
         d = syn.mpc(params, **mpc, op=op)
     return d, op
+
+
+def frozen_supply_nmpc(params: Parameters, *, roads, nmpc: dict, iterations: int = 2):
+    """The NMPC ``hasctl.synthesis.nmpc(params, **nmpc)`` with its reduced model's supply frozen where its
+    own closed loop holds it: the NMPC runs on the nonlinear plant over ``roads``, the mean supply pressure
+    of the runs becomes its frozen supply, and so ``iterations`` times.  At rest the whole pump flow passes
+    the relief; on a road the valve draws flow and the supply sits lower, and the NMPC frozen at the
+    reference overrates what its metering edges pass.  Returns ``(design, supply_pressure)``."""
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise ValueError(f"frozen_supply_nmpc: iterations {iterations!r} must be a positive integer")
+    roads = list(roads)
+    if not roads:
+        raise ValueError("frozen_supply_nmpc: roads must name at least one road to run the closed loop on")
+    if "supply_pressure" in nmpc:
+        raise ValueError("frozen_supply_nmpc: the supply pressure is what it computes")
+    plant = PLANTS["hydraulic"](params)
+    i = plant.state_names.index("p_supply")
+    d, ps = syn.nmpc(params, **nmpc), None
+    for _ in range(iterations):
+        runs = [evaluate(d, r).result for r in roads]
+        xs = np.concatenate([r.x[:, i] for r in runs])
+        if not np.all(np.isfinite(xs)):
+            raise RuntimeError("frozen_supply_nmpc: a closed loop did not stay finite")
+        ps = float(np.mean(xs))
+        d = syn.nmpc(params, **nmpc, supply_pressure=ps)
+    return d, ps
 
 
 def linear_prediction(design, road, *, passive=None) -> dict:

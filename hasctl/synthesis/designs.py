@@ -199,13 +199,15 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
 @_rebuildable
 def nmpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "nmpc", dt: float = 1e-3,
          settings=None, preview: bool | float = False, travel_budget: float | None = None, schedule=None,
+         supply_pressure: float | None = None,
          monitor: bool = True, summary: str = "") -> Design:
     """Nonlinear MPC on the reduced orifice model (:class:`hasctl.synthesis.nonlinear_mpc.NonlinearMPC`).
 
     ``preview``: ``False`` (none), ``True`` (the road over the horizon) or the seconds of road ahead: the
     first ``horizon * ts`` enter the nonlinear prediction, the rest the terminal cost's LQ preview term
     (``NMPCSettings.preview_tail``, which ``settings`` gives otherwise); ``travel_budget`` [m] as
-    :func:`mpc`'s (``settings`` gives it otherwise).  ``schedule``: a
+    :func:`mpc`'s (``settings`` gives it otherwise).  ``supply_pressure`` [Pa]: where the reduced model
+    freezes the supply (None: the reference equilibrium's; ``NMPCSettings.supply_pressure``).  ``schedule``: a
     :class:`~hasctl.synthesis.nonlinear_mpc.CostSchedule` (a rough-road cost blended in on the measured
     travel's RMS), or None.
     """
@@ -218,7 +220,9 @@ def nmpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: 
     if settings is None:
         d = NMPCSettings()
         tail = 0.0 if isinstance(preview, bool) else max(0.0, float(preview) - d.horizon * d.ts)
-        settings = NMPCSettings(preview_tail=tail, travel_budget=travel_budget)
+        settings = NMPCSettings(preview_tail=tail, travel_budget=travel_budget, supply_pressure=supply_pressure)
+    elif supply_pressure is not None:
+        settings = dataclasses.replace(settings, supply_pressure=supply_pressure)
     ctrl = NonlinearMPC(plant=_hydraulic(params), dt=dt, limits=limits, command_limit=command_limit,
                         settings=settings, name=name, preview=bool(preview), schedule=schedule)
     s = ctrl.settings

@@ -81,10 +81,17 @@ class NMPCSettings:
     #: road preview beyond the horizon [s] (with ``preview``): the road there enters the terminal cost's
     #: linear term, the LQ preview of the reduced model linearised at the reference (as the linear MPC's)
     preview_tail: float = 0.0
+    #: the supply pressure the reduced model freezes [Pa, absolute]; None: the reference equilibrium's, where
+    #: the whole pump flow passes the relief.  On a road the valve draws flow and the supply sits lower, so
+    #: the metering edges see less pressure than at rest (:func:`hasctl.studies.quasilinear.frozen_supply_nmpc`
+    #: finds the pressure the closed loop visits)
+    supply_pressure: float | None = None
 
     def __post_init__(self):
         if not (np.isfinite(self.preview_tail) and self.preview_tail >= 0):
             raise ValueError(f"NMPCSettings.preview_tail: {self.preview_tail!r} s must be non-negative")
+        if self.supply_pressure is not None and not (np.isfinite(self.supply_pressure) and self.supply_pressure > 0):
+            raise ValueError(f"NMPCSettings.supply_pressure: {self.supply_pressure!r} Pa must be a positive pressure")
         for k in ("ts", "travel_budget", "penalty", "tol"):
             v = getattr(self, k)
             if v is None and k == "travel_budget":
@@ -108,9 +115,10 @@ NLP_TRANSITION_PRESSURE = 2.0e5
 
 
 def reduced_model(plant: HydraulicSuspension, *, edge_smoothing: float | None = None,
-                  transition_pressure: float | None = None) -> ca.Function:
+                  transition_pressure: float | None = None, supply_pressure: float | None = None) -> ca.Function:
     """``f(x, u, v) -> (xdot, y)`` of the reduced model (module docstring); ``y`` = body acceleration,
-    travel and dynamic tyre load (deviations from the plant's reference), SI units.
+    travel and dynamic tyre load (deviations from the plant's reference), SI units.  ``supply_pressure``:
+    the frozen supply [Pa] (None: the reference equilibrium's).
 
     Examples
     --------
@@ -126,7 +134,7 @@ def reduced_model(plant: HydraulicSuspension, *, edge_smoothing: float | None = 
     p, op = plant.params, plant.reference
     x, u, v = ca.SX.sym("x", 7), ca.SX.sym("u"), ca.SX.sym("v")
     s_ext, t_ext, v_b, v_w, spool, pa, pb = (x[i] for i in range(7))
-    ps, p0 = op.state("p_supply"), p.return_pressure
+    ps, p0 = (op.state("p_supply") if supply_pressure is None else float(supply_pressure)), p.return_pressure
     oil = {"p0": p0, "bulk_modulus": p.oil_bulk_modulus}
     dp_t = p.orifice_transition_pressure if transition_pressure is None else transition_pressure
     width = p.spool_edge_smoothing if edge_smoothing is None else edge_smoothing
@@ -208,7 +216,8 @@ class NonlinearMPC:
         self._idx = [plant.state_names.index(n) for n in REDUCED_STATES]
         self._xref = op.x[self._idx]
         self._sx = np.asarray(plant.state_scale, float)[self._idx]
-        f = reduced_model(plant, edge_smoothing=NLP_EDGE_SMOOTHING, transition_pressure=NLP_TRANSITION_PRESSURE)
+        f = reduced_model(plant, edge_smoothing=NLP_EDGE_SMOOTHING, transition_pressure=NLP_TRANSITION_PRESSURE,
+                          supply_pressure=s.supply_pressure)
         N, M, h = s.horizon, s.substeps, s.ts / s.substeps
         # scaled dynamics z = (x - xref) / sx
         z, uu, vv = ca.SX.sym("z", 7), ca.SX.sym("u"), ca.SX.sym("v")
@@ -315,7 +324,9 @@ class NonlinearMPC:
         self._nw = len(lbw)
         self.info = {"limits": dict(self.limits), "command_limit": self.command_limit, "settings": s,
                      "fallbacks": 0, "solves": 0, "solve_times": [], "iterations": [], "lqr_gain_scaled": self._K,
-                     "model": "reduced: 7 states, orifice law kept, supply frozen, lines quasi-static"}
+                     "model": "reduced: 7 states, orifice law kept, supply frozen"
+                              + ("" if s.supply_pressure is None else f" at {s.supply_pressure / 1e6:.2f} MPa")
+                              + ", lines quasi-static"}
         self.reset()
 
     def linear_equivalent(self):
