@@ -42,6 +42,16 @@ from .evaluate import evaluate, passive_run
 __all__ = ["quasilinear_mpc", "frozen_supply_nmpc", "linear_prediction", "least_damped_mode"]
 
 
+def _checked(what: str, roads, iterations) -> list:
+    """The roads as a list, after checking them and the iteration count (one-line errors)."""
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise ValueError(f"{what}: iterations {iterations!r} must be a positive integer")
+    roads = list(roads)
+    if not roads:
+        raise ValueError(f"{what}: roads must name at least one road to run the closed loop on")
+    return roads
+
+
 def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2, every: int = 5,
                     start: QuasiLinearPoint | None = None):
     """The linear MPC ``hasctl.synthesis.mpc(params, **mpc)`` on its quasi-linear model over ``roads``
@@ -50,11 +60,7 @@ def quasilinear_mpc(params: Parameters, *, roads, mpc: dict, iterations: int = 2
     ``every``: average every ``every``-th sample of the runs; ``start``: the first design's point (None:
     the reference equilibrium).
     """
-    if not (isinstance(iterations, int) and iterations >= 1):
-        raise ValueError(f"quasilinear_mpc: iterations {iterations!r} must be a positive integer")
-    roads = list(roads)
-    if not roads:
-        raise ValueError("quasilinear_mpc: roads must name at least one road to run the closed loop on")
+    roads = _checked("quasilinear_mpc", roads, iterations)
     if "op" in mpc:
         raise ValueError("quasilinear_mpc: the model's point is what it computes; give the first one as start=")
     d, op = syn.mpc(params, **mpc, op=start), start
@@ -77,11 +83,7 @@ def frozen_supply_nmpc(params: Parameters, *, roads, nmpc: dict, iterations: int
     of the runs becomes its frozen supply, and so ``iterations`` times.  At rest the whole pump flow passes
     the relief; on a road the valve draws flow and the supply sits lower, and the NMPC frozen at the
     reference overrates what its metering edges pass.  Returns ``(design, supply_pressure)``."""
-    if not (isinstance(iterations, int) and iterations >= 1):
-        raise ValueError(f"frozen_supply_nmpc: iterations {iterations!r} must be a positive integer")
-    roads = list(roads)
-    if not roads:
-        raise ValueError("frozen_supply_nmpc: roads must name at least one road to run the closed loop on")
+    roads = _checked("frozen_supply_nmpc", roads, iterations)
     if "supply_pressure" in nmpc:
         raise ValueError("frozen_supply_nmpc: the supply pressure is what it computes")
     plant = PLANTS["hydraulic"](params)
