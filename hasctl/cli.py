@@ -138,9 +138,9 @@ def _cmd_linearize(args) -> int:
     op = plant.equilibrium(**inputs)
     if not (math.isfinite(op.residual) and np.all(np.isfinite(op.x))):     # e.g. an absurd --sprung-mass
         raise EquilibriumError(f"{plant.name}: no finite equilibrium (residual {op.residual}) with these parameters")
-    about = None
+    about = run = None
     if args.about is not None:
-        op, about = _quasilinear_about(args, params, plant, op)
+        op, about, run = _quasilinear_about(args, params, plant, op)
     G = plant.linearize(op)
     shown = plant.linearize(op, units=args.units, states=args.states)          # the A, B, C, D printed
     modes = modal_analysis(G)
@@ -155,9 +155,7 @@ def _cmd_linearize(args) -> int:
                          "A_balanced": scaled["balance"]["cond_A_after"]}}
     obj["operating_point"].setdefault("quasilinear", False)
     if about is not None:
-        obj["about"] = {"design": args.about, "road": args.road or "iso8608:C", "speed_kmh": args.speed_kmh or 60.0,
-                        "duration": args.duration or 10.0, "seed": 1 if args.seed is None else args.seed,
-                        "samples": op.samples}
+        obj["about"] = {"design": args.about, **run, "samples": op.samples}
     if args.reduce is not None:
         from .linear.reduction import reduce_model
 
@@ -190,7 +188,7 @@ def _cmd_linearize(args) -> int:
 
 def _quasilinear_about(args, params, plant, op):
     """``--about DESIGN``: the quasi-linear point of the design's closed loop on the road of ``--road`` etc.,
-    and a line saying what it is."""
+    a line saying what it is, and the run (road, speed, duration, seed, the defaults filled in)."""
     import numpy as np
     from .errors import SimulationError
     from .model.operating import quasilinear_point
@@ -203,15 +201,16 @@ def _quasilinear_about(args, params, plant, op):
     design = _one_design(args.about, params, 1e-3, "linearize")
     if design.plant != "hydraulic" or design.controller is None:
         raise UsageError(f"hasctl linearize: --about {args.about}: the design must drive the hydraulic car's valve")
-    spec, v = args.road or "iso8608:C", args.speed_kmh or 60.0
-    T, seed = args.duration or 10.0, 1 if args.seed is None else args.seed
-    road = parse_road(spec, speed=v / 3.6, duration=T, seed=seed)
+    run = {"road": args.road or "iso8608:C", "speed_kmh": args.speed_kmh or 60.0, "duration": args.duration or 10.0,
+           "seed": 1 if args.seed is None else args.seed}
+    v, T, seed = run["speed_kmh"], run["duration"], run["seed"]
+    road = parse_road(run["road"], speed=v / 3.6, duration=T, seed=seed)
     res = simulate(design.build_plant(), design.controller, road, name=design.name)
     if not (np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.u))):
         raise SimulationError(f"hasctl linearize: --about {args.about}: the run on {road.name} did not stay finite")
     q = quasilinear_point(plant, res.x, res.u, origin=op, source=f"{design.name} on {road.name} at {v:g} km/h, "
                           f"{T:g} s, seed {seed}")
-    return q, f"the Jacobians averaged over {q.samples} samples of {q.source} (quasi-linear)"
+    return q, f"the Jacobians averaged over {q.samples} samples of {q.source} (quasi-linear)", run
 
 
 def _quarter_params(name, command) -> str:

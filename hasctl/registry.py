@@ -427,11 +427,8 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
     entry = _stored_entry(params, name, w)
     if entry is None:
         return None
-    ref = PLANTS["hydraulic"](params).reference
-    return QuasiLinearPoint(**{k: getattr(ref, k) for k in ("x", "u", "y", "state_names", "input_names",
-                                                            "output_names", "residual", "plant")},
-                            jacobians=tuple(np.asarray(entry[k], float) for k in "ABCD"), samples=entry["samples"],
-                            source=entry["source"])
+    return QuasiLinearPoint.about(PLANTS["hydraulic"](params).reference, [entry[k] for k in "ABCD"],
+                                  samples=entry["samples"], source=entry["source"])
 
 
 @_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
@@ -439,7 +436,7 @@ def quasilinear_model(params: Parameters, name: str, w: dict):
                                   "the terminal cost (LQ preview); a 40 mm travel budget; its prediction model "
                                   "quasi-linear (the Jacobians averaged over its own closed loop on classes A-D, "
                                   "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED,
-           stored=lambda *a: quasilinear_model(*a))
+           stored=quasilinear_model)
 def _mpc_preview(params, dt, w, data, stored=None):
     return syn.mpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
                    op=stored, summary=CATALOGUE["mpc-preview"].summary)

@@ -553,7 +553,6 @@ def prediction_md(by: dict) -> list[str]:
     from hasctl.studies.evaluate import evaluate
     from hasctl.studies.grid import evaluate_grid
     from hasctl.studies.quasilinear import least_damped_mode, linear_prediction
-    from hasctl.synthesis import designs as syn
 
     ql = by["mpc-preview"]
     params = ql.design.params
@@ -561,8 +560,7 @@ def prediction_md(by: dict) -> list[str]:
     if study is None or not ql.design.details["model"].startswith("quasi-linear"):
         return []
     w = {k: ql.design.details[k] for k in ("limits", "command_limit")}
-    eq = syn.mpc(params, **w, preview=ql.design.details["preview_s"], travel_budget=registry.PREVIEW_TRAVEL_BUDGET,
-                 name="mpc-preview")
+    eq = registry.with_weights("mpc-preview", params, **w)             # the same design on the equilibrium's model
     roads = [b["road"] for b in study["bounds"]]
     keys = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")
     out = ["### The preview MPC's prediction model", "",

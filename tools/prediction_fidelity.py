@@ -21,7 +21,6 @@ import numpy as np  # noqa: E402
 from hasctl import evaluate, registry  # noqa: E402
 from hasctl.model.parameters import upgraded  # noqa: E402
 from hasctl.model.roads import iso8608  # noqa: E402
-from hasctl.synthesis import designs as syn  # noqa: E402
 
 
 def linear_force(problem, x_start, commands, roads):
@@ -54,8 +53,7 @@ def main(argv=None) -> int:
         return 2
     p = upgraded()
     ql = registry.design("mpc-preview", p)
-    eq = syn.mpc(p, **{k: ql.details[k] for k in ("limits", "command_limit")}, preview=ql.details["preview_s"],
-                 travel_budget=registry.PREVIEW_TRAVEL_BUDGET)
+    eq = registry.with_weights("mpc-preview", p, **{k: ql.details[k] for k in ("limits", "command_limit")})
     nmpc = registry.design("nmpc-preview", p).controller.inner
     road = iso8608("C", speed=60 / 3.6, duration=a.duration, seed=a.seed)
     res = evaluate(ql, road).result

@@ -41,7 +41,6 @@ from hasctl.model.roads import iso8608  # noqa: E402
 from hasctl.registry import PREVIEW_S, PREVIEW_TRAVEL_BUDGET, QUASILINEAR_DATA, quasilinear_fingerprint  # noqa: E402
 from hasctl.studies.grid import SELECTION_GRID, evaluate_grid  # noqa: E402
 from hasctl.studies.quasilinear import frozen_supply_nmpc, quasilinear_mpc  # noqa: E402
-from hasctl.synthesis import designs as syn  # noqa: E402
 
 SPEED_KMH, DURATION, SEED = 60.0, 10.0, 1000
 ITERATIONS, EVERY = 2, 5
@@ -79,14 +78,13 @@ def main(argv=None) -> int:
         kw = {"limits": w["limits"], "command_limit": w["command_limit"], "preview": PREVIEW_S,
               "travel_budget": PREVIEW_TRAVEL_BUDGET, "name": design}
         t = time.time()
+        d0 = registry.with_weights(design, params, limits=w["limits"], command_limit=w["command_limit"])
         if design == "mpc-preview":
-            d0 = syn.mpc(params, **kw)
             d, op = quasilinear_mpc(params, roads=roads, mpc=kw, iterations=ITERATIONS, every=EVERY)
             what = f"the quasi-linear model ({op.samples} samples of classes {', '.join(classes)})"
             stored = {"samples": op.samples, "source": op.source, "every": EVERY,
                       **{k: np.asarray(M).tolist() for k, M in zip("ABCD", op.jacobians)}}
         else:
-            d0 = syn.nmpc(params, **kw)
             d, ps = frozen_supply_nmpc(params, roads=roads, nmpc=kw, iterations=ITERATIONS)
             what = f"the supply frozen at {ps / 1e6:.3f} MPa (the mean on classes {', '.join(classes)})"
             stored = {"supply_pressure": ps}

@@ -81,6 +81,14 @@ class QuasiLinearPoint(OperatingPoint):
     samples: int = 0
     source: str = ""
 
+    @classmethod
+    def about(cls, origin: OperatingPoint, jacobians, *, samples: int, source: str = "") -> "QuasiLinearPoint":
+        """The point about the equilibrium ``origin`` with the averaged ``jacobians`` ``(A, B, C, D)`` (SI)."""
+        return cls(x=origin.x, u=origin.u, y=origin.y, state_names=origin.state_names,
+                   input_names=origin.input_names, output_names=origin.output_names, residual=origin.residual,
+                   plant=origin.plant, jacobians=tuple(np.asarray(M, float) for M in jacobians), samples=samples,
+                   source=source)
+
     def as_dict(self) -> dict:
         """The equilibrium's plain form with the samples averaged and their source (the model itself is
         what :func:`linearize` makes of the point)."""
@@ -113,15 +121,11 @@ def quasilinear_point(plant, x, u, *, origin: OperatingPoint | None = None, ever
     x, u = x[::every], u[::every]
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
         raise ValueError("quasilinear_point: the visited states and inputs must be finite")
-    mats = [np.zeros_like(np.asarray(M)) for M in plant.jacobians(origin.x, origin.u)]
-    for xk, uk in zip(x, u):
-        for acc, M in zip(mats, plant.jacobians(xk, uk)):
-            acc += np.asarray(M)
-    mats = tuple(M / len(x) for M in mats)
-    return QuasiLinearPoint(x=origin.x, u=origin.u, y=origin.y, state_names=origin.state_names,
-                            input_names=origin.input_names, output_names=origin.output_names,
-                            residual=origin.residual, plant=origin.plant, jacobians=mats, samples=len(x),
-                            source=source)
+    K = len(x)
+    # one mapped call for all samples: each Jacobian comes back as K blocks side by side
+    blocks = plant.jacobians(x.T, u.T)
+    mats = [np.asarray(M).reshape(M.size1(), K, M.size2() // K).mean(axis=1) for M in blocks]
+    return QuasiLinearPoint.about(origin, mats, samples=K, source=source)
 
 
 def _index(names, name, what):

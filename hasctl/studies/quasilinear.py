@@ -99,6 +99,14 @@ def frozen_supply_nmpc(params: Parameters, *, roads, nmpc: dict, iterations: int
     return d, ps
 
 
+def _linear_mpc(design, what: str):
+    """The :class:`~hasctl.synthesis.linear_mpc.LinearMPC` of a design (inside its supervisor), or a one-line error."""
+    ctrl = getattr(design.controller, "inner", design.controller)
+    if not hasattr(getattr(ctrl, "problem", None), "design"):
+        raise ValueError(f"{what}: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
+    return ctrl
+
+
 def linear_prediction(design, road, *, passive=None) -> dict:
     """What a linear MPC design predicts for itself: its unconstrained move closed around its own
     prediction model (discrete, scaled, residualised; the road averaged over each move as the MPC sees it)
@@ -106,10 +114,8 @@ def linear_prediction(design, road, *, passive=None) -> dict:
     the passive car's on the same road (``passive``: that run, else simulated), under the keys of
     :func:`~hasctl.studies.evaluate.evaluate`'s ratios.  Set beside the design's own run on the plant, it
     shows how far the plant is from what the design was made for."""
-    ctrl = getattr(design.controller, "inner", design.controller)
-    q = getattr(ctrl, "problem", None)
-    if q is None or not hasattr(q, "design"):
-        raise ValueError(f"linear_prediction: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
+    ctrl = _linear_mpc(design, "linear_prediction")
+    q = ctrl.problem
     G, sm = q.design.model, q.design.scaled
     out = list(G.output_labels)
     keys = ("body_acc", "susp_travel", "tyre_force_dyn")
@@ -139,10 +145,8 @@ def least_damped_mode(design, op=None) -> dict:
     around the plant's model at ``op`` (None: the equilibrium, where the valve is centred, as on a road so
     smooth that it hardly opens; the design's own point: what it was made for): ``damping`` (ratio),
     ``hz`` (its frequency) and ``spectral_radius`` of the discrete closed loop (below 1: stable)."""
-    ctrl = getattr(design.controller, "inner", design.controller)
-    q = getattr(ctrl, "problem", None)
-    if q is None or not hasattr(q, "design"):
-        raise ValueError(f"least_damped_mode: {design.name} is not a linear MPC (hasctl.synthesis.mpc)")
+    ctrl = _linear_mpc(design, "least_damped_mode")
+    q = ctrl.problem
     d = lq_design(ctrl.plant, dt=q.settings.ts, limits=ctrl.limits, command_limit=ctrl.command_limit, op=op)
     if d.states != q.design.states or not np.allclose(d.scaled.sx, q.design.scaled.sx):
         raise ValueError("least_damped_mode: the models' design coordinates differ")

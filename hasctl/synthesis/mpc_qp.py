@@ -271,6 +271,7 @@ class MPCProblem:
         H[:N, :N] = Hu
         H[N:, N:] = s.slack_quadratic * np.eye(ns)
         self._H = 0.5 * (H + H.T) * 2.0      # qpsol minimises z'Hz/2 + g'z
+        self._Huu_first = np.linalg.solve(self._H[:N, :N], np.eye(N)[:, 0])   # H_uu symmetric: row 0 of its inverse
         self._gs = np.concatenate([np.zeros(N), s.penalty * np.ones(ns)])
         I, Z = np.eye(N), np.zeros((N, N))
         Tt, Tf, Ta, Tb = (self._rows[k][1] for k in ("travel", "tyre", "pa", "pb"))
@@ -294,10 +295,7 @@ class MPCProblem:
     def unconstrained_move(self, x0, v=None) -> float:
         """The first move (scaled) of the QP with no constraint active, ``-(H_uu^-1 g_u)[0]``: the MPC's move
         whenever it meets every constraint (the slacks, priced by a positive linear term, are then zero)."""
-        N = self.settings.horizon
-        if getattr(self, "_Huu_first", None) is None:
-            self._Huu_first = np.linalg.solve(self._H[:N, :N], np.eye(N)[:, 0])     # H symmetric: its first row
-        return float(-self._Huu_first @ self.qp(x0, v)["g"][:N])
+        return float(-self._Huu_first @ self.qp(x0, v)["g"][:self.settings.horizon])
 
     def lqr_move(self, x0) -> float:
         """The LQR's move (scaled) at the scaled design state ``x0``: the fallback."""
