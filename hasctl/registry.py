@@ -237,8 +237,8 @@ def with_weights(name: str, params: Parameters, *, limits: dict, command_limit: 
                  dt: float = 1e-3) -> Design:
     """The LQ-family catalogue design ``name`` built with Bryson weights of one's own (what
     ``tools/lqr_pareto.py`` screens on the acceptance grid for each of them).  A design the catalogue gives a
-    quasi-linear prediction model (``mpc-preview``) is built here on the equilibrium's model, whatever the
-    weights, so that every candidate of a selection is built alike.
+    stored setting computed for its own weights (``nmpc-preview``'s frozen supply) is built here without it,
+    whatever the weights, so that every candidate of a selection is built alike.
 
     >>> from hasctl.parameters import upgraded
     >>> d = with_weights("lqg", upgraded(), limits={"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 1e3})
@@ -358,7 +358,7 @@ PREVIEW_TRAVEL_BUDGET = 0.04
 PREVIEW_S = 0.5
 
 
-#: the quasi-linear prediction models of the catalogue's ``mpc-preview`` (``tools/quasilinear.py``)
+#: what ``tools/quasilinear.py`` fitted to the catalogue's ``nmpc-preview``'s own closed loop (its frozen supply)
 QUASILINEAR_DATA = DATA.with_name("quasilinear.json")
 
 
@@ -415,31 +415,14 @@ def frozen_supply(params: Parameters, name: str, w: dict) -> float | None:
     return None if entry is None else float(entry["supply_pressure"])
 
 
-def quasilinear_model(params: Parameters, name: str, w: dict):
-    """The stored quasi-linear point (:class:`~hasctl.model.operating.QuasiLinearPoint`) of the catalogue's
-    design ``name`` on exactly this named car with exactly the weights ``w``; None where
-    ``tools/quasilinear.py`` stored none (the design then predicts with the equilibrium's linearisation).
-    Raises :class:`StaleModel` when the stored model was computed for another plant or design setting
-    (:func:`quasilinear_fingerprint`)."""
-    from .model.operating import QuasiLinearPoint
-    from .synthesis.design import PLANTS
-
-    entry = _stored_entry(params, name, w)
-    if entry is None:
-        return None
-    return QuasiLinearPoint.about(PLANTS["hydraulic"](params).reference, [entry[k] for k in "ABCD"],
-                                  samples=entry["samples"], source=entry["source"])
-
-
 @_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
-                                  "the terminal cost (LQ preview); a 40 mm travel budget; its prediction model "
-                                  "quasi-linear (the Jacobians averaged over its own closed loop on classes A-D, "
-                                  "tools/quasilinear.py) where the catalogue holds one; " + _SELECTED,
-           stored=quasilinear_model)
-def _mpc_preview(params, dt, w, data, stored=None):
+                                  "the terminal cost (LQ preview); a 40 mm travel budget; its valve flow-linearised "
+                                  "through the measured pressures, so the plant at rest is its prediction model; "
+                                  + _SELECTED)
+def _mpc_preview(params, dt, w, data):
     return syn.mpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
-                   op=stored, summary=CATALOGUE["mpc-preview"].summary)
+                   flow_linearised=True, summary=CATALOGUE["mpc-preview"].summary)
 
 
 @_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "

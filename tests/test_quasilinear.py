@@ -1,5 +1,5 @@
-"""The quasi-linear prediction model: Jacobians averaged over the closed loop's states (statistical
-linearisation), and the preview MPC designed on it."""
+"""The quasi-linear prediction model: Jacobians averaged over the closed loop's states, the preview MPC
+designed on it, and the NMPC's supply frozen where its closed loop holds it."""
 
 import dataclasses
 import json
@@ -9,7 +9,7 @@ import pytest
 
 import hasctl
 from hasctl import evaluate, registry
-from hasctl.model.operating import QuasiLinearPoint, quasilinear_point
+from hasctl.model.operating import quasilinear_point
 from hasctl.model.parameters import upgraded
 from hasctl.model.roads import iso8608
 from hasctl.studies.quasilinear import quasilinear_mpc
@@ -26,6 +26,13 @@ ROAD = iso8608("C", speed=60 / 3.6, duration=2.0, seed=7)
 def reference_run():
     """The preview MPC on the equilibrium's model, on class C."""
     return evaluate(syn.mpc(P, **MPC), ROAD).result
+
+
+@pytest.fixture(scope="module")
+def ql_design():
+    """The preview MPC with the catalogue's weights on its quasi-linear model, averaged over one class C run."""
+    d, op = quasilinear_mpc(P, roads=[ROAD], mpc=MPC, iterations=1, every=5)
+    return d
 
 
 def test_point_of_the_equilibrium_alone_is_the_exact_linearisation():
@@ -107,35 +114,17 @@ def test_mpc_predicts_with_the_points_model(reference_run):
         syn.mpc(P, **MPC, op=plant.equilibrium(valve_command=0.05))
 
 
-def test_catalogue_preview_mpc_predicts_with_its_stored_model_only_for_its_own_car_and_weights(monkeypatch):
-    d = registry.design("mpc-preview", P)
-    op = d.controller.inner.op
-    assert isinstance(op, QuasiLinearPoint) and op.samples > 1000 and d.details["model"].startswith("quasi-linear")
-    # a selection's candidates are built alike, the catalogue's own weights too
-    same = registry.with_weights("mpc-preview", P, limits=W["limits"], command_limit=W["command_limit"])
-    assert same.controller.inner.op is None
-    assert registry.quasilinear_model(P, "mpc-preview", {**W, "command_limit": 2.0}) is None
-    assert registry.quasilinear_model(dataclasses.replace(P, damping=1100.0), "mpc-preview", W) is None
-    # a model computed for another plant or setting is refused, not used
-    monkeypatch.setattr(registry, "quasilinear_fingerprint", lambda *a, **k: {"states": ["other"]})
-    with pytest.raises(registry.StaleModel, match="tools/quasilinear.py"):
-        registry.quasilinear_model(P, "mpc-preview", W)
-
-
 def test_stored_models_fit_the_plant_and_the_chosen_weights():
     """Each stored model was computed for today's plant, settings and catalogue weights (else the catalogue
     refuses it, and this fails first)."""
     data = json.loads(registry.QUASILINEAR_DATA.read_text())
-    assert data["sets"]["upgraded"].keys() == {"mpc-preview", "nmpc-preview"}
+    assert data["sets"]["upgraded"].keys() == {"nmpc-preview"}
     for set_name, entries in data["sets"].items():
         p = hasctl.parameters.named(set_name)
         for name, entry in entries.items():
             w = registry.choices()["sets"][set_name][name]
             assert (entry["limits"], entry["command_limit"]) == (w["limits"], w["command_limit"]), (set_name, name)
-            if name == "mpc-preview":
-                assert isinstance(registry.quasilinear_model(p, name, w), QuasiLinearPoint), set_name
-            else:
-                assert registry.frozen_supply(p, name, w) == entry["supply_pressure"], set_name
+            assert registry.frozen_supply(p, name, w) == entry["supply_pressure"], set_name
 
 
 def test_unconstrained_move_is_the_qps_solution_when_nothing_binds(reference_run):
@@ -152,11 +141,11 @@ def test_unconstrained_move_is_the_qps_solution_when_nothing_binds(reference_run
         assert abs(z[0] - q.unconstrained_move(x0, v)) <= 1e-7 * max(1.0, abs(z[0]))
 
 
-def test_quasilinear_preview_mpc_rides_better_than_on_the_equilibrium_model():
+def test_quasilinear_preview_mpc_rides_better_than_on_the_equilibrium_model(ql_design):
     """The closed-loop effect, on a road neither model was averaged on: ISO 8608 class C at 60 km/h, 5 s."""
     road = iso8608("C", speed=60 / 3.6, duration=5.0, seed=1)
     ref = evaluate(syn.mpc(P, **MPC), road).ratios
-    ql = evaluate(registry.design("mpc-preview", P), road).ratios
+    ql = evaluate(ql_design, road).ratios
     assert ql["body_acc_rms"] < 0.9 * ref["body_acc_rms"]
     assert ql["susp_travel_rms"] <= 1.0 and ql["tyre_load_rms_rel"] <= 1.2
 
@@ -224,12 +213,12 @@ def test_cli_linearize_about_a_design_gives_its_quasilinear_model(capsys):
     assert main(["linearize", "--about", "no-such-design"]) == 2
 
 
-def test_quasilinear_design_stays_stable_where_the_valve_hardly_opens():
+def test_quasilinear_design_stays_stable_where_the_valve_hardly_opens(ql_design):
     """Closed around the equilibrium's model (no valve damping: a road so smooth the valve stays shut) the
-    catalogue design is stable, its wheel hop less damped there than on the model it was made for."""
+    quasi-linear design is stable, its wheel hop less damped there than on the model it was made for."""
     from hasctl.studies.quasilinear import least_damped_mode
 
-    d = registry.design("mpc-preview", P)
+    d = ql_design
     rest, own = least_damped_mode(d), least_damped_mode(d, d.controller.inner.op)
     assert rest["spectral_radius"] < 1 and rest["damping"] > 0
     assert own["damping"] > rest["damping"] and 5 < rest["hz"] < 15
@@ -237,7 +226,7 @@ def test_quasilinear_design_stays_stable_where_the_valve_hardly_opens():
         least_damped_mode(registry.design("lqr", P))
 
 
-def test_quasilinear_model_foresees_the_actuator_force_better(reference_run):
+def test_quasilinear_model_foresees_the_actuator_force_better(reference_run, ql_design):
     """From states of a class C run, the force 40 ms ahead (the MPC's horizon) under the run's own commands:
     the quasi-linear model's error is well below the equilibrium model's (``tools/prediction_fidelity.py``)."""
     import importlib.util
@@ -250,7 +239,7 @@ def test_quasilinear_model_foresees_the_actuator_force_better(reference_run):
     r = reference_run
     names = r.state_names
     force = P.piston_area * (r.x[:, names.index("p_a")] - r.x[:, names.index("p_b")])
-    eq, ql = syn.mpc(P, **MPC).controller.inner.problem, registry.design("mpc-preview", P).controller.inner.problem
+    eq, ql = syn.mpc(P, **MPC).controller.inner.problem, ql_design.controller.inner.problem
     every, moves = eq.every, 20
     errs = {"eq": [], "ql": []}
     for k in range(100, len(r.x) - every * moves - 1, 50):
@@ -291,3 +280,13 @@ def test_nmpc_freezes_its_supply_where_its_closed_loop_holds_it():
         frozen_supply_nmpc(P, roads=[ROAD], nmpc={"limits": w["limits"], "supply_pressure": 1e7})
     with pytest.raises(ValueError, match="supply_pressure"):
         syn.nmpc(P, limits=w["limits"], supply_pressure=-1.0)
+
+
+def test_a_stored_model_is_read_only_for_its_own_car_weights_and_plant(monkeypatch):
+    w = registry.choices()["sets"]["upgraded"]["nmpc-preview"]
+    assert registry.frozen_supply(P, "nmpc-preview", {**w, "command_limit": 2.0}) is None
+    assert registry.frozen_supply(dataclasses.replace(P, damping=1100.0), "nmpc-preview", w) is None
+    # a model computed for another plant or setting is refused, not used
+    monkeypatch.setattr(registry, "quasilinear_fingerprint", lambda *a, **k: {"states": ["other"]})
+    with pytest.raises(registry.StaleModel, match="tools/quasilinear.py"):
+        registry.frozen_supply(P, "nmpc-preview", w)

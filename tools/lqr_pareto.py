@@ -209,11 +209,18 @@ def main(argv=None) -> int:
     data = {"generated_by": "tools/lqr_pareto.py", "date": datetime.date.today().isoformat(), "commit": commit,
             "grid": {k: list(v) for k, v in GRID.items()}, "skyhook_grid": {k: list(v) for k, v in SKYHOOK_GRID.items()},
             "sets": dict(old.get("sets", {}))}
-    for set_name in sets:
-        data["sets"][set_name] = {**data["sets"].get(set_name, {}), **choose_set(set_name, designs)}
-    data["ideal"] = ideal_bound() if "thesis" in sets or "ideal" not in old else old["ideal"]
+    fresh = {set_name: choose_set(set_name, designs) for set_name in sets}
+    ideal = ideal_bound() if "thesis" in sets or "ideal" not in old else None
+    # read the file again: a run for other sets may have written it meanwhile, and keeps its sets
+    now = json.loads(a.out.read_text()) if a.out.is_file() else old
+    data["sets"] = dict(now.get("sets", {}))
+    for set_name, chosen in fresh.items():
+        data["sets"][set_name] = {**data["sets"].get(set_name, {}), **chosen}
+    data["ideal"] = ideal if ideal is not None else now.get("ideal", old.get("ideal"))
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps(data, indent=1))
+    tmp = a.out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    tmp.replace(a.out)
     print(f"wrote {a.out} ({', '.join(sets)} regenerated) in {time.time() - t0:.0f} s")
     return 0
 

@@ -11,9 +11,12 @@ Jacobians over the states and inputs visited (:func:`~hasctl.model.operating.qua
 again on that model, and repeats ``iterations`` times (no convergence test; ``tools/quasilinear.py`` uses
 two).  The roads should span the roughness
 the design will meet: the valve damping grows with the opening, so a model averaged on class C alone
-over-damps the model of a smooth road (``python tools/quasilinear.py --classes C --out FILE`` shows that
-design breaking the tyre-load limit on class A).  ``tools/quasilinear.py`` computes the catalogue's
-``mpc-preview`` model this way and stores it.
+over-damps the model of a smooth road (a model averaged on class C alone breaks the tyre-load limit on
+class A).  :func:`fitting_roads` gives classes A-D.  The catalogue's ``mpc-preview`` takes the other way to
+the same end: its valve is flow-linearised (:mod:`hasctl.synthesis.flowlin`), so the plant follows the model
+at rest; ``docs/results.md`` sets the three side by side.  :func:`frozen_supply_nmpc` does for the NMPC's
+reduced model what :func:`quasilinear_mpc` does for the linear one, on its supply pressure
+(``tools/quasilinear.py`` stores the catalogue's ``nmpc-preview``'s).
 
 Examples
 --------
@@ -39,7 +42,23 @@ from ..synthesis.lq import lq_design
 from ..synthesis.mpc_qp import previewed_road
 from .evaluate import evaluate, passive_run
 
-__all__ = ["quasilinear_mpc", "frozen_supply_nmpc", "linear_prediction", "least_damped_mode"]
+__all__ = ["quasilinear_mpc", "frozen_supply_nmpc", "linear_prediction", "least_damped_mode", "fitting_roads",
+           "FIT_SEED"]
+
+#: the roads models are fitted on: ISO 8608 classes at 60 km/h, 10 s each, on a road seed that neither the
+#: weight selection (1..12), the judging grid (101..112) nor the physical-limit study (1..3) uses
+FIT_SPEED_KMH, FIT_DURATION, FIT_SEED = 60.0, 10.0, 1000
+
+
+def fitting_roads(classes: str = "ABCD") -> list:
+    """The roads a model is fitted on (:data:`FIT_SEED`): one per ISO 8608 class in ``classes``.
+
+    >>> [r.name for r in fitting_roads("AC")][1].startswith("iso8608:C")
+    True
+    """
+    from ..model.roads import iso8608
+
+    return [iso8608(c, speed=FIT_SPEED_KMH / 3.6, duration=FIT_DURATION, seed=FIT_SEED) for c in classes]
 
 
 def _checked(what: str, roads, iterations) -> list:

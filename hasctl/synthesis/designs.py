@@ -155,7 +155,7 @@ def hinf_ls(params: Parameters, *, settings=None, name: str = "hinf-ls", dt: flo
 @_rebuildable
 def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: str = "mpc", dt: float = 1e-3,
         ts: float = MPC_TS, horizon: int = 20, preview: float = 0.0, travel_budget: float | None = None,
-        settings=None, op=None, monitor: bool = True, summary: str = "") -> Design:
+        settings=None, op=None, flow_linearised: bool = False, monitor: bool = True, summary: str = "") -> Design:
     """Linear MPC with the Bryson LQ cost of ``limits`` (:class:`hasctl.synthesis.linear_mpc.LinearMPC`).
 
     ``preview`` [s] of road ahead: the first ``horizon * ts`` enter the constrained prediction, the rest
@@ -164,6 +164,9 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
     the budget.  ``op``: where the prediction model is linearised (None: the reference equilibrium; a
     :class:`~hasctl.model.operating.QuasiLinearPoint`, e.g. from
     :func:`hasctl.studies.quasilinear.quasilinear_mpc`, averages the Jacobians over the closed loop's states).
+    ``flow_linearised``: the move is a flow command, turned into the spool command through the measured
+    pressures (:mod:`hasctl.synthesis.flowlin`), so the valve passes the flow the model at rest predicts (with
+    no ``op``).
     """
     from .linear_mpc import LinearMPC, MPCSettings
 
@@ -172,8 +175,14 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
         raise ValueError(f"{name}: preview {preview!r} s must be a non-negative number")
     if settings is None:
         tail = max(0.0, float(preview) - horizon * ts) if preview else 0.0
-        settings = MPCSettings(ts=ts, horizon=horizon, preview_tail=tail, travel_budget=travel_budget)
+        settings = MPCSettings(ts=ts, horizon=horizon, preview_tail=tail, travel_budget=travel_budget,
+                               flow_linearised=bool(flow_linearised))
+    elif flow_linearised and not settings.flow_linearised:
+        settings = dataclasses.replace(settings, flow_linearised=True)
     from ..model.operating import OperatingPoint, QuasiLinearPoint
+
+    if settings.flow_linearised and op is not None:
+        raise ValueError(f"{name}: a flow-linearised valve matches the model at the reference equilibrium; give no op")
 
     if op is not None and not isinstance(op, OperatingPoint):
         raise ValueError(f"{name}: op must be an OperatingPoint or a QuasiLinearPoint, not {type(op).__name__}")
@@ -188,12 +197,15 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
                    data=[ConstraintUse(travel_budget=ctrl.problem.travel_budget, reference=reference)],
                    summary=summary or f"linear MPC ({settings.ts * 1e3:g} ms, horizon {settings.horizon})"
                    + (f" with {preview:g} s of road preview" if preview else "")
-                   + (", its model quasi-linear" if isinstance(op, QuasiLinearPoint) else ""),
+                   + (", its model quasi-linear" if isinstance(op, QuasiLinearPoint) else "")
+                   + (", its valve flow-linearised" if settings.flow_linearised else ""),
                    details={"limits": limits, "command_limit": command_limit, "ts": settings.ts,
                             "horizon": settings.horizon, "preview_s": float(preview),
                             "model": (f"quasi-linear: the Jacobians averaged over {op.samples} closed-loop samples"
                                       + (f" ({op.source})" if op.source else "")
-                                      if isinstance(op, QuasiLinearPoint) else "linearised at the equilibrium")})
+                                      if isinstance(op, QuasiLinearPoint) else "linearised at the equilibrium"
+                                      + (", the valve flow-linearised through the measured pressures"
+                                         if settings.flow_linearised else ""))})
 
 
 @_rebuildable

@@ -151,6 +151,6 @@ class LinearMPC:
                 u = self.problem.lqr_move(x0)                                 # LQR fallback
                 self.info["fallbacks"] += 1
                 self._z0 = None
-            self._u = np.array([np.clip(u * self.problem.command_scale, -1.0, 1.0)])
+            self._u = np.array([self.problem.valve_command(u, m)])
         self._k += 1
         return self._u.copy()

@@ -106,6 +106,10 @@ class MPCSettings:
     #: preview beyond the horizon [s] (``mpc-preview`` only): the road there enters the terminal cost's
     #: exact linear term (LQ preview control), so the constrained horizon stays short
     preview_tail: float = 0.0
+    #: the move is a flow command, turned into the spool command through the measured pressures
+    #: (:mod:`hasctl.synthesis.flowlin`): the valve then passes the flow the model at rest predicts, so the
+    #: prediction model is the plant's linearisation at its reference equilibrium
+    flow_linearised: bool = False
 
     def __post_init__(self):
         for name in ("ts", "travel_budget", "penalty", "kkt_tol", "time_budget"):
@@ -199,7 +203,15 @@ class MPCProblem:
         self.travel_budget = s.travel_budget
         self.preview, self.name = bool(preview), name
         self.every = samples_per_move(s.ts, dt, "MPC")
+        if s.flow_linearised and op is not None and op is not plant.reference:
+            raise ValueError("MPC: a flow-linearised valve matches the model at the reference equilibrium; give no op")
         op = plant.reference if op is None else op
+        #: the valve's flow-linearising map (settings.flow_linearised), else None
+        self.flow = None
+        if s.flow_linearised:
+            from .flowlin import FlowLinearisation
+
+            self.flow = FlowLinearisation(plant)
         d = lq_design(plant, dt=s.ts, limits=limits, command_limit=command_limit, op=op)
         #: the LQ design the QP is built from: its discrete, scaled, residualised model is the prediction model
         self.design = d
@@ -289,8 +301,18 @@ class MPCProblem:
         return self.settings.horizon + self._tail.shape[1]
 
     def x0(self, m) -> np.ndarray:
-        """The scaled design state from the measured full state ``m`` (SI)."""
-        return (np.asarray(m, float) - self._op.x)[self._slow] / self._sx
+        """The scaled design state from the measured full state ``m`` (SI); with a flow-linearised valve the
+        spool as the flow command it passes."""
+        m = np.array(m, float)
+        if self.flow is not None:
+            m[self.flow.index["spool"]] = self.flow.flow_spool(m)
+        return (m - self._op.x)[self._slow] / self._sx
+
+    def valve_command(self, u, m) -> float:
+        """The valve command for the scaled move ``u`` and the measured full state ``m`` (SI), clipped to the
+        stroke; with a flow-linearised valve the spool command that passes the move's flow."""
+        v = float(np.clip(u * self._su, -1.0, 1.0))
+        return v if self.flow is None else float(np.clip(self.flow.spool_command(v, m), -1.0, 1.0))
 
     def unconstrained_move(self, x0, v=None) -> float:
         """The first move (scaled) of the QP with no constraint active, ``-(H_uu^-1 g_u)[0]``: the MPC's move
@@ -379,14 +401,26 @@ class MPCProblem:
         m = ca.MX.sym("m", len(self.measurements))
         road = ca.MX.sym("road", max(N + L, 1))
         z, lam_x, lam_a = ca.MX.sym("z", nz), ca.MX.sym("lam_x", nz), ca.MX.sym("lam_a", na)
-        x0 = (m[self._slow] - self._op.x[self._slow]) / self._sx
+        if self.flow is None:
+            mx = m
+        else:
+            i = self.flow.index["spool"]
+            mx = ca.vertcat(m[:i], self.flow.flow_spool(m), m[i + 1:])
+        x0 = (mx[self._slow] - self._op.x[self._slow]) / self._sx
         v = road / self._sv if self.preview else ca.DM.zeros(N + L)
         g, uba = self.qp_vectors(x0, v, mul=ca.mtimes, vcat=lambda xs: ca.vertcat(*xs))
         prep = ca.Function(f"{base}_prep", [m, road], [g, uba], ["m", "road"], ["g", "uba"])
         kkt = _kkt_symbolic(ca.DM(self._H), g, ca.DM(self._A), uba, self._lbx, self._ubx, z, lam_a, lam_x)
         ok = kkt <= self.settings.kkt_tol * ca.fmax(1.0, ca.norm_inf(ca.mtimes(self._Fu, x0)))
-        u_mpc = ca.fmin(ca.fmax(z[0] * self._su, -1.0), 1.0)
-        u_lqr = ca.fmin(ca.fmax(-ca.mtimes(self._K, x0)[0] * self._su, -1.0), 1.0)
+
+        def stroke(u):
+            return ca.fmin(ca.fmax(u, -1.0), 1.0)
+
+        def valve(u):
+            return stroke(u) if self.flow is None else stroke(self.flow.spool_command(stroke(u), m))
+
+        u_mpc = valve(z[0] * self._su)
+        u_lqr = valve(-ca.mtimes(self._K, x0)[0] * self._su)
         post = ca.Function(f"{base}_post", [m, road, z, lam_x, lam_a],
                            [ca.if_else(ok, u_mpc, u_lqr), 1 - ok, kkt, u_lqr],
                            ["m", "road", "z", "lam_x", "lam_a"], ["u", "fallback", "kkt", "u_lqr"])
