@@ -175,3 +175,49 @@ def test_a_power_budget_holds_and_costs_comfort():
         bound(p, road, settings=BoundSettings(window=0.02), power_budget=budget)
     with pytest.raises(ValueError, match="power_budget"):
         bound(p, road, power_budget=-1.0)
+
+
+def test_the_stored_bound_at_the_preview_designs_own_tradeoff():
+    """``tools/bound_study.py --at-design mpc-preview``: on each stored road the limits are the catalogue
+    design's own travel and tyre load there; the replayed bound meets them, reproduces its NLP to 1 %, and
+    rides no worse than the design, whose own run is one of the command histories the NLP could choose.  The
+    design still rides the first road at the ratios the bound was solved at (else the stored bound is
+    another design's), and :func:`tradeoff_efficiency` refuses a design whose ratios moved."""
+    from hasctl.studies.bound import TRADEOFF_TOLERANCE, stored_design_bounds, tradeoff_efficiency
+    from hasctl.studies.evaluate import evaluate
+
+    params = hasctl.parameters.upgraded()
+    study = stored_design_bounds(params, "mpc-preview")
+    assert study is not None and len(study["bounds"]) >= 3
+    for b in study["bounds"]:
+        own = b["design_ratios"]
+        assert b["limits"] == {k: own[k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}
+        assert b["success"], b["status"]
+        assert _limits_hold(b["replay_ratios"], b["limits"], 1e-3)
+        assert b["replay_ratios"]["body_acc_rms"] == pytest.approx(b["ratios"]["body_acc_rms"], rel=0.01)
+        assert b["replay_ratios"]["body_acc_rms"] < own["body_acc_rms"]
+    design = hasctl.registry.design("mpc-preview", params)
+    first = study["bounds"][0]
+    now = evaluate(design, first["road"]).ratios
+    for k, v in first["design_ratios"].items():
+        assert now[k] == pytest.approx(v, rel=TRADEOFF_TOLERANCE), k
+    runs = [b["design_ratios"] for b in study["bounds"]]
+    eff = tradeoff_efficiency(design, runs=runs)
+    assert not eff["stale"] and 0 < eff["efficiency"] < 1
+    assert eff["bound"] == pytest.approx(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
+    moved = [dict(r, tyre_load_rms_rel=r["tyre_load_rms_rel"] * 1.02) for r in runs]
+    assert tradeoff_efficiency(design, runs=moved)["stale"]
+    assert stored_design_bounds(params, "lqr") is None
+
+
+def test_bound_study_tool_refuses_an_unknown_design_and_job_count():
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("bound_study", Path(__file__).resolve().parents[1] / "tools" / "bound_study.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    for argv in (["--at-design", "no-such-design"], ["--jobs", "0"]):
+        with pytest.raises(SystemExit) as exc:
+            tool.main(argv)
+        assert exc.value.code == 2

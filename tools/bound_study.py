@@ -1,11 +1,19 @@
 """The physical limit of a parameter set's hardware over several roads: python tools/bound_study.py
 [--params SET] [--duration T] [--seeds 1,2,3] [--transcription shooting|collocation] [--window W [--commit C]]
+[--at-design NAME] [--jobs J]
 
 For each seed, :func:`hasctl.studies.bound.bound` on ISO 8608 class C at 60 km/h (the whole road known,
 the acceptance limits, the designs' slew) and its replay through the reference simulation; writes
 ``hasctl/data/bounds.json``, which the report reads (the bound's row and each design's efficiency: the
 bound's body-acceleration ratio over the design's, on the same roads).  Prints each solve's status,
 iterations, time, and the NLP's and the replay's ratios.
+
+``--at-design NAME`` asks instead how far the catalogue's design ``NAME`` is from the limit at its own
+trade-off: on each road it runs the design, then solves the bound with the design's own RMS travel and tyre
+load on that road as the limits (:func:`hasctl.studies.bound.bound`'s ``acceptance``).  The rows go under
+``sets[SET]["at_design"][NAME]`` with the design's ratios they were computed at, and leave the study at the
+acceptance limits as it is (:func:`hasctl.studies.bound.stored_design_bounds` reads them).  ``--jobs J``
+solves J roads at once, one process each.
 """
 
 import argparse
@@ -22,6 +30,36 @@ from hasctl.model.parameters import SETS, named  # noqa: E402
 from hasctl.model.roads import iso8608  # noqa: E402
 from hasctl.studies.bound import BOUND_DATA, RATIO_KEYS, BoundSettings, bound  # noqa: E402
 
+#: the ratios the bound at a design's own trade-off takes as its limits
+LIMIT_KEYS = ("susp_travel_rms", "tyre_load_rms_rel")
+
+
+def solve(job: tuple) -> dict:
+    """One road's bound (a job of the pool): the row the JSON stores, and the lines to print."""
+    params_name, duration, seed, settings, design_name = job
+    params = named(params_name)
+    road = iso8608("C", speed=60 / 3.6, duration=duration, seed=seed)
+    at, lines = None, []
+    if design_name is not None:
+        from hasctl import registry
+        from hasctl.studies.evaluate import evaluate
+
+        r = evaluate(registry.design(design_name, params), road).ratios
+        at = {k: float(r[k]) for k in ("body_acc_rms", *LIMIT_KEYS)}
+        lines.append(f"seed {seed}: {design_name} " + "  ".join(f"{k} {v:.4f}" for k, v in at.items()))
+    t0 = time.perf_counter()
+    b = bound(params, road, settings=settings, acceptance=None if at is None else {k: at[k] for k in LIMIT_KEYS})
+    lines += [f"seed {seed}: {b.status} after {b.iterations} iterations, {b.solve_s:.0f} s solve, "
+              f"{time.perf_counter() - t0:.0f} s in all",
+              "  NLP    " + "  ".join(f"{k} {b.ratios[k]:.4f}" for k in RATIO_KEYS),
+              "  replay " + "  ".join(f"{k} {b.replay_ratios[k]:.4f}" for k in RATIO_KEYS)]
+    j = b.to_json()
+    row = {"road": {"road_class": "C", "speed_kmh": 60.0, "duration": duration, "seed": seed},
+           **{k: j[k] for k in ("ratios", "replay_ratios", "status", "iterations", "solve_s", "limits")},
+           **({"windows": j["windows"], "window_statuses": j["window_statuses"]} if "windows" in j else {}),
+           "success": b.success, **({"design_ratios": at} if at is not None else {})}
+    return {"row": row, "lines": lines}
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -31,37 +69,50 @@ def main(argv=None) -> int:
     ap.add_argument("--transcription", default="shooting", choices=("shooting", "collocation"))
     ap.add_argument("--window", type=float, default=None, help="solve in windows of W s (default: one NLP)")
     ap.add_argument("--commit", type=float, default=None, help="seconds each window keeps (default W/2)")
+    ap.add_argument("--at-design", default=None, metavar="NAME",
+                    help="the bound at this catalogue design's own travel and tyre load on each road")
+    ap.add_argument("--jobs", type=int, default=1, help="roads solved at once (default 1)")
     ap.add_argument("--out", default=str(BOUND_DATA), help="the JSON to update (default hasctl/data/bounds.json)")
     a = ap.parse_args(argv)
+    if a.at_design is not None:
+        from hasctl import registry
+
+        if a.at_design not in registry.CATALOGUE:
+            ap.error(f"--at-design {a.at_design!r} is not a catalogue design; those are {', '.join(registry.CATALOGUE)}")
+    if a.jobs < 1:
+        ap.error(f"--jobs {a.jobs} must be at least 1")
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
-    params = named(a.params)
     settings = BoundSettings(transcription=a.transcription, window=a.window, commit=a.commit)
-    rows = []
-    for seed in seeds:
-        road = iso8608("C", speed=60 / 3.6, duration=a.duration, seed=seed)
-        t0 = time.perf_counter()
-        b = bound(params, road, settings=settings)
-        print(f"seed {seed}: {b.status} after {b.iterations} iterations, {b.solve_s:.0f} s solve, "
-              f"{time.perf_counter() - t0:.0f} s in all", flush=True)
-        print("  NLP    " + "  ".join(f"{k} {b.ratios[k]:.4f}" for k in RATIO_KEYS))
-        print("  replay " + "  ".join(f"{k} {b.replay_ratios[k]:.4f}" for k in RATIO_KEYS), flush=True)
-        j = b.to_json()
-        rows.append({"road": {"road_class": "C", "speed_kmh": 60.0, "duration": a.duration, "seed": seed},
-                     **{k: j[k] for k in ("ratios", "replay_ratios", "status", "iterations", "solve_s", "limits")},
-                     **({"windows": j["windows"], "window_statuses": j["window_statuses"]} if "windows" in j else {}),
-                     "success": b.success})
+    jobs = [(a.params, a.duration, seed, settings, a.at_design) for seed in seeds]
+    if a.jobs > 1:
+        import multiprocessing
+
+        with multiprocessing.get_context("spawn").Pool(min(a.jobs, len(jobs))) as pool:
+            done = pool.map(solve, jobs)
+    else:
+        done = list(map(solve, jobs))
+    for d in done:
+        print("\n".join(d["lines"]), flush=True)
+    rows = [d["row"] for d in done]
     from pathlib import Path
 
     out = Path(a.out)
     data = json.loads(out.read_text()) if out.is_file() else {}
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False).stdout.strip()
-    data.update({"generated_by": "tools/bound_study.py", "date": datetime.date.today().isoformat(), "commit": commit})
-    data.setdefault("sets", {})[a.params] = {
-        "settings": {k: getattr(settings, k) for k in ("transcription", "substeps", "degree", "subintervals", "slew",
-                                                      "tol", "max_iter", "warm_start", "stop_margin", "window",
-                                                      "commit")},
-        "bounds": rows}
-    out.write_text(json.dumps(data, indent=1))
+    stamp = {"generated_by": "tools/bound_study.py", "date": datetime.date.today().isoformat(), "commit": commit}
+    study = {"settings": {k: getattr(settings, k) for k in ("transcription", "substeps", "degree", "subintervals", "slew",
+                                                           "tol", "max_iter", "warm_start", "stop_margin", "window",
+                                                           "commit")},
+             "bounds": rows}
+    entry = data.setdefault("sets", {}).setdefault(a.params, {})
+    if a.at_design is None:
+        data.update(stamp)
+        entry.update(study)
+    else:
+        entry.setdefault("at_design", {})[a.at_design] = {**stamp, **study}
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    tmp.replace(out)
     print(f"wrote {out}")
     return 0
 

@@ -506,7 +506,7 @@ def grid_md(evs: list) -> list[str]:
 
 def targets_md(evs: list) -> list[str]:
     """The model-based designs against their targets on the grid (upgraded set)."""
-    from hasctl.studies.bound import bound_efficiency
+    from hasctl.studies.bound import bound_efficiency, tradeoff_efficiency
     from hasctl.synthesis.hinfls import outer_loop_acts
 
     by = {ev.design.name: ev for ev in evs if ev.design.params.name == "upgraded"}
@@ -527,9 +527,20 @@ def targets_md(evs: list) -> list[str]:
         from hasctl.studies.bound import stored_bounds
 
         length = stored_bounds(mp.design.params)["bounds"][0]["road_spec"]["duration"]
+        own = tradeoff_efficiency(mp.design)
+        if own is None:
+            at_own = ""
+        elif own["stale"]:
+            at_own = (f"; the bound at its own trade-off is stale (the design's ratios moved {own['moved']:.1%}: "
+                      f"`python tools/bound_study.py --at-design {name}`)")
+        else:
+            lim = own["limits"]
+            at_own = (f"; at its own travel and tyre load there ({lim['susp_travel_rms']:.2f} / "
+                      f"{lim['tyre_load_rms_rel']:.2f} x passive, mean), {own['acc'] / own['bound']:.2f} x the bound "
+                      f"at those limits ({f3(own['acc'])} / {f3(own['bound'])})")
         rows.append((name, "body acc <= 1.15 x the physical limit on the same roads, limits held",
-                     (f"{eff['acc'] / eff['bound']:.2f} x the bound ({f3(eff['acc'])} / {f3(eff['bound'])} on the "
-                      f"study's {eff['roads']} roads of {length:g} s); {held(mp)}"),
+                     (f"{eff['acc'] / eff['bound']:.2f} x the bound at the acceptance limits ({f3(eff['acc'])} / "
+                      f"{f3(eff['bound'])} on the study's {eff['roads']} roads of {length:g} s){at_own}; {held(mp)}"),
                      eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
     hl = by["hinf-ls"]
     d = hl.design.details
@@ -541,48 +552,60 @@ def targets_md(evs: list) -> list[str]:
                  hl.passed and d["eps"] >= 0.25 and acts))
     out = ["### The model-based designs against their targets", "",
            "From the grid runs above (and, for the preview designs, the stored physical-limit study, as on the report's index).", "",
+           ("The preview designs are judged against the bound at the acceptance limits (travel <= 1, tyre load <= 1.2 x "
+            "passive on each road): the least body acceleration the hardware reaches with the whole allowance. Where "
+            "`tools/bound_study.py --at-design NAME` has stored it, the row also gives the bound with the design's own "
+            "RMS travel and tyre load on each road as the limits: how far the design is from the best ride at the "
+            "allowance it uses."), "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
     return out + [""] + prediction_md(by)
 
 
 def prediction_md(by: dict) -> list[str]:
-    """``mpc-preview`` on the equilibrium's model and on its quasi-linear one: what each predicts for itself
-    and what the plant does, on the physical-limit study's roads and on the judging grid."""
+    """``mpc-preview``'s weights on three prediction models: the equilibrium's, the quasi-linear one, and the
+    equilibrium's with the valve flow-linearised (the catalogue's): what each predicts for itself and what the
+    plant does, on the physical-limit study's roads and on the judging grid."""
     from hasctl.studies.bound import stored_bounds
     from hasctl.studies.evaluate import evaluate
     from hasctl.studies.grid import evaluate_grid
-    from hasctl.studies.quasilinear import least_damped_mode, linear_prediction
+    from hasctl.studies.quasilinear import fitting_roads, least_damped_mode, linear_prediction, quasilinear_mpc
+    from hasctl.synthesis import designs as syn
 
-    ql = by["mpc-preview"]
-    params = ql.design.params
+    fl = by["mpc-preview"]
+    params = fl.design.params
     study = stored_bounds(params)
-    if study is None or not ql.design.details["model"].startswith("quasi-linear"):
+    if study is None or fl.design.controller.inner.problem.flow is None:
         return []
-    w = {k: ql.design.details[k] for k in ("limits", "command_limit")}
-    eq = registry.with_weights("mpc-preview", params, **w)             # the same design on the equilibrium's model
+    w = {k: fl.design.details[k] for k in ("limits", "command_limit")}
+    kw = {**w, "preview": registry.PREVIEW_S, "travel_budget": registry.PREVIEW_TRAVEL_BUDGET, "name": "mpc-preview"}
+    eq = syn.mpc(params, **kw)
+    ql, op = quasilinear_mpc(params, roads=fitting_roads(), mpc=kw, iterations=2, every=5)
     roads = [b["road"] for b in study["bounds"]]
     keys = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")
     out = ["### The preview MPC's prediction model", "",
-           (f"`mpc-preview` with the same weights on two prediction models (`docs/designs.md`): the plant linearised at "
-            f"its equilibrium, and the Jacobians averaged over its own closed loop (`tools/quasilinear.py`). "
-            f"Predicted: its unconstrained move closed around its own model "
-            f"(`hasctl.studies.quasilinear.linear_prediction`); plant: the closed loop on the nonlinear plant; both on "
-            f"the physical-limit study's {len(roads)} roads (mean), ratios to passive. Grid: the judging grid's mean "
-            f"comfort and the cells within the limits."), "",
+           (f"`mpc-preview`'s weights on three prediction models (`docs/designs.md`): the plant linearised at its "
+            f"equilibrium; the Jacobians averaged over its own closed loop on ISO 8608 classes A-D "
+            f"(`hasctl.studies.quasilinear.quasilinear_mpc`, two iterations, {op.samples} samples); and the "
+            f"equilibrium's model with the valve flow-linearised through the measured pressures "
+            f"(`hasctl.synthesis.flowlin`: the catalogue's). Predicted: its unconstrained move closed around its own "
+            f"model (`hasctl.studies.quasilinear.linear_prediction`); plant: the closed loop on the nonlinear plant; "
+            f"both on the physical-limit study's {len(roads)} roads (mean), ratios to passive. Grid: the judging "
+            f"grid's mean comfort and the cells within the limits."), "",
            ("Least damped mode: the design's unconstrained law closed around the plant's model at the equilibrium "
-            "(the valve centred, as on a road so smooth that it hardly opens) and around its own quasi-linear one "
+            "(the valve centred, as on a road so smooth that it hardly opens) and around its own model "
             "(`hasctl.studies.quasilinear.least_damped_mode`): damping ratio at its frequency."), "",
            "| model | predicted body acc / travel / tyre | plant body acc / travel / tyre | plant / predicted (body acc) "
-           "| grid comfort | cells within the limits | least damped mode, at the equilibrium | on the quasi-linear model |",
+           "| grid comfort | cells within the limits | least damped mode, at the equilibrium | on its own model |",
            "|---|---|---|---|---|---|---|---|"]
-    for label, d, g in (("linearised at the equilibrium", eq, None), ("quasi-linear (the catalogue's)", ql.design, ql)):
-        pas = [passive_run(params, r) for r in roads]
+    pas = [passive_run(params, r) for r in roads]
+    for label, d, g, own in (("linearised at the equilibrium", eq, None, None), ("quasi-linear", ql, None, op),
+                             ("flow-linearised valve (the catalogue's)", fl.design, fl, None)):
         pred = [linear_prediction(d, r, passive=pp) for r, pp in zip(roads, pas)]
         real = [evaluate(d, r, passive=pp).ratios for r, pp in zip(roads, pas)]
         mp, mr = ({k: float(np.mean([x[k] for x in xs])) for k in keys} for xs in (pred, real))
         g = evaluate_grid(d) if g is None else g
-        modes = [least_damped_mode(d, op) for op in (None, ql.design.controller.inner.op)]
+        modes = [least_damped_mode(d, x) for x in (None, own)]
         out.append(f"| {label} | {' / '.join(f3(mp[k]) for k in keys)} | {' / '.join(f3(mr[k]) for k in keys)} | "
                    f"{mr['body_acc_rms'] / mp['body_acc_rms']:.2f} | {f3(g.comfort)} | {g.cells_held} of {len(g.cells)} | "
                    + " | ".join(f"{m['damping']:.3f} at {m['hz']:.2f} Hz" for m in modes) + " |")

@@ -74,7 +74,8 @@ from ..model.parameters import Parameters
 from ..model.roads import Road
 
 __all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp",
-           "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA", "bound_efficiency"]
+           "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA", "bound_efficiency",
+           "stored_design_bounds", "tradeoff_efficiency"]
 
 #: the physical-limit study the report reads (``tools/bound_study.py`` writes it)
 BOUND_DATA = Path(__file__).resolve().parents[1] / "data" / "bounds.json"
@@ -660,32 +661,76 @@ def stored_bounds(params: Parameters) -> dict | None:
     import json
 
     from ..model.parameters import SETS
-    from ..model.roads import iso8608
 
     if params.name not in SETS or SETS[params.name]() != params or not BOUND_DATA.is_file():
         return None
     study = json.loads(BOUND_DATA.read_text()).get("sets", {}).get(params.name)
     if not study:
         return None
-    out = []
-    for b in study["bounds"]:
-        r = b["road"]
-        out.append(dict(b, road=iso8608(r["road_class"], speed=r["speed_kmh"] / 3.6, duration=r["duration"],
-                                        seed=r["seed"]), road_spec=r))
-    return dict(study, bounds=out)
+    return dict(study, bounds=[dict(b, road=_study_road(b["road"]), road_spec=b["road"]) for b in study["bounds"]])
 
 
-def bound_efficiency(design) -> dict | None:
+def stored_design_bounds(params: Parameters, name: str) -> dict | None:
+    """The stored bounds at the catalogue design ``name``'s own trade-off on a named parameter set
+    (``python tools/bound_study.py --at-design NAME``): on each road the limits are the design's own RMS
+    travel and tyre load there (``design_ratios``), roads rebuilt as in :func:`stored_bounds`; None when the
+    file holds none for exactly this car and design."""
+    study = stored_bounds(params)
+    if study is None or name not in study.get("at_design", {}):
+        return None
+    rows = study["at_design"][name]
+    return dict(rows, bounds=[dict(b, road=_study_road(b["road"]), road_spec=b["road"]) for b in rows["bounds"]])
+
+
+def _study_road(r: dict):
+    """The road of a stored study's row."""
+    from ..model.roads import iso8608
+
+    return iso8608(r["road_class"], speed=r["speed_kmh"] / 3.6, duration=r["duration"], seed=r["seed"])
+
+
+#: how far a design's ratios may have moved from those a stored trade-off bound was solved at before the
+#: bound is taken as another design's (:func:`tradeoff_efficiency`)
+TRADEOFF_TOLERANCE = 0.005
+
+
+def tradeoff_efficiency(design, *, runs: list | None = None) -> dict | None:
+    """A catalogue design against the physical limit at its own trade-off (:func:`stored_design_bounds`):
+    on each stored road the bound solved with the design's own RMS travel and tyre load as the limits.
+    ``acc`` the design's mean body-acceleration ratio, ``bound`` the replays' mean, ``efficiency`` the bound's
+    over the design's, ``limits`` the mean travel and tyre-load ratios it was solved at; ``runs`` the design's
+    ratios on those roads if already computed.  None without a stored study for this car and design name;
+    ``stale: True`` (and no efficiency) when the design no longer rides those roads at the ratios the bound
+    was solved at, within :data:`TRADEOFF_TOLERANCE` (its weights or model changed: solve it again)."""
+    from .evaluate import evaluate
+
+    study = stored_design_bounds(design.params, design.name)
+    if study is None or design.controller is None:
+        return None
+    runs = [evaluate(design, b["road"]).ratios for b in study["bounds"]] if runs is None else runs
+    keys = ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")
+    moved = max(abs(r[k] / b["design_ratios"][k] - 1) for r, b in zip(runs, study["bounds"]) for k in keys)
+    out = {"roads": len(runs), "moved": float(moved), "stale": bool(moved > TRADEOFF_TOLERANCE),
+           "limits": {k: float(np.mean([b["limits"][k] for b in study["bounds"]])) for k in ACCEPTANCE}}
+    if out["stale"]:
+        return out
+    acc = float(np.mean([r["body_acc_rms"] for r in runs]))
+    lim = float(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
+    return {**out, "acc": acc, "bound": lim, "efficiency": lim / acc}
+
+
+def bound_efficiency(design, *, runs: list | None = None) -> dict | None:
     """A design on the roads of the stored physical-limit study of its car (:func:`stored_bounds`): its mean
     body-acceleration ratio there (``acc``), the bound's (``bound``, from the replays) and the efficiency,
-    the bound's over the design's (1: the design reaches the limit); None without a study for the car or
-    for a design without a valve controller."""
+    the bound's over the design's (1: the design reaches the limit); ``runs`` the design's ratios on those
+    roads if already computed; None without a study for the car or for a design without a valve controller."""
     from .evaluate import evaluate
 
     study = stored_bounds(design.params)
     if study is None or design.controller is None or design.plant != "hydraulic":
         return None
-    acc = [evaluate(design, b["road"]).ratios["body_acc_rms"] for b in study["bounds"]]
+    runs = [evaluate(design, b["road"]).ratios for b in study["bounds"]] if runs is None else runs
+    acc = [r["body_acc_rms"] for r in runs]
     lim = [b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]
     return {"acc": float(np.mean(acc)), "bound": float(np.mean(lim)), "efficiency": float(np.mean(lim) / np.mean(acc)),
             "roads": len(acc)}
