@@ -452,13 +452,19 @@ def _cmd_bound(args) -> int:
     if args.power_budget is not None and args.window is not None:
         raise UsageError("hasctl bound: --power-budget holds over the whole road: give it without --window")
     params = named(args.params)
+    if args.at_design is not None:
+        from . import registry
+
+        if args.at_design not in registry.CATALOGUE or not registry.has_weights(args.at_design, params):
+            raise UsageError(f"hasctl bound: --at-design {args.at_design!r} is not a catalogue design with weights "
+                             f"for {params.name!r}; `hasctl list` names them")
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
         settings = BoundSettings(max_iter=args.max_iter, slew=args.slew, transcription=args.transcription,
                                  window=args.window, commit=args.commit)
     except ValueError as exc:
         raise UsageError(f"hasctl bound: {exc}") from None
-    b = bound(params, road, settings=settings, power_budget=args.power_budget)
+    b = bound(params, road, settings=settings, power_budget=args.power_budget, at_design=args.at_design)
     obj = b.to_json()
     obj.update({"params": params.name, "seed": args.seed, "speed_kmh": args.speed_kmh, "success": b.success})
     if args.json:
@@ -466,9 +472,13 @@ def _cmd_bound(args) -> int:
         return 0
     print(f"physical limit of the {params.name} hardware on {road.name} at {args.speed_kmh:g} km/h, "
           f"{args.duration:g} s, seed {args.seed} (the whole road known; travel <= "
-          f"{b.limits['susp_travel_rms']:g} and tyre load <= {b.limits['tyre_load_rms_rel']:g} x passive)")
+          f"{b.limits['susp_travel_rms']:.4g} and tyre load <= {b.limits['tyre_load_rms_rel']:.4g} x passive)")
     win = (f" in {b.info['windows']} windows of {b.info['window']:g} s committing {b.info['commit']:g} s"
            if "windows" in b.info else "")
+    if args.at_design is not None:
+        own = b.info["design_ratios"]
+        print(f"  at {args.at_design}'s own trade-off: its travel and tyre load on this road are the limits; it rides "
+              f"body acc {own['body_acc_rms']:.4f} x passive")
     print(f"  ipopt: {b.status} after {b.iterations} iterations{win}, {b.solve_s:.1f} s")
     print(f"  {'ratio to passive':28s} {'NLP':>10s} {'replay':>10s}")
     for k in RATIO_KEYS:
@@ -1032,6 +1042,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--power-budget", type=_positive_float, default=None, metavar="W",
                    help="the pump's mean shaft power over the road at most W [W] (a variable supply's follows the "
                         "commands: --params low-power); not with --window")
+    p.add_argument("--at-design", default=None, metavar="NAME",
+                   help="the bound at catalogue design NAME's own trade-off: its RMS travel and tyre load on this "
+                        "road are the limits, its run starts the solver (default: the acceptance limits)")
     add_json(p)
     p.set_defaults(func=_cmd_bound)
 

@@ -151,6 +151,10 @@ def test_bound_rejects_bad_input():
         bound(p, road, acceptance={"body_acc_rms": 1.0})
     with pytest.raises(ValueError, match="positive"):
         bound(p, road, acceptance={"susp_travel_rms": -1.0})
+    with pytest.raises(ValueError, match="not both"):
+        bound(p, road, at_design="mpc-preview", acceptance={"susp_travel_rms": 1.0})
+    with pytest.raises(ValueError, match="not a catalogue design"):
+        bound(p, road, at_design="no-such-design")
 
 
 def test_a_power_budget_holds_and_costs_comfort():
@@ -175,6 +179,28 @@ def test_a_power_budget_holds_and_costs_comfort():
         bound(p, road, settings=BoundSettings(window=0.02), power_budget=budget)
     with pytest.raises(ValueError, match="power_budget"):
         bound(p, road, power_budget=-1.0)
+
+
+@pytest.mark.slow
+def test_the_bound_at_a_designs_own_tradeoff_rides_better_than_the_design():
+    """``bound(at_design=...)`` as one NLP over 0.6 s of class C road: the limits are the design's own RMS
+    travel and tyre load there (its :func:`evaluate` run, sensor noise included), its run starts the solver;
+    the bound converges, replays to 1 %, keeps those limits, and rides better than the design, whose own
+    command history is one the NLP could choose."""
+    from hasctl.studies.evaluate import evaluate
+
+    params = hasctl.parameters.upgraded()
+    road = iso8608("C", speed=60 / 3.6, duration=0.6, seed=1)
+    own = evaluate(hasctl.registry.design("mpc-preview", params), road).ratios
+    b = bound(params, road, at_design="mpc-preview")
+    assert b.limits == {k: own[k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}
+    assert b.info["design_ratios"] == {k: own[k] for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel")}
+    assert b.info["warm_start"] == "mpc-preview"
+    assert b.success and not b.warnings, (b.status, b.warnings)
+    for k in ("body_acc_rms", "susp_travel_rms", "tyre_load_rms_rel"):
+        assert b.replay_ratios[k] == pytest.approx(b.ratios[k], rel=0.01), k
+    assert _limits_hold(b.replay_ratios, b.limits, 1e-3)
+    assert b.replay_ratios["body_acc_rms"] < own["body_acc_rms"]
 
 
 def test_the_stored_bound_at_the_preview_designs_own_tradeoff():
@@ -203,7 +229,7 @@ def test_the_stored_bound_at_the_preview_designs_own_tradeoff():
         assert now[k] == pytest.approx(v, rel=TRADEOFF_TOLERANCE), k
     runs = [b["design_ratios"] for b in study["bounds"]]
     eff = tradeoff_efficiency(design, runs=runs)
-    assert not eff["stale"] and 0 < eff["efficiency"] < 1
+    assert not eff["stale"] and 0 < eff["efficiency"] < 1 and eff["below"] == len(runs)
     assert eff["bound"] == pytest.approx(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
     moved = [dict(r, tyre_load_rms_rel=r["tyre_load_rms_rel"] * 1.02) for r in runs]
     assert tradeoff_efficiency(design, runs=moved)["stale"]

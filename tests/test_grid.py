@@ -109,6 +109,14 @@ def test_cli_bound_json(capsys):
                  "--window", "0.03", "--commit", "0.01", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["windows"] == 2 and out["window_statuses"] == ["Solve_Succeeded"] * 2 and out["success"]
+    assert main(["bound", "--duration", "0.05", "--at-design", "no-such-design"]) == 2
+    err = capsys.readouterr().err
+    assert "--at-design 'no-such-design'" in err and len(err.strip().splitlines()) == 1
+    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--transcription", "collocation",
+                 "--at-design", "mpc-preview", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["at_design"] == "mpc-preview" and out["warm_start"] == "mpc-preview"
+    assert out["limits"] == {k: out["design_ratios"][k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}
 
 
 def test_scheduled_gain_blends_on_the_measured_travel():

@@ -10,7 +10,8 @@ iterations, time, and the NLP's and the replay's ratios.
 
 ``--at-design NAME`` asks instead how far the catalogue's design ``NAME`` is from the limit at its own
 trade-off: on each road it runs the design, then solves the bound with the design's own RMS travel and tyre
-load on that road as the limits (:func:`hasctl.studies.bound.bound`'s ``acceptance``).  The rows go under
+load on that road as the limits, its run as the solver's start and, in each window, its own running budgets
+(:func:`hasctl.studies.bound.bound`'s ``at_design``).  The rows go under
 ``sets[SET]["at_design"][NAME]`` with the design's ratios they were computed at, and leave the study at the
 acceptance limits as it is (:func:`hasctl.studies.bound.stored_design_bounds` reads them).  ``--jobs J``
 solves J roads at once, one process each.
@@ -30,25 +31,15 @@ from hasctl.model.parameters import SETS, named  # noqa: E402
 from hasctl.model.roads import iso8608  # noqa: E402
 from hasctl.studies.bound import BOUND_DATA, RATIO_KEYS, BoundSettings, bound  # noqa: E402
 
-#: the ratios the bound at a design's own trade-off takes as its limits
-LIMIT_KEYS = ("susp_travel_rms", "tyre_load_rms_rel")
-
-
 def solve(job: tuple) -> dict:
     """One road's bound (a job of the pool): the row the JSON stores, and the lines to print."""
     params_name, duration, seed, settings, design_name = job
     params = named(params_name)
     road = iso8608("C", speed=60 / 3.6, duration=duration, seed=seed)
-    at, lines = None, []
-    if design_name is not None:
-        from hasctl import registry
-        from hasctl.studies.evaluate import evaluate
-
-        r = evaluate(registry.design(design_name, params), road).ratios
-        at = {k: float(r[k]) for k in ("body_acc_rms", *LIMIT_KEYS)}
-        lines.append(f"seed {seed}: {design_name} " + "  ".join(f"{k} {v:.4f}" for k, v in at.items()))
     t0 = time.perf_counter()
-    b = bound(params, road, settings=settings, acceptance=None if at is None else {k: at[k] for k in LIMIT_KEYS})
+    b = bound(params, road, settings=settings, at_design=design_name)
+    at = b.info.get("design_ratios")
+    lines = [] if at is None else [f"seed {seed}: {design_name} " + "  ".join(f"{k} {v:.4f}" for k, v in at.items())]
     lines += [f"seed {seed}: {b.status} after {b.iterations} iterations, {b.solve_s:.0f} s solve, "
               f"{time.perf_counter() - t0:.0f} s in all",
               "  NLP    " + "  ".join(f"{k} {b.ratios[k]:.4f}" for k in RATIO_KEYS),
@@ -82,7 +73,8 @@ def main(argv=None) -> int:
     if a.jobs < 1:
         ap.error(f"--jobs {a.jobs} must be at least 1")
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
-    settings = BoundSettings(transcription=a.transcription, window=a.window, commit=a.commit)
+    settings = BoundSettings(transcription=a.transcription, window=a.window, commit=a.commit,
+                             **({} if a.at_design is None else {"warm_start": a.at_design}))
     jobs = [(a.params, a.duration, seed, settings, a.at_design) for seed in seeds]
     if a.jobs > 1:
         import multiprocessing

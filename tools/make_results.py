@@ -526,7 +526,9 @@ def targets_md(evs: list) -> list[str]:
             continue
         from hasctl.studies.bound import stored_bounds
 
-        length = stored_bounds(mp.design.params)["bounds"][0]["road_spec"]["duration"]
+        stored = stored_bounds(mp.design.params)
+        length, window = stored["bounds"][0]["road_spec"]["duration"], stored["settings"]["window"]
+        windows = "one NLP each" if window is None else f"windows of {window:g} s"
         own = tradeoff_efficiency(mp.design)
         if own is None:
             at_own = ""
@@ -537,10 +539,11 @@ def targets_md(evs: list) -> list[str]:
             lim = own["limits"]
             at_own = (f"; at its own travel and tyre load there ({lim['susp_travel_rms']:.2f} / "
                       f"{lim['tyre_load_rms_rel']:.2f} x passive, mean), {own['acc'] / own['bound']:.2f} x the bound "
-                      f"at those limits ({f3(own['acc'])} / {f3(own['bound'])})")
+                      f"at those limits ({f3(own['acc'])} / {f3(own['bound'])}; below the design on {own['below']} "
+                      f"of {own['roads']} roads)")
         rows.append((name, "body acc <= 1.15 x the physical limit on the same roads, limits held",
                      (f"{eff['acc'] / eff['bound']:.2f} x the bound at the acceptance limits ({f3(eff['acc'])} / "
-                      f"{f3(eff['bound'])} on the study's {eff['roads']} roads of {length:g} s){at_own}; {held(mp)}"),
+                      f"{f3(eff['bound'])} on the study's {eff['roads']} roads of {length:g} s, {windows}){at_own}; {held(mp)}"),
                      eff["acc"] <= 1.15 * eff["bound"] and mp.passed))
     hl = by["hinf-ls"]
     d = hl.design.details
@@ -556,7 +559,11 @@ def targets_md(evs: list) -> list[str]:
             "passive on each road): the least body acceleration the hardware reaches with the whole allowance. Where "
             "`tools/bound_study.py --at-design NAME` has stored it, the row also gives the bound with the design's own "
             "RMS travel and tyre load on each road as the limits: how far the design is from the best ride at the "
-            "allowance it uses."), "",
+            "allowance it uses. Both are solved in windows (`hasctl.studies.bound`), each seeing only its "
+            "stretch of road and held to the budgets at its end: an upper estimate of the bound, so a ratio to it "
+            "understates how far a design is from the limit. At a design's own trade-off, where both budgets bind "
+            "from the first window on, the estimate can ride worse than the design itself; the row counts the "
+            "roads where it does not."), "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
     return out + [""] + prediction_md(by)

@@ -317,12 +317,21 @@ class Bound:
 
 
 def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, preview: str = "full",
-          settings: BoundSettings | None = None, replay: bool = True, power_budget: float | None = None) -> Bound:
+          settings: BoundSettings | None = None, replay: bool = True, power_budget: float | None = None,
+          at_design: str | None = None) -> Bound:
     """The least RMS body acceleration any valve command history achieves on ``road`` with the whole road
     known (module docstring); ``acceptance`` overrides :data:`ACCEPTANCE` (ratios against the passive car,
     keys ``susp_travel_rms``, ``tyre_load_rms_rel``); ``power_budget`` [W] bounds the pump's mean shaft power
     over the road (:mod:`hasctl.model.power`: what a variable supply draws follows the commands; a fixed
-    pump's hardly does), on the whole road at once (not with windows)."""
+    pump's hardly does), on the whole road at once (not with windows).
+
+    ``at_design`` (a catalogue design's name, in place of ``acceptance``) asks for the bound at that design's
+    own trade-off: its closed-loop run on the road (:func:`hasctl.studies.evaluate.evaluate`, with its sensor
+    noise) sets the limits, its own RMS travel and tyre load against passive, and starts the solver.  With
+    windows, each window's budgets are the design's own running sums of squares at its end (not the passive
+    car's scaled by the limits), so the design's own history meets every window's budget and the stitched
+    bound, a local optimum of a more constrained problem, is an upper estimate of the bound at those limits
+    that the solver starts from the design.  ``info["design_ratios"]`` holds the design's ratios."""
     from ..errors import ArgumentError
     from ..model.hydraulic import HydraulicSuspension
     from ..simulation.closedloop import simulate
@@ -343,6 +352,19 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
             raise ValueError(f"power_budget {power_budget!r} W must be a positive number (the pump's mean shaft power)")
         if settings.window is not None:
             raise ValueError("power_budget holds over the whole road: solve it without windows")
+    own = None
+    if at_design is not None:
+        from .. import registry
+        from .evaluate import evaluate
+
+        if acceptance is not None:
+            raise ValueError("at_design sets the limits (the design's own travel and tyre load): give acceptance "
+                             "or at_design, not both")
+        if at_design not in registry.CATALOGUE or not registry.has_weights(at_design, params):
+            raise ValueError(f"at_design {at_design!r} is not a catalogue design with weights for {params.name!r}")
+        own = evaluate(registry.design(at_design, params), road)
+        acceptance = {k: float(own.ratios[k]) for k in ACCEPTANCE}
+        settings = dataclasses.replace(settings, warm_start=at_design)
     limits = dict(ACCEPTANCE)
     for k, v in (acceptance or {}).items():
         if k not in ACCEPTANCE:
@@ -357,14 +379,16 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     pas = passive_run(params, road)
     static = plant.static_tyre_load
     # the budgets' passive sums of squares up to each sample (the limits hold for the RMS over 0..N)
-    cum_t = np.cumsum(pas.output("susp_travel")[:N + 1] ** 2) * limits["susp_travel_rms"] ** 2
-    cum_f = np.cumsum(pas.output("tyre_force_dyn")[:N + 1] ** 2) * limits["tyre_load_rms_rel"] ** 2
+    # (at a design's own trade-off: the design's own sums, whose totals are the same limits)
+    budgeted = pas if own is None else own.result
+    cum_t = np.cumsum(budgeted.output("susp_travel")[:N + 1] ** 2) * (1 if own is not None else limits["susp_travel_rms"] ** 2)
+    cum_f = np.cumsum(budgeted.output("tyre_force_dyn")[:N + 1] ** 2) * (1 if own is not None else limits["tyre_load_rms_rel"] ** 2)
     a0 = pas.metrics["body_acc_rms"]
     Nw = N if settings.window is None else min(N, max(2, int(round(settings.window / dt))))
     nlp = _window_nlp(plant, params, Nw, dt, settings, power_budget=power_budget)
     n, nu, stage = nlp["n"], nlp["nu"], nlp["stage"]
     scale = np.asarray(plant.state_scale, float)
-    guess = _warm_start(plant, road, settings, N, n, nu, scale, pts=nlp["pts"])
+    guess = _warm_start(plant, road, settings, N, n, nu, scale, pts=nlp["pts"], run=None if own is None else own.result)
     starts = _window_starts(N, Nw, settings, dt)
     U, Xs, Ys, Ps = np.zeros((N, nu)), np.zeros((N + 1, n)), np.zeros((3, N + 1)), np.zeros(N + 1)
     z = plant.reference.x / scale
@@ -421,6 +445,9 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
             **({"power_budget": float(power_budget)} if power_budget is not None else {}),
             "subintervals": settings.subintervals, "substeps": settings.substeps, "slew": settings.slew,
             "warm_start": settings.warm_start}
+    if own is not None:
+        info.update(at_design=at_design,
+                    design_ratios={k: float(own.ratios[k]) for k in ("body_acc_rms", *ACCEPTANCE)})
     if len(starts) > 1:
         info.update(windows=len(starts), window=Nw * dt, commit=_commit(Nw, settings, dt) * dt,
                     window_statuses=statuses)
@@ -543,11 +570,11 @@ def _window_guess(guess, prev, s0: int, Nw: int, n: int, nu: int, stage: int, z0
     return np.r_[S.ravel(), Z[-1], run[Nw]]
 
 
-def _warm_start(plant, road, settings, N, n, nu, scale, *, pts) -> dict:
-    """A causal design's closed-loop run on the whole road (scaled states at the samples, its commands,
-    the collocation states interpolated between the samples, its squared travel and tyre load per
-    sample), or the equilibrium with zero command (also for a car the catalogue holds no weights for);
-    the windows slice it."""
+def _warm_start(plant, road, settings, N, n, nu, scale, *, pts, run=None) -> dict:
+    """A causal design's closed-loop run on the whole road (``run`` if already made; scaled states at the
+    samples, its commands, the collocation states interpolated between the samples, its squared travel and
+    tyre load per sample), or the equilibrium with zero command (also for a car the catalogue holds no
+    weights for); the windows slice it."""
     from .. import registry
     from ..simulation.closedloop import simulate
 
@@ -558,8 +585,8 @@ def _warm_start(plant, road, settings, N, n, nu, scale, *, pts) -> dict:
         U = np.zeros((N + 1, nu))
         q = np.zeros((N + 1, 2))
     else:
-        d = registry.design(settings.warm_start, plant.params, dt=road.dt)
-        r = simulate(plant, d.controller, road)
+        r = run if run is not None else simulate(plant, registry.design(settings.warm_start, plant.params,
+                                                                        dt=road.dt).controller, road)
         X, U = r.x, np.vstack([r.u[:N, :nu], r.u[N - 1:N, :nu]])
         q = np.c_[r.output("susp_travel") ** 2, r.output("tyre_force_dyn") ** 2]
     Zs = X / scale
@@ -701,7 +728,11 @@ def tradeoff_efficiency(design, *, runs: list | None = None) -> dict | None:
     over the design's, ``limits`` the mean travel and tyre-load ratios it was solved at; ``runs`` the design's
     ratios on those roads if already computed.  None without a stored study for this car and design name;
     ``stale: True`` (and no efficiency) when the design no longer rides those roads at the ratios the bound
-    was solved at, within :data:`TRADEOFF_TOLERANCE` (its weights or model changed: solve it again)."""
+    was solved at, within :data:`TRADEOFF_TOLERANCE` (its weights or model changed: solve it again).
+    ``below``: on how many roads the replayed bound rides better than the design.  A study solved in windows
+    is an upper estimate of the bound (module docstring), and at a design's own trade-off, where both limits
+    bind from the first window on, one that each window sees a second of road can ride worse than the
+    design itself: on those roads it bounds nothing, and ``efficiency`` overstates how near the design is."""
     from .evaluate import evaluate
 
     study = stored_design_bounds(design.params, design.name)
@@ -716,7 +747,8 @@ def tradeoff_efficiency(design, *, runs: list | None = None) -> dict | None:
         return out
     acc = float(np.mean([r["body_acc_rms"] for r in runs]))
     lim = float(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
-    return {**out, "acc": acc, "bound": lim, "efficiency": lim / acc}
+    below = sum(b["replay_ratios"]["body_acc_rms"] < r["body_acc_rms"] for r, b in zip(runs, study["bounds"]))
+    return {**out, "acc": acc, "bound": lim, "efficiency": lim / acc, "below": int(below)}
 
 
 def bound_efficiency(design, *, runs: list | None = None) -> dict | None:
