@@ -561,9 +561,9 @@ def targets_md(evs: list) -> list[str]:
             "RMS travel and tyre load on each road as the limits: how far the design is from the best ride at the "
             "allowance it uses. Both are solved in windows (`hasctl.studies.bound`), each seeing only its "
             "stretch of road and held to the budgets at its end: an upper estimate of the bound, so a ratio to it "
-            "understates how far a design is from the limit. At a design's own trade-off, where both budgets bind "
-            "from the first window on, the estimate can ride worse than the design itself; the row counts the "
-            "roads where it does not."), "",
+            "understates how far a design is from the limit. At a design's own trade-off each window is held to the "
+            "design's own running budgets, so the design's history is one it could choose; the row counts the roads "
+            "where the estimate rides better than the design."), "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
     return out + [""] + prediction_md(by)
