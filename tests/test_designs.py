@@ -199,3 +199,25 @@ def test_lqg_small_amplitude_matches_linear_and_cvodes():
     assert fast == pytest.approx(0.01 * lin, rel=0.15)            # 5 s of road: statistical spread
     ref = simulate(plant, K, small, engine="reference").metrics["body_acc_rms"]
     assert fast == pytest.approx(ref, rel=5e-3)
+
+
+def test_lqr_pareto_keeps_the_stored_sweep_when_it_is_the_same():
+    """``tools/lqr_pareto.py --designs`` keeps a set's other choices, so they and the new ones must be points
+    of one sweep: a fresh sweep that differs from the stored one only by rounding (below 1e-6) is replaced by
+    the stored copy; one whose figures or candidates differ is not."""
+    import copy
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("lqr_pareto", Path(__file__).resolve().parents[1] / "tools" / "lqr_pareto.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    stored = registry.choices()["sets"]["upgraded"]["lqr_sweep"]
+    fresh = copy.deepcopy(stored)
+    fresh[3]["ratios"]["body_acc"] *= 1 + 1e-9
+    assert tool.same_sweep(stored, fresh)
+    fresh[3]["ratios"]["body_acc"] *= 1 + 1e-4
+    assert not tool.same_sweep(stored, fresh)
+    moved = copy.deepcopy(stored)
+    moved[0]["command_limit"] *= 2
+    assert not tool.same_sweep(stored, moved) and not tool.same_sweep(None, stored)
+    assert not tool.same_sweep(stored[:-1], stored)

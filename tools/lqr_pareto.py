@@ -83,15 +83,42 @@ def parse_sets(spec: str) -> list[str]:
     return names
 
 
-def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook")) -> dict:
+#: how far (relative) a fresh linear sweep may differ from the stored one and still be taken as the same
+#: sweep (rounding from one machine to another), so that the choices a run keeps stay points of it
+SWEEP_RTOL = 1e-6
+
+
+def same_sweep(stored, fresh, rtol: float = SWEEP_RTOL) -> bool:
+    """Whether two sweeps hold the same candidates with the same linear figures to ``rtol``."""
+    if not stored or len(stored) != len(fresh):
+        return False
+    for a, b in zip(stored, fresh):
+        if {k: v for k, v in a.items() if k not in ("ratios", "command_rms")} != \
+                {k: v for k, v in b.items() if k not in ("ratios", "command_rms")} or set(a["ratios"]) != set(b["ratios"]):
+            return False
+        figures = [(a["command_rms"], b["command_rms"])] + [(a["ratios"][k], b["ratios"][k]) for k in b["ratios"]]
+        if any(abs(x - y) > rtol * max(abs(x), abs(y), 1e-12) for x, y in figures):
+            return False
+    return True
+
+
+def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook"), *, stored: dict | None = None) -> dict:
     """The LQR and skyhook sweeps and each design's choice on the grid for one named set (``designs``: the
-    LQ-family names of :data:`GRID_DESIGNS` and ``"skyhook"``)."""
+    LQ-family names of :data:`GRID_DESIGNS` and ``"skyhook"``).  ``stored``: the set's entry in the file;
+    where its sweep is the fresh one to :data:`SWEEP_RTOL`, the stored copy is used, so that the choices
+    this run keeps and those it makes are points of one sweep."""
     from hasctl.registry import with_weights
     from hasctl.synthesis.designs import skyhook
 
     params = named(set_name)
     plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
     lqr_sweep = sweep(plant, passive, dt=DT)
+    old_sweep = (stored or {}).get("lqr_sweep")
+    if same_sweep(old_sweep, lqr_sweep):
+        lqr_sweep = old_sweep
+    elif old_sweep is not None:
+        print(f"{set_name}: the linear sweep differs from the stored one beyond {SWEEP_RTOL:g}: the set's choices "
+              f"this run keeps were made on the old one; choose every design again", flush=True)
     out = {"lqr_sweep": lqr_sweep}
     for name in (d for d in designs if d in GRID_DESIGNS):
         t = time.time()
@@ -101,6 +128,8 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook")) -> dict:
         _report(set_name, name, out[name], time.time() - t)
     if "skyhook" in designs:
         sky_sweep = skyhook_sweep(plant, passive, dt=DT)
+        if same_sweep((stored or {}).get("skyhook_sweep"), sky_sweep):
+            sky_sweep = stored["skyhook_sweep"]
         out["skyhook"] = select_on_grid(sky_sweep, lambda c: skyhook(params, dt=DT, c_sky=c["c_sky"],
                                                                       force_gain=c["force_gain"]),
                                         plant, grid=SELECTION_GRID, screen=SKYHOOK_SCREEN)
@@ -209,7 +238,7 @@ def main(argv=None) -> int:
     data = {"generated_by": "tools/lqr_pareto.py", "date": datetime.date.today().isoformat(), "commit": commit,
             "grid": {k: list(v) for k, v in GRID.items()}, "skyhook_grid": {k: list(v) for k, v in SKYHOOK_GRID.items()},
             "sets": dict(old.get("sets", {}))}
-    fresh = {set_name: choose_set(set_name, designs) for set_name in sets}
+    fresh = {set_name: choose_set(set_name, designs, stored=old.get("sets", {}).get(set_name)) for set_name in sets}
     ideal = ideal_bound() if "thesis" in sets or "ideal" not in old else None
     # read the file again: a run for other sets may have written it meanwhile, and keeps its sets
     now = json.loads(a.out.read_text()) if a.out.is_file() else old
