@@ -453,11 +453,12 @@ def _cmd_bound(args) -> int:
         raise UsageError("hasctl bound: --power-budget holds over the whole road: give it without --window")
     params = named(args.params)
     if args.at_design is not None:
-        from . import registry
+        from .studies.bound import check_at_design
 
-        if args.at_design not in registry.CATALOGUE or not registry.has_weights(args.at_design, params):
-            raise UsageError(f"hasctl bound: --at-design {args.at_design!r} is not a catalogue design with weights "
-                             f"for {params.name!r}; `hasctl list` names them")
+        try:
+            check_at_design(args.at_design, params, option="--at-design")
+        except ValueError as exc:
+            raise UsageError(f"hasctl bound: {exc}") from None
     road = parse_road(args.road, speed=args.speed_kmh / 3.6, duration=args.duration, seed=args.seed)
     try:
         settings = BoundSettings(max_iter=args.max_iter, slew=args.slew, transcription=args.transcription,

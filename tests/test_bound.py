@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import hasctl
-from hasctl.roads import iso8608
+from hasctl.roads import iso8608, parse_road
 from hasctl.studies.bound import BoundSettings, PlaybackController, bound, lq_bound, lq_check
 
 
@@ -153,8 +153,11 @@ def test_bound_rejects_bad_input():
         bound(p, road, acceptance={"susp_travel_rms": -1.0})
     with pytest.raises(ValueError, match="not both"):
         bound(p, road, at_design="mpc-preview", acceptance={"susp_travel_rms": 1.0})
-    with pytest.raises(ValueError, match="not a catalogue design"):
-        bound(p, road, at_design="no-such-design")
+    for name in ("no-such-design", "passive", "ideal-lqr"):            # only the hydraulic car's designs
+        with pytest.raises(ValueError, match="not a catalogue design of the hydraulic car"):
+            bound(p, road, at_design=name)
+    with pytest.raises(ValueError, match="has not moved the car"):
+        bound(p, parse_road("bump:0.05", speed=60 / 3.6, duration=0.1), settings=BoundSettings(window=0.03, commit=0.01))
 
 
 def test_a_power_budget_holds_and_costs_comfort():
@@ -203,7 +206,7 @@ def test_the_bound_at_a_designs_own_tradeoff_rides_better_than_the_design():
     assert b.replay_ratios["body_acc_rms"] < own["body_acc_rms"]
 
 
-def test_the_stored_bound_at_the_preview_designs_own_tradeoff():
+def test_the_stored_bound_at_the_preview_designs_own_tradeoff(monkeypatch):
     """``tools/bound_study.py --at-design mpc-preview``: on each stored road the limits are the catalogue
     design's own travel and tyre load there; the replayed bound meets them, reproduces its NLP to 1 %, and
     rides no worse than the design, whose own run is one of the command histories the NLP could choose.  The
@@ -234,6 +237,14 @@ def test_the_stored_bound_at_the_preview_designs_own_tradeoff():
     moved = [dict(r, tyre_load_rms_rel=r["tyre_load_rms_rel"] * 1.02) for r in runs]
     assert tradeoff_efficiency(design, runs=moved)["stale"]
     assert stored_design_bounds(params, "lqr") is None
+    # a study whose first road's estimate rides worse than the design: that road is not counted
+    import hasctl.studies.bound as bound_module
+
+    worse = dict(study, bounds=[dict(b) for b in study["bounds"]])
+    worse["bounds"][0]["replay_ratios"] = dict(worse["bounds"][0]["replay_ratios"],
+                                               body_acc_rms=runs[0]["body_acc_rms"] * 1.01)
+    monkeypatch.setattr(bound_module, "stored_design_bounds", lambda params, name: worse)
+    assert tradeoff_efficiency(design, runs=runs)["below"] == len(runs) - 1
 
 
 def test_bound_study_tool_refuses_an_unknown_design_and_job_count():
@@ -243,7 +254,7 @@ def test_bound_study_tool_refuses_an_unknown_design_and_job_count():
     spec = importlib.util.spec_from_file_location("bound_study", Path(__file__).resolve().parents[1] / "tools" / "bound_study.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
-    for argv in (["--at-design", "no-such-design"], ["--jobs", "0"]):
+    for argv in (["--at-design", "no-such-design"], ["--at-design", "passive"], ["--jobs", "0"]):
         with pytest.raises(SystemExit) as exc:
             tool.main(argv)
         assert exc.value.code == 2

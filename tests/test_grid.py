@@ -117,6 +117,10 @@ def test_cli_bound_json(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["at_design"] == "mpc-preview" and out["warm_start"] == "mpc-preview"
     assert out["limits"] == {k: out["design_ratios"][k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}
+    assert out["success"] and all(out["replay_ratios"][k] <= v * (1 + 1e-3) for k, v in out["limits"].items())
+    assert out["replay_ratios"]["body_acc_rms"] < out["design_ratios"]["body_acc_rms"]
+    assert main(["bound", "--duration", "0.05", "--at-design", "ideal-lqr"]) == 2
+    assert "not a catalogue design of the hydraulic car" in capsys.readouterr().err
 
 
 def test_scheduled_gain_blends_on_the_measured_travel():

@@ -66,10 +66,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(BOUND_DATA), help="the JSON to update (default hasctl/data/bounds.json)")
     a = ap.parse_args(argv)
     if a.at_design is not None:
-        from hasctl import registry
+        from hasctl.studies.bound import check_at_design
 
-        if a.at_design not in registry.CATALOGUE:
-            ap.error(f"--at-design {a.at_design!r} is not a catalogue design; those are {', '.join(registry.CATALOGUE)}")
+        try:
+            check_at_design(a.at_design, named(a.params), option="--at-design")
+        except ValueError as exc:
+            ap.error(str(exc))
     if a.jobs < 1:
         ap.error(f"--jobs {a.jobs} must be at least 1")
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
@@ -90,12 +92,15 @@ def main(argv=None) -> int:
 
     out = Path(a.out)
     data = json.loads(out.read_text()) if out.is_file() else {}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False).stdout.strip()
+    commit = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True, text=True,
+                            check=False).stdout.strip()
     stamp = {"generated_by": "tools/bound_study.py", "date": datetime.date.today().isoformat(), "commit": commit}
     study = {"settings": {k: getattr(settings, k) for k in ("transcription", "substeps", "degree", "subintervals", "slew",
                                                            "tol", "max_iter", "warm_start", "stop_margin", "window",
                                                            "commit")},
              "bounds": rows}
+    if a.at_design is not None:                  # the windows' budgets: the design's own running sums
+        study["settings"]["budgets"] = "design"
     entry = data.setdefault("sets", {}).setdefault(a.params, {})
     if a.at_design is None:
         data.update(stamp)

@@ -102,6 +102,18 @@ def same_sweep(stored, fresh, rtol: float = SWEEP_RTOL) -> bool:
     return True
 
 
+def _stored_sweep(set_name: str, key: str, stored: dict | None, fresh: list, kept: list) -> list:
+    """The stored copy of a sweep where the fresh one is the same (:func:`same_sweep`), else the fresh one,
+    saying so when choices this run keeps (``kept``) were made on the stored one."""
+    old = (stored or {}).get(key)
+    if same_sweep(old, fresh):
+        return old
+    if old is not None and kept:
+        print(f"{set_name}: the {key} differs from the stored one beyond {SWEEP_RTOL:g}; the choices this run keeps "
+              f"({', '.join(kept)}) were made on the stored one: choose them again", flush=True)
+    return fresh
+
+
 def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook"), *, stored: dict | None = None) -> dict:
     """The LQR and skyhook sweeps and each design's choice on the grid for one named set (``designs``: the
     LQ-family names of :data:`GRID_DESIGNS` and ``"skyhook"``).  ``stored``: the set's entry in the file;
@@ -113,12 +125,8 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook"), *, stored: dic
     params = named(set_name)
     plant, passive = HydraulicSuspension(params), PassiveSuspension(params)
     lqr_sweep = sweep(plant, passive, dt=DT)
-    old_sweep = (stored or {}).get("lqr_sweep")
-    if same_sweep(old_sweep, lqr_sweep):
-        lqr_sweep = old_sweep
-    elif old_sweep is not None:
-        print(f"{set_name}: the linear sweep differs from the stored one beyond {SWEEP_RTOL:g}: the set's choices "
-              f"this run keeps were made on the old one; choose every design again", flush=True)
+    kept = [k for k in (stored or {}) if not k.endswith("_sweep") and k not in designs]
+    lqr_sweep = _stored_sweep(set_name, "lqr_sweep", stored, lqr_sweep, kept)
     out = {"lqr_sweep": lqr_sweep}
     for name in (d for d in designs if d in GRID_DESIGNS):
         t = time.time()
@@ -127,9 +135,7 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook"), *, stored: dic
         out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **GRID_DESIGNS[name])
         _report(set_name, name, out[name], time.time() - t)
     if "skyhook" in designs:
-        sky_sweep = skyhook_sweep(plant, passive, dt=DT)
-        if same_sweep((stored or {}).get("skyhook_sweep"), sky_sweep):
-            sky_sweep = stored["skyhook_sweep"]
+        sky_sweep = _stored_sweep(set_name, "skyhook_sweep", stored, skyhook_sweep(plant, passive, dt=DT), kept)
         out["skyhook"] = select_on_grid(sky_sweep, lambda c: skyhook(params, dt=DT, c_sky=c["c_sky"],
                                                                       force_gain=c["force_gain"]),
                                         plant, grid=SELECTION_GRID, screen=SKYHOOK_SCREEN)

@@ -506,7 +506,7 @@ def grid_md(evs: list) -> list[str]:
 
 def targets_md(evs: list) -> list[str]:
     """The model-based designs against their targets on the grid (upgraded set)."""
-    from hasctl.studies.bound import bound_efficiency, tradeoff_efficiency
+    from hasctl.studies.bound import bound_efficiency, stored_design_bounds, tradeoff_efficiency
     from hasctl.synthesis.hinfls import outer_loop_acts
 
     by = {ev.design.name: ev for ev in evs if ev.design.params.name == "upgraded"}
@@ -537,7 +537,12 @@ def targets_md(evs: list) -> list[str]:
                       f"`python tools/bound_study.py --at-design {name}`)")
         else:
             lim = own["limits"]
-            at_own = (f"; at its own travel and tyre load there ({lim['susp_travel_rms']:.2f} / "
+            own_study = stored_design_bounds(mp.design.params, name)
+            same_roads = [b["road_spec"] for b in own_study["bounds"]] == [b["road_spec"] for b in stored["bounds"]]
+            own_window = own_study["settings"]["window"]
+            where = "there" if same_roads else "on its own study's roads"
+            where += "" if own_window is None else f", windows of {own_window:g} s"
+            at_own = (f"; at its own travel and tyre load ({where}: {lim['susp_travel_rms']:.2f} / "
                       f"{lim['tyre_load_rms_rel']:.2f} x passive, mean), {own['acc'] / own['bound']:.2f} x the bound "
                       f"at those limits ({f3(own['acc'])} / {f3(own['bound'])}; below the design on {own['below']} "
                       f"of {own['roads']} roads)")
@@ -559,11 +564,11 @@ def targets_md(evs: list) -> list[str]:
             "passive on each road): the least body acceleration the hardware reaches with the whole allowance. Where "
             "`tools/bound_study.py --at-design NAME` has stored it, the row also gives the bound with the design's own "
             "RMS travel and tyre load on each road as the limits: how far the design is from the best ride at the "
-            "allowance it uses. Both are solved in windows (`hasctl.studies.bound`), each seeing only its "
-            "stretch of road and held to the budgets at its end: an upper estimate of the bound, so a ratio to it "
-            "understates how far a design is from the limit. At a design's own trade-off each window is held to the "
-            "design's own running budgets, so the design's history is one it could choose; the row counts the roads "
-            "where the estimate rides better than the design."), "",
+            "allowance it uses. A study solved in windows (`hasctl.studies.bound`; the row says where), each seeing "
+            "only its stretch of road and held to the budgets at its end, is an upper estimate of the bound, so a "
+            "ratio to it understates how far a design is from the limit. At a design's own trade-off each window is held to the "
+            "design's own running budgets, which the design's own history meets; the estimate is still not sure to "
+            "ride better than the design, and the row counts the roads where it does."), "",
            "| design | target | measured | met |", "|---|---|---|---|"]
     out += [f"| `{n}` | {t} | {m} | {'yes' if ok else 'no'} |" for n, t, m, ok in rows]
     return out + [""] + prediction_md(by)

@@ -75,7 +75,7 @@ from ..model.roads import Road
 
 __all__ = ["ACCEPTANCE", "RATIO_KEYS", "Bound", "BoundSettings", "PlaybackController", "bound", "collocation_nlp",
            "shooting_nlp", "lq_bound", "lq_check", "stored_bounds", "BOUND_DATA", "bound_efficiency",
-           "stored_design_bounds", "tradeoff_efficiency"]
+           "stored_design_bounds", "tradeoff_efficiency", "check_at_design"]
 
 #: the physical-limit study the report reads (``tools/bound_study.py`` writes it)
 BOUND_DATA = Path(__file__).resolve().parents[1] / "data" / "bounds.json"
@@ -329,9 +329,11 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     own trade-off: its closed-loop run on the road (:func:`hasctl.studies.evaluate.evaluate`, with its sensor
     noise) sets the limits, its own RMS travel and tyre load against passive, and starts the solver.  With
     windows, each window's budgets are the design's own running sums of squares at its end (not the passive
-    car's scaled by the limits), so the design's own history meets every window's budget and the stitched
-    bound, a local optimum of a more constrained problem, is an upper estimate of the bound at those limits
-    that the solver starts from the design.  ``info["design_ratios"]`` holds the design's ratios."""
+    car's scaled by the limits), so that the design's own history meets them all; but once a window departs
+    from the design the later windows start elsewhere, and the stitched result, like any windowed one, is an
+    upper estimate of the bound at those limits, not sure to ride better than the design
+    (:func:`tradeoff_efficiency` counts the roads where it does).  ``info["design_ratios"]`` holds the
+    design's ratios."""
     from ..errors import ArgumentError
     from ..model.hydraulic import HydraulicSuspension
     from ..simulation.closedloop import simulate
@@ -352,19 +354,11 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
             raise ValueError(f"power_budget {power_budget!r} W must be a positive number (the pump's mean shaft power)")
         if settings.window is not None:
             raise ValueError("power_budget holds over the whole road: solve it without windows")
-    own = None
     if at_design is not None:
-        from .. import registry
-        from .evaluate import evaluate
-
+        check_at_design(at_design, params)
         if acceptance is not None:
             raise ValueError("at_design sets the limits (the design's own travel and tyre load): give acceptance "
                              "or at_design, not both")
-        if at_design not in registry.CATALOGUE or not registry.has_weights(at_design, params):
-            raise ValueError(f"at_design {at_design!r} is not a catalogue design with weights for {params.name!r}")
-        own = evaluate(registry.design(at_design, params), road)
-        acceptance = {k: float(own.ratios[k]) for k in ACCEPTANCE}
-        settings = dataclasses.replace(settings, warm_start=at_design)
     limits = dict(ACCEPTANCE)
     for k, v in (acceptance or {}).items():
         if k not in ACCEPTANCE:
@@ -377,6 +371,17 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     if N > 20000:
         raise ValueError(f"road of {N} samples: a bound takes at most 20000 (20 s at 1 kHz); use 5-10 s and seeds")
     pas = passive_run(params, road)
+    own = None
+    if at_design is not None:
+        from .. import registry
+        from .evaluate import evaluate
+
+        own = evaluate(registry.design(at_design, params, dt=road.dt), road, passive=pas)
+        limits = {k: float(own.ratios[k]) for k in ACCEPTANCE}
+        if not all(math.isfinite(v) and v > 0 for v in limits.values()):
+            raise ValueError(f"at_design {at_design!r}: its travel and tyre-load ratios on {road.name} are "
+                             f"{limits}: a road that moves neither car gives no trade-off to bound")
+        settings = dataclasses.replace(settings, warm_start=at_design)
     static = plant.static_tyre_load
     # the budgets' passive sums of squares up to each sample (the limits hold for the RMS over 0..N)
     # (at a design's own trade-off: the design's own sums, whose totals are the same limits)
@@ -385,11 +390,16 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
     cum_f = np.cumsum(budgeted.output("tyre_force_dyn")[:N + 1] ** 2) * (1 if own is not None else limits["tyre_load_rms_rel"] ** 2)
     a0 = pas.metrics["body_acc_rms"]
     Nw = N if settings.window is None else min(N, max(2, int(round(settings.window / dt))))
+    starts = _window_starts(N, Nw, settings, dt)
+    empty = [s0 for s0 in starts if min(cum_t[s0 + Nw], cum_f[s0 + Nw]) <= 0]
+    if empty:
+        raise ValueError(f"the road has not moved the car by {(empty[0] + Nw) * dt:g} s (the travel or tyre-load "
+                         f"budget is zero there)" + ("; give a window that reaches further into the road"
+                                                     if len(starts) > 1 else ""))
     nlp = _window_nlp(plant, params, Nw, dt, settings, power_budget=power_budget)
     n, nu, stage = nlp["n"], nlp["nu"], nlp["stage"]
     scale = np.asarray(plant.state_scale, float)
     guess = _warm_start(plant, road, settings, N, n, nu, scale, pts=nlp["pts"], run=None if own is None else own.result)
-    starts = _window_starts(N, Nw, settings, dt)
     U, Xs, Ys, Ps = np.zeros((N, nu)), np.zeros((N + 1, n)), np.zeros((3, N + 1)), np.zeros(N + 1)
     z = plant.reference.x / scale
     used, prev, t0, statuses, iters = np.zeros(2), None, time.perf_counter(), [], 0
@@ -453,6 +463,19 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
                     window_statuses=statuses)
     return Bound(u=u, x=X, metrics=metrics, ratios=nlp_ratios, replay=rep, replay_ratios=rep_ratios, passive=pas,
                  status=status, iterations=iters, solve_s=solve_s, limits=limits, road=road, warnings=warns, info=info)
+
+
+def check_at_design(name: str, params: Parameters, *, option: str = "at_design") -> None:
+    """Refuse a name that is not a catalogue design of the hydraulic car with weights for ``params`` (the
+    message names the ``option`` it came from)."""
+    from .. import registry
+
+    entry = registry.CATALOGUE.get(name)
+    if entry is None or entry.plant != "hydraulic" or not registry.has_weights(name, params):
+        raise ValueError(f"{option} {name!r} is not a catalogue design of the hydraulic car with weights for "
+                         f"{params.name!r}; those are "
+                         + ", ".join(k for k, e in registry.CATALOGUE.items()
+                                     if e.plant == "hydraulic" and registry.has_weights(k, params)))
 
 
 def _commit(Nw: int, settings, dt: float) -> int:
