@@ -38,6 +38,7 @@ from .synthesis import designs as syn
 from .synthesis.design import Design, ParetoSweep
 
 __all__ = ["design", "names", "get", "register", "Entry", "CATALOGUE", "choices", "has_weights", "resolve", "load",
+           "preview_kwargs",
            "load_script", "is_script", "WeightsMissing", "with_weights", "VEHICLE_CATALOGUE", "vehicle_design",
            "vehicle_choices", "nmpc_scheduled_settings"]
 
@@ -358,6 +359,19 @@ PREVIEW_TRAVEL_BUDGET = 0.04
 PREVIEW_S = 0.5
 
 
+def preview_kwargs(name: str, w: dict) -> dict:
+    """The keyword arguments of :func:`hasctl.synthesis.mpc` / :func:`~hasctl.synthesis.nmpc` the catalogue's
+    preview design ``name`` is built with for the weights ``w`` (``limits``, ``command_limit``): its preview,
+    travel budget and name, without what the catalogue adds for its own weights (the flow-linearised valve,
+    a frozen supply).
+
+    >>> preview_kwargs("mpc-preview", {"limits": {}, "command_limit": 1.0})["preview"] == PREVIEW_S
+    True
+    """
+    return {"limits": w["limits"], "command_limit": w["command_limit"], "preview": PREVIEW_S,
+            "travel_budget": PREVIEW_TRAVEL_BUDGET, "name": name}
+
+
 #: what ``tools/quasilinear.py`` fitted to the catalogue's ``nmpc-preview``'s own closed loop (its frozen supply)
 QUASILINEAR_DATA = DATA.with_name("quasilinear.json")
 
@@ -421,8 +435,8 @@ def frozen_supply(params: Parameters, name: str, w: dict) -> float | None:
                                   "through the measured pressures, so the plant at rest is its prediction model; "
                                   + _SELECTED)
 def _mpc_preview(params, dt, w, data):
-    return syn.mpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="mpc-preview",
-                   flow_linearised=True, summary=CATALOGUE["mpc-preview"].summary)
+    return syn.mpc(params, dt=dt, **preview_kwargs("mpc-preview", w), flow_linearised=True,
+                   summary=CATALOGUE["mpc-preview"].summary)
 
 
 @_lq_entry("nmpc-preview", summary="the NMPC with 0.5 s of road preview (a preview sensor at the vehicle's speed): "
@@ -432,8 +446,8 @@ def _mpc_preview(params, dt, w, data):
                                    "(tools/quasilinear.py) where the catalogue holds one; " + _SELECTED,
            stored=frozen_supply)
 def _nmpc_preview(params, dt, w, data, stored=None):
-    return syn.nmpc(params, dt=dt, **w, preview=PREVIEW_S, travel_budget=PREVIEW_TRAVEL_BUDGET, name="nmpc-preview",
-                    supply_pressure=stored, summary=CATALOGUE["nmpc-preview"].summary)
+    return syn.nmpc(params, dt=dt, **preview_kwargs("nmpc-preview", w), supply_pressure=stored,
+                    summary=CATALOGUE["nmpc-preview"].summary)
 
 
 # --- designs from a user's script -----------------------------------------------------------------

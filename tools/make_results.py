@@ -506,7 +506,7 @@ def grid_md(evs: list) -> list[str]:
 
 def targets_md(evs: list) -> list[str]:
     """The model-based designs against their targets on the grid (upgraded set)."""
-    from hasctl.studies.bound import bound_efficiency, stored_design_bounds, tradeoff_efficiency
+    from hasctl.studies.bound import bound_efficiency, stored_bounds, stored_design_bounds, tradeoff_efficiency
     from hasctl.synthesis.hinfls import outer_loop_acts
 
     by = {ev.design.name: ev for ev in evs if ev.design.params.name == "upgraded"}
@@ -521,15 +521,17 @@ def targets_md(evs: list) -> list[str]:
                      ev.comfort <= factor * lqr and ev.passed))
     for name in ("mpc-preview", "nmpc-preview"):
         mp = by[name]
-        eff = bound_efficiency(mp.design)
-        if eff is None:
-            continue
-        from hasctl.studies.bound import stored_bounds
-
         stored = stored_bounds(mp.design.params)
+        if stored is None:
+            continue
+        runs = [hasctl.evaluate(mp.design, b["road"]).ratios for b in stored["bounds"]]
+        eff = bound_efficiency(mp.design, runs=runs)
         length, window = stored["bounds"][0]["road_spec"]["duration"], stored["settings"]["window"]
         windows = "one NLP each" if window is None else f"windows of {window:g} s"
-        own = tradeoff_efficiency(mp.design)
+        own_study = stored_design_bounds(mp.design.params, name)
+        same_roads = own_study is not None and ([b["road_spec"] for b in own_study["bounds"]]
+                                                == [b["road_spec"] for b in stored["bounds"]])
+        own = tradeoff_efficiency(mp.design, runs=runs if same_roads else None)   # the same runs where it can
         if own is None:
             at_own = ""
         elif own["stale"]:
@@ -537,8 +539,6 @@ def targets_md(evs: list) -> list[str]:
                       f"`python tools/bound_study.py --at-design {name}`)")
         else:
             lim = own["limits"]
-            own_study = stored_design_bounds(mp.design.params, name)
-            same_roads = [b["road_spec"] for b in own_study["bounds"]] == [b["road_spec"] for b in stored["bounds"]]
             own_window = own_study["settings"]["window"]
             where = "there" if same_roads else "on its own study's roads"
             where += "" if own_window is None else f", windows of {own_window:g} s"
@@ -590,7 +590,7 @@ def prediction_md(by: dict) -> list[str]:
     if study is None or fl.design.controller.inner.problem.flow is None:
         return []
     w = {k: fl.design.details[k] for k in ("limits", "command_limit")}
-    kw = {**w, "preview": registry.PREVIEW_S, "travel_budget": registry.PREVIEW_TRAVEL_BUDGET, "name": "mpc-preview"}
+    kw = registry.preview_kwargs("mpc-preview", w)
     eq = syn.mpc(params, **kw)
     ql, op = quasilinear_mpc(params, roads=fitting_roads(), mpc=kw, iterations=2, every=5)
     roads = [b["road"] for b in study["bounds"]]

@@ -59,9 +59,9 @@ def main(argv=None) -> int:
     p = upgraded()
     fl = registry.design("mpc-preview", p)
     w = {k: fl.details[k] for k in ("limits", "command_limit")}
-    eq = syn.mpc(p, **w, preview=registry.PREVIEW_S, travel_budget=registry.PREVIEW_TRAVEL_BUDGET)
-    ql, _ = quasilinear_mpc(p, roads=fitting_roads(), iterations=2, every=5,
-                            mpc={**w, "preview": registry.PREVIEW_S, "travel_budget": registry.PREVIEW_TRAVEL_BUDGET})
+    kw = registry.preview_kwargs("mpc-preview", w)
+    eq = syn.mpc(p, **kw)
+    ql, _ = quasilinear_mpc(p, roads=fitting_roads(), iterations=2, every=5, mpc=kw)
     nmpc = registry.design("nmpc-preview", p).controller.inner
     road = iso8608("C", speed=60 / 3.6, duration=a.duration, seed=a.seed)
     res = evaluate(fl, road).result

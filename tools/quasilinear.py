@@ -30,7 +30,7 @@ warnings.filterwarnings("ignore", category=RuntimeWarning)
 from hasctl import evaluate, registry  # noqa: E402
 from hasctl.model.parameters import named  # noqa: E402
 from hasctl.model.roads import iso8608  # noqa: E402
-from hasctl.registry import PREVIEW_S, PREVIEW_TRAVEL_BUDGET, QUASILINEAR_DATA, quasilinear_fingerprint  # noqa: E402
+from hasctl.registry import QUASILINEAR_DATA, quasilinear_fingerprint  # noqa: E402
 from hasctl.studies.grid import SELECTION_GRID, evaluate_grid  # noqa: E402
 from hasctl.studies.quasilinear import FIT_DURATION, FIT_SEED, FIT_SPEED_KMH, fitting_roads, frozen_supply_nmpc  # noqa: E402
 
@@ -61,8 +61,7 @@ def main(argv=None) -> int:
     for set_name, design in [(s_, n) for s_ in sets for n in DESIGNS if n in chosen[s_]]:
         params = named(set_name)
         w = chosen[set_name][design]
-        kw = {"limits": w["limits"], "command_limit": w["command_limit"], "preview": PREVIEW_S,
-              "travel_budget": PREVIEW_TRAVEL_BUDGET, "name": design}
+        kw = registry.preview_kwargs(design, w)
         t = time.time()
         d0 = registry.with_weights(design, params, limits=w["limits"], command_limit=w["command_limit"])
         d, ps = frozen_supply_nmpc(params, roads=roads, nmpc=kw, iterations=ITERATIONS)

@@ -383,11 +383,11 @@ def bound(params: Parameters, road: Road, *, acceptance: dict | None = None, pre
                              f"{limits}: a road that moves neither car gives no trade-off to bound")
         settings = dataclasses.replace(settings, warm_start=at_design)
     static = plant.static_tyre_load
-    # the budgets' passive sums of squares up to each sample (the limits hold for the RMS over 0..N)
-    # (at a design's own trade-off: the design's own sums, whose totals are the same limits)
-    budgeted = pas if own is None else own.result
-    cum_t = np.cumsum(budgeted.output("susp_travel")[:N + 1] ** 2) * (1 if own is not None else limits["susp_travel_rms"] ** 2)
-    cum_f = np.cumsum(budgeted.output("tyre_force_dyn")[:N + 1] ** 2) * (1 if own is not None else limits["tyre_load_rms_rel"] ** 2)
+    # the budgets: sums of squares up to each sample whose totals hold the RMS over 0..N to the limits; the
+    # passive car's scaled by the limits, or at a design's own trade-off the design's own
+    ref, gain = (pas, limits) if own is None else (own.result, dict.fromkeys(ACCEPTANCE, 1.0))
+    cum_t = np.cumsum(ref.output("susp_travel")[:N + 1] ** 2) * gain["susp_travel_rms"] ** 2
+    cum_f = np.cumsum(ref.output("tyre_force_dyn")[:N + 1] ** 2) * gain["tyre_load_rms_rel"] ** 2
     a0 = pas.metrics["body_acc_rms"]
     Nw = N if settings.window is None else min(N, max(2, int(round(settings.window / dt))))
     starts = _window_starts(N, Nw, settings, dt)

@@ -181,9 +181,6 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
         settings = dataclasses.replace(settings, flow_linearised=True)
     from ..model.operating import OperatingPoint, QuasiLinearPoint
 
-    if settings.flow_linearised and op is not None:
-        raise ValueError(f"{name}: a flow-linearised valve matches the model at the reference equilibrium; give no op")
-
     if op is not None and not isinstance(op, OperatingPoint):
         raise ValueError(f"{name}: op must be an OperatingPoint or a QuasiLinearPoint, not {type(op).__name__}")
     plant = _hydraulic(params)
