@@ -87,8 +87,9 @@ def test_ideal_force_bound_beats_the_hydraulic_linear_design():
 
 
 def test_choices_are_consistent_with_their_sweeps():
-    """Every stored choice is a point of its sweep, screened from several candidates; the LQ family's are
-    chosen on the acceptance grid, each with its own closed loop, on the selection's road seeds."""
+    """Every stored choice is a point of its sweep (a refined design's, of its refined sweep around the coarse
+    choice), screened from several candidates; the LQ family's are chosen on the acceptance grid, each with its
+    own closed loop, on the selection's road seeds."""
     from hasctl.studies.grid import SELECTION_GRID
 
     data = registry.choices()
@@ -103,11 +104,18 @@ def test_choices_are_consistent_with_their_sweeps():
         keys += [("lqr-class-c", "lqr_sweep")] if "lqr-class-c" in d else []
         assert "lqr" in d, set_name
         for key, sweep_key in keys:
+            sweep_key = f"{key}_refined_sweep" if f"{key}_refined_sweep" in d else sweep_key
             c = d[key]
             assert {k: v for k, v in c.items() if k not in drop} in d[sweep_key], (set_name, key)
             assert c["screened"] > 1
             if key != "lqr-class-c":
                 assert c["selection"] == "grid" and c["grid"]["seed"] == SELECTION_GRID.seed, (set_name, key)
+        for key in (k.removesuffix("_refined_sweep") for k in d if k.endswith("_refined_sweep")):
+            # a quarter decade either side of a point of the coarse grid, in the travel and tyre-load limits
+            for q in ("susp_travel", "tyre_force_dyn"):
+                v = sorted({c["limits"][q] for c in d[f"{key}_refined_sweep"]})
+                assert len(v) == 3 and v[1] in data["grid"][q], (set_name, key, q)
+                np.testing.assert_allclose(np.diff(np.log10(v)), 0.25, atol=1e-4)
 
 
 LQ_FAMILY = ("lqr", "lqg", "mpc", "mpc-preview", "nmpc", "nmpc-preview")

@@ -17,7 +17,9 @@ design's own closed loop on the nonlinear plant: the acceptance grid (ISO 8608 c
 report and the tests judge on 101..112), the lowest mean body acceleration with travel and tyre load
 within 0.98 x the limits in every cell.  A car drives on every class, so a design is chosen where it
 holds everywhere, not on class C alone: the class C optimum breaks the tyre-load limit on classes A and
-B, where the hydraulics do not soften it.
+B, where the hydraulics do not soften it.  The designs of ``REFINED`` (``mpc-preview``) are then refined
+around that choice where it holds the grid: the travel and tyre-load limits a quarter decade either side, each on the grid, the best
+that holds it kept (the refined sweep stored as ``<design>_refined_sweep``).
 
 For the sets in ``SCHEDULED_SETS``, the road-scheduled LQR (:mod:`hasctl.synthesis.scheduled`): the
 catalogue's LQR is the smooth-road gain, the class C choice (:func:`hasctl.studies.selection.select`, 20 s,
@@ -50,7 +52,7 @@ from hasctl.studies.grid import SELECTION_GRID  # noqa: E402
 from hasctl.studies.evaluate import scenario_road  # noqa: E402
 from hasctl.studies.selection import select, select_on_grid  # noqa: E402
 from hasctl.synthesis import bryson_lqr  # noqa: E402
-from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, skyhook_sweep, sweep  # noqa: E402
+from hasctl.synthesis.tuning import GRID, SKYHOOK_GRID, choose, refine_grid, skyhook_sweep, sweep  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "designs.json"
 DT = 1e-3
@@ -69,6 +71,11 @@ NMPC_SCHEDULE = tuple(itertools.product((0.05,), SCHEDULE_LO, (2.0, 2.5)))
 GRID_DESIGNS = {"lqr": {"screen": 24, "relax": 0.05}, "lqg": {"screen": 24, "relax": 0.05},
                 "mpc": {"screen": 16, "relax": 0.05}, "mpc-preview": {"screen": 16, "relax": 0.3},
                 "nmpc": {"screen": 12, "relax": 0.05}, "nmpc-preview": {"screen": 12, "relax": 0.3}}
+#: the designs whose grid choice, where it holds the grid, is then refined: the travel and tyre-load limits a
+#: quarter decade either side of the choice (:func:`hasctl.synthesis.tuning.refine_grid`), each run on the grid, the best that holds it
+#: kept; the refined sweep is stored as ``<design>_refined_sweep``.  The preview MPC's comfort moves most between
+#: the sweep's half-decade steps (its preview lets it hold the grid at a firmer cost than its LQR's ratios say)
+REFINED = ("mpc-preview",)
 SKYHOOK_SCREEN = 24
 #: the sets whose designs must also meet the bump limit (the set was made for it: hasctl.parameters.large_accumulator)
 BUMP_SELECTED = ("large-accumulator",)
@@ -133,6 +140,12 @@ def choose_set(set_name: str, designs=(*GRID_DESIGNS, "skyhook"), *, stored: dic
         build = lambda c, name=name: with_weights(name, params, limits=c["limits"],  # noqa: E731
                                                    command_limit=c["command_limit"], dt=DT)
         out[name] = select_on_grid(lqr_sweep, build, plant, grid=SELECTION_GRID, **GRID_DESIGNS[name])
+        if name in REFINED and out[name]["feasible"]:
+            local = sweep(plant, passive, dt=DT, grid=refine_grid(out[name]))
+            coarse = out[name]
+            out[name] = select_on_grid(local, build, plant, grid=SELECTION_GRID, screen=len(local), relax=float("inf"))
+            out[name]["screened"] += coarse["screened"]
+            out[f"{name}_refined_sweep"] = local
         _report(set_name, name, out[name], time.time() - t)
     if "skyhook" in designs:
         sky_sweep = _stored_sweep(set_name, "skyhook_sweep", stored, skyhook_sweep(plant, passive, dt=DT), kept)
@@ -246,11 +259,15 @@ def main(argv=None) -> int:
             "sets": dict(old.get("sets", {}))}
     fresh = {set_name: choose_set(set_name, designs, stored=old.get("sets", {}).get(set_name)) for set_name in sets}
     ideal = ideal_bound() if "thesis" in sets or "ideal" not in old else None
+    if ideal is not None and "ideal" in old and same_sweep(old["ideal"].get("sweep"), ideal["sweep"]):
+        ideal = old["ideal"]            # the same sweep to rounding: keep the stored one and the bound read from it
     # read the file again: a run for other sets may have written it meanwhile, and keeps its sets
     now = json.loads(a.out.read_text()) if a.out.is_file() else old
     data["sets"] = dict(now.get("sets", {}))
     for set_name, chosen in fresh.items():
-        data["sets"][set_name] = {**data["sets"].get(set_name, {}), **chosen}
+        # a design chosen now without refinement drops the refined sweep an earlier choice was a point of
+        stale = {f"{d}_refined_sweep" for d in designs} - set(chosen)
+        data["sets"][set_name] = {k: v for k, v in {**data["sets"].get(set_name, {}), **chosen}.items() if k not in stale}
     data["ideal"] = ideal if ideal is not None else now.get("ideal", old.get("ideal"))
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")

@@ -21,7 +21,7 @@ from ..model.plant import Plant
 from .analysis import closed_loop
 from .lq import bryson_lqr
 
-__all__ = ["GRID", "SKYHOOK_GRID", "sweep", "skyhook_sweep", "choose", "RATIO_OUTPUTS"]
+__all__ = ["GRID", "SKYHOOK_GRID", "sweep", "skyhook_sweep", "choose", "refine_grid", "RATIO_OUTPUTS"]
 
 RATIO_OUTPUTS = ("body_acc", "susp_travel", "tyre_force_dyn")
 #: the default grid: travel limit [m], tyre-load limit [N], command limit [-] (valve) — log spaced
@@ -48,6 +48,24 @@ def sweep(plant: Plant, passive: Plant, *, dt: float = 1e-3, road_class: str = "
         out.append({"limits": limits, "command_limit": float(ulim),
                     "ratios": {n: r[n] / ref[n] for n in RATIO_OUTPUTS}, "command_rms": r[command]})
     return out
+
+
+def refine_grid(choice: dict, *, step: float = 0.25) -> dict:
+    """The grid around a choice of :func:`sweep`: its travel and tyre-load limits and ``step`` decades either
+    side (:data:`GRID` is half a decade apart: a quarter lands midway), its command limit kept.  The choice is
+    the grid's centre, to the digits :data:`GRID` keeps, so the refined sweep holds it.
+
+    >>> g = refine_grid({"limits": {"susp_travel": 0.031623, "tyre_force_dyn": 3162.278}, "command_limit": 1.0})
+    >>> g["susp_travel"], g["tyre_force_dyn"], g["command"]
+    ((0.017783, 0.031623, 0.056235), (1778.28, 3162.278, 5623.414), (1.0,))
+    """
+    if not (np.isfinite(step) and step > 0):
+        raise ValueError(f"refine_grid: step {step!r} must be a positive number of decades")
+    lim = choice["limits"]
+    around = lambda v, digits: tuple(round(float(v) * 10 ** (k * step), digits) if k else float(v)  # noqa: E731
+                                     for k in (-1, 0, 1))
+    return {"susp_travel": around(lim["susp_travel"], 6), "tyre_force_dyn": around(lim["tyre_force_dyn"], 3),
+            "command": (float(choice["command_limit"]),)}
 
 
 def choose(designs: list[dict], *, travel_max: float = 1.0, tyre_max: float = 1.2,
