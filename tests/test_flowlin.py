@@ -114,7 +114,7 @@ def test_catalogue_preview_mpc_is_flow_linearised_with_the_plain_mpcs_small_sign
     the design's linear law is the plain MPC's on the equilibrium's model."""
     d, plain = registry.design("mpc-preview", P), syn.mpc(P, **MPC)
     q = d.controller.inner.problem
-    assert q.flow is not None and d.details["model"].endswith("flow-linearised through the measured pressures")
+    assert q.flow is not None and d.details["model"].endswith("flow-linearised through the measured supply and port pressures")
     np.testing.assert_allclose(q.lqr_gain, plain.controller.inner.problem.lqr_gain, rtol=1e-12)
     assert q.valve_command(0.1, PLANT.reference.x) == pytest.approx(0.1 * q.command_scale, rel=1e-12)
 

@@ -599,7 +599,7 @@ def prediction_md(by: dict) -> list[str]:
            (f"`mpc-preview`'s weights on three prediction models (`docs/designs.md`): the plant linearised at its "
             f"equilibrium; the Jacobians averaged over its own closed loop on ISO 8608 classes A-D "
             f"(`hasctl.studies.quasilinear.quasilinear_mpc`, two iterations, {op.samples} samples); and the "
-            f"equilibrium's model with the valve flow-linearised through the measured pressures "
+            f"equilibrium's model with the valve flow-linearised through the measured supply and port pressures "
             f"(`hasctl.synthesis.flowlin`: the catalogue's). Predicted: its unconstrained move closed around its own "
             f"model (`hasctl.studies.quasilinear.linear_prediction`); plant: the closed loop on the nonlinear plant; "
             f"both on the physical-limit study's {len(roads)} roads (mean), ratios to passive. Grid: the judging "

@@ -201,7 +201,7 @@ def mpc(params: Parameters, *, limits: dict, command_limit: float = 1.0, name: s
                             "model": (f"quasi-linear: the Jacobians averaged over {op.samples} closed-loop samples"
                                       + (f" ({op.source})" if op.source else "")
                                       if isinstance(op, QuasiLinearPoint) else "linearised at the equilibrium"
-                                      + (", the valve flow-linearised through the measured pressures"
+                                      + (", the valve flow-linearised through the measured supply and port pressures"
                                          if settings.flow_linearised else ""))})
 
 
