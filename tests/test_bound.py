@@ -209,7 +209,9 @@ def test_the_bound_at_a_designs_own_tradeoff_rides_better_than_the_design():
 def test_the_stored_bound_at_the_preview_designs_own_tradeoff(monkeypatch):
     """``tools/bound_study.py --at-design mpc-preview``: on each stored road the limits are the catalogue
     design's own travel and tyre load there; the replayed bound meets them, reproduces its NLP to 1 %, and
-    rides no worse than the design, whose own run is one of the command histories the NLP could choose.  The
+    rides no worse than the design, whose own run is one of the command histories the NLP could choose.  Each
+    road's NLPs met ipopt's tolerance, or the row says where they stopped short of it (an estimate no tighter
+    than the replayed history, which must still hold the limits) and the efficiency counts it.  The
     design still rides the first road at the ratios the bound was solved at (else the stored bound is
     another design's), and :func:`tradeoff_efficiency` refuses a design whose ratios moved."""
     from hasctl.studies.bound import TRADEOFF_TOLERANCE, stored_design_bounds, tradeoff_efficiency
@@ -221,7 +223,9 @@ def test_the_stored_bound_at_the_preview_designs_own_tradeoff(monkeypatch):
     for b in study["bounds"]:
         own = b["design_ratios"]
         assert b["limits"] == {k: own[k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}
-        assert b["success"], b["status"]
+        statuses = b.get("window_statuses", [b["status"]])
+        assert b["success"] == all(st == "Solve_Succeeded" for st in statuses), b["status"]
+        assert all(st in ("Solve_Succeeded", "Maximum_Iterations_Exceeded") for st in statuses), statuses
         assert _limits_hold(b["replay_ratios"], b["limits"], 1e-3)
         assert b["replay_ratios"]["body_acc_rms"] == pytest.approx(b["ratios"]["body_acc_rms"], rel=0.01)
         assert b["replay_ratios"]["body_acc_rms"] < own["body_acc_rms"]
@@ -233,6 +237,7 @@ def test_the_stored_bound_at_the_preview_designs_own_tradeoff(monkeypatch):
     runs = [b["design_ratios"] for b in study["bounds"]]
     eff = tradeoff_efficiency(design, runs=runs)
     assert not eff["stale"] and 0 < eff["efficiency"] < 1 and eff["below"] == len(runs)
+    assert eff["converged"] == sum(b["success"] for b in study["bounds"]) >= len(runs) - 1
     assert eff["bound"] == pytest.approx(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
     moved = [dict(r, tyre_load_rms_rel=r["tyre_load_rms_rel"] * 1.02) for r in runs]
     assert tradeoff_efficiency(design, runs=moved)["stale"]

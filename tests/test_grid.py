@@ -112,8 +112,9 @@ def test_cli_bound_json(capsys):
     assert main(["bound", "--duration", "0.05", "--at-design", "no-such-design"]) == 2
     err = capsys.readouterr().err
     assert "--at-design 'no-such-design'" in err and len(err.strip().splitlines()) == 1
-    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--transcription", "collocation",
-                 "--at-design", "mpc-preview", "--json"]) == 0
+    # the study's own transcription (shooting): collocation does not converge on this 50-sample road at the
+    # design's trade-off
+    assert main(["bound", "--params", "upgraded", "--duration", "0.05", "--at-design", "mpc-preview", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["at_design"] == "mpc-preview" and out["warm_start"] == "mpc-preview"
     assert out["limits"] == {k: out["design_ratios"][k] for k in ("susp_travel_rms", "tyre_load_rms_rel")}

@@ -545,7 +545,10 @@ def targets_md(evs: list) -> list[str]:
             at_own = (f"; at its own travel and tyre load ({where}: {lim['susp_travel_rms']:.2f} / "
                       f"{lim['tyre_load_rms_rel']:.2f} x passive, mean), {own['acc'] / own['bound']:.2f} x the bound "
                       f"at those limits ({f3(own['acc'])} / {f3(own['bound'])}; below the design on {own['below']} "
-                      f"of {own['roads']} roads)")
+                      f"of {own['roads']} roads"
+                      + ("" if own["converged"] == own["roads"] else
+                         f"; the NLPs met ipopt's tolerance on {own['converged']} of them, a window on the others "
+                         f"stopped at its iteration limit") + ")")
         rows.append((name, "body acc <= 1.15 x the physical limit on the same roads, limits held",
                      (f"{eff['acc'] / eff['bound']:.2f} x the bound at the acceptance limits ({f3(eff['acc'])} / "
                       f"{f3(eff['bound'])} on the study's {eff['roads']} roads of {length:g} s, {windows}){at_own}; {held(mp)}"),

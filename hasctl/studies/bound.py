@@ -752,7 +752,9 @@ def tradeoff_efficiency(design, *, runs: list | None = None) -> dict | None:
     ratios on those roads if already computed.  None without a stored study for this car and design name;
     ``stale: True`` (and no efficiency) when the design no longer rides those roads at the ratios the bound
     was solved at, within :data:`TRADEOFF_TOLERANCE` (its weights or model changed: solve it again).
-    ``below``: on how many roads the replayed bound rides better than the design.  A study solved in windows
+    ``below``: on how many roads the replayed bound rides better than the design; ``converged``: on how many
+    every NLP met ipopt's tolerance (a window stopped short of it leaves a command history the replay still
+    checks, only a less tight estimate).  A study solved in windows
     is an upper estimate of the bound (module docstring), and at a design's own trade-off, where both limits
     bind from the first window on, one that each window sees a second of road can ride worse than the
     design itself: on those roads it bounds nothing, and ``efficiency`` overstates how near the design is."""
@@ -771,7 +773,8 @@ def tradeoff_efficiency(design, *, runs: list | None = None) -> dict | None:
     acc = float(np.mean([r["body_acc_rms"] for r in runs]))
     lim = float(np.mean([b["replay_ratios"]["body_acc_rms"] for b in study["bounds"]]))
     below = sum(b["replay_ratios"]["body_acc_rms"] < r["body_acc_rms"] for r, b in zip(runs, study["bounds"]))
-    return {**out, "acc": acc, "bound": lim, "efficiency": lim / acc, "below": int(below)}
+    converged = sum(bool(b["success"]) for b in study["bounds"])
+    return {**out, "acc": acc, "bound": lim, "efficiency": lim / acc, "below": int(below), "converged": converged}
 
 
 def bound_efficiency(design, *, runs: list | None = None) -> dict | None:
