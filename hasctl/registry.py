@@ -432,7 +432,8 @@ def frozen_supply(params: Parameters, name: str, w: dict) -> float | None:
 @_lq_entry("mpc-preview", summary="the MPC with 0.5 s of road preview (a preview sensor at the vehicle's speed), "
                                   "moving every 2 ms: 20 moves (0.04 s) in the constrained prediction, 0.46 s more in "
                                   "the terminal cost (LQ preview); a 40 mm travel budget; its valve flow-linearised "
-                                  "through the measured pressures, so the plant at rest is its prediction model; "
+                                  "through the measured supply and port pressures, so the plant at rest is its "
+                                  "prediction model; "
                                   + _SELECTED)
 def _mpc_preview(params, dt, w, data):
     return syn.mpc(params, dt=dt, **preview_kwargs("mpc-preview", w), flow_linearised=True,

@@ -106,7 +106,7 @@ class MPCSettings:
     #: preview beyond the horizon [s] (``mpc-preview`` only): the road there enters the terminal cost's
     #: exact linear term (LQ preview control), so the constrained horizon stays short
     preview_tail: float = 0.0
-    #: the move is a flow command, turned into the spool command through the measured pressures
+    #: the move is a flow command, turned into the spool command through the measured supply and port pressures
     #: (:mod:`hasctl.synthesis.flowlin`): the valve then passes the flow the model at rest predicts, so the
     #: prediction model is the plant's linearisation at its reference equilibrium
     flow_linearised: bool = False
