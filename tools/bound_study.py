@@ -28,6 +28,7 @@ import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)
 
@@ -56,8 +57,7 @@ def _kept_rows(data: dict, a, settings, seeds: list) -> list:
     keep = [r for r in study["bounds"] if r["road"]["seed"] not in seeds]
     if any(r["road"]["duration"] != a.duration for r in keep):
         raise ValueError(f"--resolve: the stored study's roads are not {a.duration:g} s long")
-    bad = [r["road"]["seed"] for r in keep if not all(s == "Solve_Succeeded" for s in r.get("window_statuses")
-                                                         or [r["status"]])]
+    bad = [r["road"]["seed"] for r in keep if not r["success"]]
     if bad:
         raise ValueError(f"--resolve: the stored rows of seeds {bad} did not converge everywhere; solve them too")
     return keep
@@ -115,8 +115,6 @@ def main(argv=None) -> int:
     settings = BoundSettings(transcription=a.transcription, window=a.window, commit=a.commit,
                              **({} if a.at_design is None else {"warm_start": a.at_design}),
                              **({} if a.max_iter is None else {"max_iter": a.max_iter}))
-    from pathlib import Path
-
     out = Path(a.out)
     data = json.loads(out.read_text()) if out.is_file() else {}
     keep = []
