@@ -303,8 +303,8 @@ def _ideal_lqr(params, dt):
 
 
 @register("hinf-ls", summary="Glover-McFarlane H-infinity loop shaping of the body acceleration (and, if weighted, "
-                             "the travel; w-plane, 1 kHz) around an inner road-holding LQR; eps >= 0.25; weights chosen "
-                             "on the acceptance grid", weights="hinf")
+                             "the travel; w-plane, 1 kHz) around an inner LQR; eps >= 0.25; weights chosen on the "
+                             "acceptance grid, an outer loop that crosses 1 where the shaping puts it preferred", weights="hinf")
 def _hinf_ls(params, dt):
     from .synthesis.hinfls import HinfLSSettings
 

@@ -83,9 +83,66 @@ def test_the_catalogue_loop_reports_its_crossover(design):
             above = [f for f in crossovers(L["f"], L[curve], falling=True) if f >= s.f_low]
             assert K.info[key] == (above[0] if above else None)
     assert d.details["crossover_hz"] == d.controller.info["crossover_hz"] and d.details["eps"] >= 0.25
-    # the catalogue loop stays below 1 above f_low: no crossover, and none claimed
+    # a crossover is claimed exactly when the loop reaches 1 above f_low
     above = np.asarray(d.controller.info["loop"]["L"])[np.asarray(d.controller.info["loop"]["f"]) >= s.f_low]
     assert (d.details["crossover_hz"] is None) == bool(np.all(above < 1.0))
+
+
+def test_the_catalogue_outer_loop_acts_below_the_wheel_hop():
+    """The catalogue's outer loop does the work it is shaped for: its gain crosses 1 within an octave of where
+    the shaped plant does and of the accelerometer band (outer_loop_acts), with eps >= 0.25, and the crossover
+    lies well below the wheel-hop invariant frequency sqrt(k_t / m_u), the outer plant's zero."""
+    p = named("upgraded")
+    d = registry.design("hinf-ls", p)
+    s = d.controller.info["settings"]
+    assert outer_loop_acts(d.details, s) and d.details["eps"] >= 0.25
+    f_inv = np.sqrt(p.tyre_stiffness / p.unsprung_mass) / (2 * np.pi)
+    assert d.details["crossover_hz"] < 0.5 * f_inv
+
+
+def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
+    """What the acting loop does, on the nonlinear plant (ISO 8608 class C at 60 km/h, 20 s): against its own
+    inner loop alone (the accelerometer weight all but off) it cuts the body acceleration's power in the body
+    band (0.5-2 Hz, below its crossover) by more than half, and gives some back at 4-8 Hz (Bode's sensitivity
+    integral): more power there.  The unweighted RMS falls; the ISO 2631-1 W_k-weighted RMS, which weighs 4-8 Hz
+    most, rises."""
+    import dataclasses
+
+    from scipy.signal import welch
+
+    from hasctl.synthesis import hinf_ls
+
+    p = named("upgraded")
+    d = registry.design("hinf-ls", p)
+    s = d.controller.info["settings"]
+    idle = hinf_ls(p, settings=dataclasses.replace(s, k_acc=1e-3), robustness=False)
+    assert not outer_loop_acts(idle.details, s)
+    road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
+    mine, alone = (evaluate(x, road) for x in (d, idle))
+    fs = 1.0 / float(np.median(np.diff(mine.result.t)))
+    (f, pm), (_, pa) = (welch(ev.result.output("body_acc"), fs=fs, nperseg=int(4 * fs)) for ev in (mine, alone))
+    band = lambda lo, hi: pm[(f >= lo) & (f < hi)].sum() / pa[(f >= lo) & (f < hi)].sum()  # noqa: E731
+    assert band(0.5, 2.0) < 0.5 and band(4.0, 8.0) > 1.1, (band(0.5, 2.0), band(4.0, 8.0))
+    r, r0 = mine.ratios, alone.ratios
+    assert r["body_acc_rms"] < r0["body_acc_rms"] and r["body_acc_wk_rms"] > r0["body_acc_wk_rms"], (r, r0)
+    assert r["susp_travel_rms"] <= 1.0 and r["tyre_load_rms_rel"] <= 1.2, r
+
+
+@pytest.mark.slow
+def test_the_acting_loop_gives_back_weighted_comfort():
+    """The price of the acting loop, as tools/hinf_ls.py recorded it: its unweighted body acceleration is below
+    the passive car's, but its ISO 2631-1 W_k-weighted acceleration is above that of the best candidate whose
+    loop does not act (the sensitivity the loop gives back lands at a few hertz, where W_k weighs most).
+    Checked on ISO 8608 class C at 60 km/h, 20 s, from fresh runs."""
+    from hasctl.synthesis import hinf_ls
+
+    p = named("upgraded")
+    c = registry.hinf_choice()
+    idle = hinf_ls(p, settings=HinfLSSettings(**c["best_not_acting"]["settings"]), robustness=False)
+    road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
+    mine, other = (evaluate(x, road).ratios for x in (registry.design("hinf-ls", p), idle))
+    assert mine["body_acc_rms"] < 1.0
+    assert mine["body_acc_wk_rms"] > other["body_acc_wk_rms"], (mine, other)
 
 
 def test_the_outer_plant_has_the_invariant_point_zero(design):
@@ -104,10 +161,10 @@ def test_the_outer_plant_has_the_invariant_point_zero(design):
 
 
 @pytest.mark.slow
-def test_an_acting_outer_loop_costs_comfort_on_this_car():
-    """What tools/hinf_ls.py found: an outer loop whose gain crosses 1 in the comfort band (here at about
-    5 Hz, near the invariant-point zero) rides worse than the catalogue's loop, with more tyre load
-    (ISO 8608 class C at 60 km/h, 20 s)."""
+def test_an_outer_loop_crossing_near_the_wheel_hop_costs_comfort():
+    """What tools/hinf_ls.py found: around a road-holding inner LQR, an outer loop acts only with a gain that
+    crosses 1 near the outer plant's wheel-hop zero (here at about 5 Hz), and it rides worse than the
+    catalogue's loop, with more tyre load (ISO 8608 class C at 60 km/h, 20 s)."""
     p = named("upgraded")
     s = HinfLSSettings(inner_limits={"body_acc": 1.0, "susp_travel": 0.01, "tyre_force_dyn": 3162.0}, k_acc=1.0,
                        k_travel=0.0, f_low=1.0, f_high=3.0, f_roll=3.0)

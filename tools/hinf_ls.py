@@ -1,41 +1,49 @@
 """Choose the catalogue's hinf-ls weights: python tools/hinf_ls.py [--params SET] [--out FILE] [--candidates N]
 
-A few minutes for the 60 candidates on one idle core (most are rejected before the grid); writes ``hasctl/data/hinf_ls.json`` (``--out``
+About eight minutes for the 156 candidates on one core; writes ``hasctl/data/hinf_ls.json`` (``--out``
 elsewhere; ``--candidates N`` screens only the first N, for a quick look: nothing is written unless a
 candidate is feasible).  ``--params`` is the named set to choose them for (default ``upgraded``); the file
 holds one choice, and the catalogue gives it to the set(s) listed under ``"sets"``.
 
-Grid over the inner LQR's Bryson limits (travel, tyre load) and the outer loop's weights on the
-accelerometer (gain k_acc, band-pass f_low..f_high) and the travel (k_travel); each candidate is a
-:func:`hasctl.synthesis.hinf_ls` design, checked in order of cost:
+Two families of candidates (``FAMILIES``), each a grid over the inner LQR's Bryson limits and the outer loop's
+weights on the accelerometer (gain k_acc, band-pass f_low..f_high, W1's roll-off f_roll) and the travel
+(k_travel):
+
+* ``road holding``: the inner LQR weighs travel and tyre load (and the body acceleration) and does most of
+  the comfort work itself; the accelerometer band sits at 1-5 Hz.
+* ``force loop``: the inner LQR weighs mostly the actuator force (a limit of 100-300 N), so it holds the
+  cylinder's force near its static value and the car rides on its spring and damper; the outer loop does the
+  comfort work.  Above ``f_high`` the band-pass falls as 1/f, so on the flat outer plant the weight integrates
+  the acceleration into body velocity: a skyhook-like loop whose crossover sits well below the wheel-hop
+  zero.
+
+Each candidate is a :func:`hasctl.synthesis.hinf_ls` design, checked in order of cost:
 
 1. robust margin: eps >= 0.25;
 2. whether the outer loop acts, recorded: the achieved loop ``Gs Ks`` crosses 1 (``crossover_hz``) within
    the accelerometer weight's band widened by an octave each side, and within an octave of where the shaped
    plant ``Gs`` crosses 1 (:func:`hasctl.synthesis.hinfls.outer_loop_acts`: the shaping puts the crossover,
-   ncfsyn keeps it); a loop whose gain stays below 1 is only a small correction to the inner LQR.  An acting
-   loop is preferred, not required: on this car none holds the limits (below);
+   ncfsyn keeps it); a loop whose gain stays below 1 is only a small correction to the inner LQR;
 3. robust on the car: on each perturbed car of :data:`hasctl.studies.robustness.ROBUSTNESS_CASES` (sprung
    mass +-30 %, bulk modulus / 2), with the nominal controller, on a 30 s ISO 8608 class C road at 60 km/h
    (seed 11): finite, no travel stop, better comfort than the equally perturbed passive car, and dynamic
    travel and tyre load within 0.98 x the limits against it.  The spread (how far a ratio moves from its
-   nominal) is recorded beside the catalogue ``lqr``'s on the same cars (``lqr_spread`` in the JSON): an
-   outer loop that acts lets the travel ratio move more with the sprung mass than the LQR's does, so a
-   bound on the spread would leave only loops that do nothing;
+   nominal) is recorded beside the catalogue ``lqr``'s on the same cars (``lqr_spread`` in the JSON);
 4. every road: on the acceptance grid the LQ designs are chosen on (
    :data:`hasctl.studies.grid.SELECTION_GRID`: ISO 8608 A-D at 30, 60, 100 km/h and the bump, road seeds 1..12), travel and tyre
    load within 0.98 x the limits in every cell (:func:`hasctl.studies.selection.select_on_grid`'s rule).
 
 The feasible candidate with an acting outer loop and the lowest grid comfort (mean body-acceleration ratio
 over the ISO cells) is chosen, or, when no acting loop is feasible, the feasible one with the lowest grid
-comfort.  Why no acting loop is: the inner closed loop from the outer command to the body acceleration is
-flat (about 10 in scaled units) from 2 Hz to 20 Hz but for a zero at the wheel-hop frequency (9 Hz on this
-car: the invariant point, where no force between body and wheel changes the body's acceleration), so a
-loop with gain above 1 in the body band crosses over at 4-9 Hz, near that zero, and the sensitivity it
-must then give back (Bode's integral) lands between crossover and wheel hop: the tyre load rises far
-beyond the limit and the body acceleration gains little or gets worse (each candidate's class C ratios are
-in the JSON;
-``tests/test_hinfls.py`` keeps one such loop and the zero).  Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
+comfort; the best feasible candidate whose loop does not act is stored beside it (``best_not_acting``), so the
+price of the acting loop can be read off.  What the screen finds on the upgraded car: the road-holding family's loops act only with a gain
+that crosses over at 4-9 Hz, next to the zero of the outer plant at the wheel-hop frequency (the invariant
+point, where no force between body and wheel changes the body's acceleration): the sensitivity they must give
+back (Bode's integral) lands between crossover and wheel hop, and the tyre load rises beyond the limit.  The
+force-loop family's acting loops cross over below 2 Hz and hold the limits, but the sensitivity they give back
+lands at a few hertz, where ISO 2631-1's W_k weighs most: against the passive car the unweighted body
+acceleration falls and the weighted does not (``body_acc_wk`` in each candidate's grid figures).
+Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
 """
 
 import argparse
@@ -61,8 +69,17 @@ from hasctl.studies.selection import _grid_ratios, _violation  # noqa: E402
 from hasctl.synthesis.hinfls import HinfLSSettings, outer_loop_acts  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "hasctl" / "data" / "hinf_ls.json"
-GRID = {"susp_travel": (0.01, 0.0178, 0.0316), "tyre_force_dyn": (3162.0,),
-        "k_acc": (0.05, 0.1, 0.2, 0.5, 1.0), "band": ((2.0, 5.0), (1.0, 3.0)), "k_travel": (0.0, 1e-2)}
+#: the candidate families (module docstring): each a grid over the inner LQR's Bryson limits and the outer
+#: loop's weights
+FAMILIES = {
+    "road holding": {"inner": [{"body_acc": 1.0, "susp_travel": tl, "tyre_force_dyn": 3162.0} for tl in (0.01, 0.0178, 0.0316)],
+                     "k_acc": (0.05, 0.1, 0.2, 0.5, 1.0), "band": ((2.0, 5.0), (1.0, 3.0)), "f_roll": (30.0,),
+                     "k_travel": (0.0, 1e-2)},
+    "force loop": {"inner": [{"actuator_force": f, "body_acc": b} for f, b in ((100.0, 1.0), (100.0, 0.5), (200.0, 1.0),
+                                                                              (300.0, 1.0))],
+                   "k_acc": (0.15, 0.3, 0.35, 0.45), "band": ((0.05, 0.5), (0.1, 1.0), (0.2, 2.0)), "f_roll": (30.0, 10.0),
+                   "k_travel": (0.0,)},
+}
 F_TRAVEL = 0.3
 EPS_MIN = 0.25
 MARGIN = 0.98
@@ -97,13 +114,14 @@ def main(argv=None):
     lqr_spread = _robust(hasctl.registry.design("lqr", params), road, cars, passives)[0]
     print(f"the catalogue lqr's spread on the perturbed cars: {100 * lqr_spread:.1f} %", flush=True)
     rows = []
-    grid = list(itertools.product(*GRID.values()))[:a.candidates]
-    for tl, fl, ka, (f1, f2), kt in grid:
-        s = HinfLSSettings(inner_limits={"body_acc": 1.0, "susp_travel": tl, "tyre_force_dyn": fl}, k_acc=ka,
-                           f_low=f1, f_high=f2, k_travel=kt, f_travel=F_TRAVEL)
-        row = {"settings": {"inner_limits": s.inner_limits, "k_acc": ka, "f_low": f1, "f_high": f2,
-                            "k_travel": kt, "f_travel": F_TRAVEL}, "feasible": False}
-        label = f"travel {tl} tyre {fl:6.0f} k_acc {ka:4.2f} band {f1}-{f2} Hz k_travel {kt:g}"
+    grid = [(fam, *c) for fam, g in FAMILIES.items() for c in itertools.product(*g.values())][:a.candidates]
+    for fam, inner, ka, (f1, f2), fr, kt in grid:
+        s = HinfLSSettings(inner_limits=dict(inner), k_acc=ka, f_low=f1, f_high=f2, f_roll=fr, k_travel=kt,
+                           f_travel=F_TRAVEL)
+        row = {"family": fam, "settings": {"inner_limits": s.inner_limits, "k_acc": ka, "f_low": f1, "f_high": f2,
+                                           "f_roll": fr, "k_travel": kt, "f_travel": F_TRAVEL}, "feasible": False}
+        label = (f"{fam}: inner {' '.join(f'{k} {v:g}' for k, v in inner.items())} k_acc {ka:4.2f} band {f1}-{f2} Hz "
+                 f"roll {fr:g} Hz k_travel {kt:g}")
         try:
             d = hasctl.synthesis.hinf_ls(params, settings=s, robustness=False)
             det = d.details
@@ -137,10 +155,12 @@ def main(argv=None):
     if not feasible:
         raise SystemExit(f"no feasible hinf-ls candidate among {len(rows)}: nothing written")
     choice = min(feasible, key=lambda r: (not r["acts"], r["grid"]["body_acc"]))
+    idle = [r for r in feasible if not r["acts"]]
+    best_idle = min(idle, key=lambda r: r["grid"]["body_acc"]) if idle else None
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     a.out.write_text(json.dumps({"generated_by": "tools/hinf_ls.py", "date": datetime.date.today().isoformat(),
-                                 "commit": commit, "sets": [a.params], "grid": GRID, "lqr_spread": lqr_spread,
-                                 "choice": choice,
+                                 "commit": commit, "sets": [a.params], "families": FAMILIES, "lqr_spread": lqr_spread,
+                                 "choice": choice, "best_not_acting": best_idle,
                                  "candidates": rows}, indent=1))
     acting = [r for r in rows if r["acts"]]
     print(f"chosen: {choice['settings']} eps {choice['eps']:.3f} crossover {choice['crossover_hz']} Hz (acts: "

@@ -558,8 +558,13 @@ def targets_md(evs: list) -> list[str]:
     acts = outer_loop_acts(d, hl.design.controller.info["settings"])
     fc = "none" if d["crossover_hz"] is None else f"{d['crossover_hz']:.2f} Hz"
     fs = "none" if d["shaped_crossover_hz"] is None else f"{d['shaped_crossover_hz']:.2f} Hz"
+    idle = registry.hinf_choice().get("best_not_acting")
+    price = ("" if idle is None or not acts else
+             f"; grid comfort {f3(hl.comfort)} (W_k-weighted {f3(hl.comfort_wk)}), the best candidate of "
+             f"`tools/hinf_ls.py` whose loop does not act {f3(idle['grid']['body_acc'])} "
+             f"({f3(idle['grid']['body_acc_wk'])})")
     rows.append(("hinf-ls", "limits held in every cell, eps >= 0.25, the outer loop crossing 1 where the shaping puts it",
-                 f"{held(hl)}; eps {d['eps']:.3f}; crossover {fc} (shaped plant {fs})",
+                 f"{held(hl)}; eps {d['eps']:.3f}; crossover {fc} (shaped plant {fs}){price}",
                  hl.passed and d["eps"] >= 0.25 and acts))
     out = ["### The model-based designs against their targets", "",
            "From the grid runs above (and, for the preview designs, the stored physical-limit study, as on the report's index).", "",

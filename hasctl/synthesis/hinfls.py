@@ -7,7 +7,9 @@ acceleration; several weightings tried, ``tools/hinf_ls.py`` keeps the record) g
 harsh loops, 1.2-4x the passive car's body acceleration.  So the design is a cascade:
 
 1. inner loop: a full-state discrete LQR (:func:`hasctl.synthesis.lq.lq_design`) with Bryson limits
-   chosen for road holding (``inner_limits``), ``u = -K x + v``;
+   ``inner_limits``, ``u = -K x + v``: on travel and tyre load for road holding, or mostly on the
+   actuator force, which makes it a force loop (it holds the cylinder's force near its static value, the car
+   rides on its spring and damper and ``v`` moves the force);
 2. outer loop: ``v = K_ls(z) [a_body, travel]``, the accelerometer shaped by ``k_acc`` times a
    band-pass (``f_low`` .. ``f_high``: comfort) and the travel by ``k_travel`` times a low-pass
    (``f_travel``: keeps the car centred; ``k_travel = 0`` leaves it out),
