@@ -103,7 +103,7 @@ def test_the_catalogue_outer_loop_acts_below_the_wheel_hop():
 def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
     """What the acting loop does, on the nonlinear plant (ISO 8608 class C at 60 km/h, 20 s): against its own
     inner loop alone (the accelerometer weight all but off) it cuts the body acceleration's power in the body
-    band (0.5-2 Hz, below its crossover) by more than half, and gives some back at 4-8 Hz (Bode's sensitivity
+    band (0.5-2 Hz, where its loop gain is near or above 1) by more than half, and gives some back at 4-8 Hz (Bode's sensitivity
     integral): more power there.  The unweighted RMS falls; the ISO 2631-1 W_k-weighted RMS, which weighs 4-8 Hz
     most, rises."""
     import dataclasses
@@ -129,20 +129,20 @@ def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
 
 
 @pytest.mark.slow
-def test_the_acting_loop_gives_back_weighted_comfort():
-    """The price of the acting loop, as tools/hinf_ls.py recorded it: its unweighted body acceleration is below
-    the passive car's, but its ISO 2631-1 W_k-weighted acceleration is above that of the best candidate whose
-    loop does not act (the sensitivity the loop gives back lands at a few hertz, where W_k weighs most).
-    Checked on ISO 8608 class C at 60 km/h, 20 s, from fresh runs."""
+def test_an_acting_loop_costs_comfort_against_the_best_idle_one():
+    """The price of preferring a loop that acts, as tools/hinf_ls.py stored it: the best feasible candidate whose
+    loop does not act (``best_not_acting``) rides better than the catalogue's acting loop, unweighted and
+    ISO 2631-1 W_k-weighted, on fresh runs (ISO 8608 class C at 60 km/h, 20 s); and its loop indeed does not act."""
     from hasctl.synthesis import hinf_ls
 
     p = named("upgraded")
     c = registry.hinf_choice()
-    idle = hinf_ls(p, settings=HinfLSSettings(**c["best_not_acting"]["settings"]), robustness=False)
+    s = HinfLSSettings(**c["best_not_acting"]["settings"])
+    idle = hinf_ls(p, settings=s, robustness=False)
+    assert not outer_loop_acts(idle.details, s)
     road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
     mine, other = (evaluate(x, road).ratios for x in (registry.design("hinf-ls", p), idle))
-    assert mine["body_acc_rms"] < 1.0
-    assert mine["body_acc_wk_rms"] > other["body_acc_wk_rms"], (mine, other)
+    assert mine["body_acc_rms"] > other["body_acc_rms"] and mine["body_acc_wk_rms"] > other["body_acc_wk_rms"], (mine, other)
 
 
 def test_the_outer_plant_has_the_invariant_point_zero(design):

@@ -56,7 +56,8 @@ def test_hinf_ls_page_has_loop_shapes_and_robustness(report_dir):
     assert "sprung mass +30 %" in html and "bulk modulus / 2" in html
     # the catalogue's loop crosses 1 (its outer loop acts), and the caption says where
     fc = registry.design("hinf-ls", upgraded()).details["crossover_hz"]
-    assert "Crossover (|Gs Ks| = 1) at" in html and f"{fc:.3g} Hz" in html and "never reaches 1" not in html
+    i = html.index("Crossover (|Gs Ks| = 1) at")
+    assert f"{fc:.3g} Hz" in html[i:html.index("<", i)] and "never reaches 1" not in html
     order = registry.design("hinf-ls", upgraded()).details["order"]
     assert f"controller order</td><td>{order}</td><td class=\"l u\">states" in html
 
@@ -212,8 +213,10 @@ def test_design_data_is_labelled_with_units_and_no_reprs():
     fc = by["crossover of the achieved loop Gs Ks above f_low (none: it does not fall through 1 there)"]
     assert (fc["value"] == "none") == (d.details["crossover_hz"] is None) and fc["unit"] in ("Hz", ""), fc
     assert by["input margins: phase margin, hinf-ls"]["unit"] == "deg"
-    assert by["setting f_low"]["unit"] == "Hz" and by["Bryson scale (largest acceptable value): actuator_force"]["unit"] == "N"
-    assert by["Bryson scale (largest acceptable value): body_acc"]["unit"] == "m/s²"
+    assert by["setting f_low"]["unit"] == "Hz"
+    units = {"actuator_force": "N", "body_acc": "m/s²", "susp_travel": "m", "tyre_force_dyn": "N"}
+    for k in d.controller.info["settings"].inner_limits:
+        assert by[f"Bryson scale (largest acceptable value): {k}"]["unit"] == units[k], k
     assert "Gs" in data["not_shown"] and "loop" not in by
     lqr = registry.design("lqr", upgraded())
     rows = tables.design_rows(lqr, lqr.build_plant())["rows"]

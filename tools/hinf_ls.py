@@ -40,9 +40,10 @@ price of the acting loop can be read off.  What the screen finds on the upgraded
 that crosses over at 4-9 Hz, next to the zero of the outer plant at the wheel-hop frequency (the invariant
 point, where no force between body and wheel changes the body's acceleration): the sensitivity they must give
 back (Bode's integral) lands between crossover and wheel hop, and the tyre load rises beyond the limit.  The
-force-loop family's acting loops cross over below 2 Hz and hold the limits, but the sensitivity they give back
-lands at a few hertz, where ISO 2631-1's W_k weighs most: against the passive car the unweighted body
-acceleration falls and the weighted does not (``body_acc_wk`` in each candidate's grid figures).
+force-loop family's acting loops cross over below 2 Hz and some of them hold the limits, but the sensitivity
+they give back lands at a few hertz, where ISO 2631-1's W_k weighs most: against the passive car the
+unweighted body acceleration falls and the weighted does not (``body_acc_wk`` in each candidate's grid
+figures), and the best feasible loop that does not act rides better on both.
 Prints every candidate; the catalogue's ``hinf-ls`` reads the choice.
 """
 

@@ -196,8 +196,9 @@ def _loop_caption(ls: LoopShapes) -> str:
     k = int(np.argmax(L))
     return text + (f"|Gs Ks| never reaches 1 (at most {L[k]:.2g}, at {float(ls.loop['f'][k]):.2g} Hz): the loop has "
                    f"no crossover, so the outer H-infinity loop is a small correction to the inner LQR, which does "
-                   f"most of the work. (A loop with gain above 1 in the body band crosses over next to the plant's "
-                   f"zero at the wheel-hop invariant point, where it costs tyre load: docs/designs.md.)")
+                   f"most of the work. (Around a road-holding inner LQR, a loop with gain above 1 in the body band "
+                   f"crosses over next to the plant's zero at the wheel-hop invariant point, where it costs tyre "
+                   f"load: docs/designs.md.)")
 
 
 def _data_figures(design: Design) -> list:
