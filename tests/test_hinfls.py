@@ -20,6 +20,17 @@ def design():
     return plant, hinf_ls_controller(plant, dt=1e-3)
 
 
+#: the road the catalogue design is compared on below: ISO 8608 class C at 60 km/h, 20 s
+CLASS_C = dict(speed=60 / 3.6, duration=20.0, seed=7)
+
+
+@pytest.fixture(scope="module")
+def catalogue_class_c():
+    """The catalogue's hinf-ls on the upgraded car and its run on the class C road of ``CLASS_C``."""
+    d = registry.design("hinf-ls", named("upgraded"))
+    return d, evaluate(d, iso8608("C", **CLASS_C))
+
+
 def test_margin_target_and_reduction(design):
     _, K = design
     i = K.info
@@ -100,7 +111,7 @@ def test_the_catalogue_outer_loop_acts_below_the_wheel_hop():
     assert d.details["crossover_hz"] < 0.5 * f_inv
 
 
-def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
+def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant(catalogue_class_c):
     """What the acting loop does, on the nonlinear plant (ISO 8608 class C at 60 km/h, 20 s): against its own
     inner loop alone (the accelerometer weight all but off) it cuts the body acceleration's power in the body
     band (0.5-2 Hz, where its loop gain is near or above 1) by more than half, and gives some back at 4-8 Hz (Bode's sensitivity
@@ -112,13 +123,11 @@ def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
 
     from hasctl.synthesis import hinf_ls
 
-    p = named("upgraded")
-    d = registry.design("hinf-ls", p)
+    d, mine = catalogue_class_c
     s = d.controller.info["settings"]
-    idle = hinf_ls(p, settings=dataclasses.replace(s, k_acc=1e-3), robustness=False)
+    idle = hinf_ls(named("upgraded"), settings=dataclasses.replace(s, k_acc=1e-3), robustness=False)
     assert not outer_loop_acts(idle.details, s)
-    road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
-    mine, alone = (evaluate(x, road) for x in (d, idle))
+    alone = evaluate(idle, iso8608("C", **CLASS_C))
     fs = 1.0 / float(np.median(np.diff(mine.result.t)))
     (f, pm), (_, pa) = (welch(ev.result.output("body_acc"), fs=fs, nperseg=int(4 * fs)) for ev in (mine, alone))
     band = lambda lo, hi: pm[(f >= lo) & (f < hi)].sum() / pa[(f >= lo) & (f < hi)].sum()  # noqa: E731
@@ -129,7 +138,7 @@ def test_the_outer_loop_shapes_the_sensitivity_on_the_nonlinear_plant():
 
 
 @pytest.mark.slow
-def test_an_acting_loop_costs_comfort_against_the_best_idle_one():
+def test_an_acting_loop_costs_comfort_against_the_best_idle_one(catalogue_class_c):
     """The price of preferring a loop that acts, as tools/hinf_ls.py stored it: the best feasible candidate whose
     loop does not act (``best_not_acting``) rides better than the catalogue's acting loop, unweighted and
     ISO 2631-1 W_k-weighted, on fresh runs (ISO 8608 class C at 60 km/h, 20 s); and its loop indeed does not act."""
@@ -140,8 +149,7 @@ def test_an_acting_loop_costs_comfort_against_the_best_idle_one():
     s = HinfLSSettings(**c["best_not_acting"]["settings"])
     idle = hinf_ls(p, settings=s, robustness=False)
     assert not outer_loop_acts(idle.details, s)
-    road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
-    mine, other = (evaluate(x, road).ratios for x in (registry.design("hinf-ls", p), idle))
+    mine, other = catalogue_class_c[1].ratios, evaluate(idle, iso8608("C", **CLASS_C)).ratios
     assert mine["body_acc_rms"] > other["body_acc_rms"] and mine["body_acc_wk_rms"] > other["body_acc_wk_rms"], (mine, other)
 
 
@@ -161,7 +169,7 @@ def test_the_outer_plant_has_the_invariant_point_zero(design):
 
 
 @pytest.mark.slow
-def test_an_outer_loop_crossing_near_the_wheel_hop_costs_comfort():
+def test_an_outer_loop_crossing_near_the_wheel_hop_costs_comfort(catalogue_class_c):
     """What tools/hinf_ls.py found: around a road-holding inner LQR, an outer loop acts only with a gain that
     crosses 1 near the outer plant's wheel-hop zero (here at about 5 Hz), and it rides worse than the
     catalogue's loop, with more tyre load (ISO 8608 class C at 60 km/h, 20 s)."""
@@ -172,8 +180,7 @@ def test_an_outer_loop_crossing_near_the_wheel_hop_costs_comfort():
 
     d = hinf_ls(p, settings=s, robustness=False)
     assert outer_loop_acts(d.details, s)
-    road = iso8608("C", speed=60 / 3.6, duration=20.0, seed=7)
-    mine, cat = (evaluate(x, road).ratios for x in (d, registry.design("hinf-ls", p)))
+    mine, cat = evaluate(d, iso8608("C", **CLASS_C)).ratios, catalogue_class_c[1].ratios
     assert mine["body_acc_rms"] > cat["body_acc_rms"] and mine["tyre_load_rms_rel"] > cat["tyre_load_rms_rel"]
 
 

@@ -155,9 +155,9 @@ def main(argv=None):
     feasible = [r for r in rows if r["feasible"]]
     if not feasible:
         raise SystemExit(f"no feasible hinf-ls candidate among {len(rows)}: nothing written")
-    choice = min(feasible, key=lambda r: (not r["acts"], r["grid"]["body_acc"]))
-    idle = [r for r in feasible if not r["acts"]]
-    best_idle = min(idle, key=lambda r: r["grid"]["body_acc"]) if idle else None
+    comfort = lambda r: r["grid"]["body_acc"]  # noqa: E731
+    choice = min(feasible, key=lambda r: (not r["acts"], comfort(r)))
+    best_idle = min((r for r in feasible if not r["acts"]), key=comfort, default=None)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     a.out.write_text(json.dumps({"generated_by": "tools/hinf_ls.py", "date": datetime.date.today().isoformat(),
                                  "commit": commit, "sets": [a.params], "families": FAMILIES, "lqr_spread": lqr_spread,
